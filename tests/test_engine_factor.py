@@ -251,9 +251,15 @@ def test_trace_identical_to_refactoring(name, problem):
     assert np.allclose(z1, z2, rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.parametrize("policy", ["safeguarded", "damped"])
 @pytest.mark.parametrize("name,problem", list(_families()), ids=[n for n, _ in _families()])
-def test_kernels_agree(name, problem):
-    sols = {m: binlin.solve(problem, method=m) for m in ("auto", "factor", "resolve", "storage")}
+def test_kernels_agree(name, problem, policy):
+    # under one policy every kernel takes the same steps (the kernel only
+    # computes iterates; the policy alone chooses the zones)
+    sols = {
+        m: binlin.solve(problem, method=m, policy=policy)
+        for m in ("auto", "factor", "resolve", "storage")
+    }
     ref = sols["resolve"]
     assert all(s.success for s in sols.values())
     for m, s in sols.items():

@@ -10,6 +10,7 @@ import binlin
 from binlin import testing as T
 from binlin.engine.initial import default_state, state_from_init
 from binlin.engine.kernel import ACTIVE, LOWER
+from binlin.engine.policies import ENTER_MIN
 
 METHODS = ("resolve", "storage", "schur", "factor", "auto")
 
@@ -95,6 +96,23 @@ def test_plain_lcp_default_is_the_negative_q_zones():
     state = default_state(pl.problem)
     np.testing.assert_array_equal(state == ACTIVE, pl.problem.q < 0)
     np.testing.assert_array_equal(state[pl.problem.q >= 0], LOWER)
+
+
+def test_plain_lcp_default_takes_the_most_violated_128_when_more_are_negative():
+    # a diagonal scaling D M D must not change the choice: it is made on
+    # |q_i| / sqrt(M_ii)
+    rng = np.random.default_rng(3)
+    n = 400
+    M = T.spd_matrix(n, rng)
+    q = rng.uniform(-2.0, 0.5, n)
+    d = rng.uniform(0.1, 10.0, n)
+    for Mx, qx in ((M, q), (d[:, None] * M * d[None, :], d * q)):
+        state = default_state(binlin.LCP(Mx, qx))
+        assert (state == ACTIVE).sum() == ENTER_MIN
+        v = -q / np.sqrt(np.diag(M))
+        np.testing.assert_array_equal(
+            np.flatnonzero(state == ACTIVE), np.sort(np.argsort(-v)[:ENTER_MIN])
+        )
 
 
 def test_equality_rows_with_a_regular_block_use_the_equality_solve():

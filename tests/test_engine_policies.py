@@ -8,12 +8,17 @@ import pytest
 
 import binlin
 from binlin import testing as T
+from binlin.engine.kernel import ACTIVE, LOWER
 from binlin.engine.policies import (
+    ENTER_MIN,
     POLICIES,
     AbstractPolicy,
     BlockPolicy,
+    DampedBlockPolicy,
     SafeguardedBlockPolicy,
     SinglePivotPolicy,
+    make_policy,
+    most_violated,
 )
 
 KERNELS = ("resolve", "storage", "schur", "factor")
@@ -114,7 +119,7 @@ def test_custom_policy_instance_is_used():
     class LargestIndex(AbstractPolicy):
         name = "largest"
 
-        def choose(self, infeasible, state=None):
+        def choose(self, infeasible, state=None, violation=None):
             return infeasible[-1:], "single"
 
     # the largest-index rule is the fast one on the upper orientation
@@ -126,6 +131,7 @@ def test_custom_policy_instance_is_used():
 
 def test_policy_classes_are_registered():
     assert POLICIES == {
+        "damped": DampedBlockPolicy,
         "safeguarded": SafeguardedBlockPolicy,
         "block": BlockPolicy,
         "single": SinglePivotPolicy,
@@ -156,3 +162,63 @@ def test_fully_degenerate_problem_needs_no_iteration():
         assert sol.success
         assert sol.iterations == 0
         np.testing.assert_array_equal(sol.z, 0.0)
+
+
+# -- the damped policy ----------------------------------------------------------
+
+
+def test_most_violated_keeps_the_largest_share_within_the_cap():
+    v = np.array([1.0, 10.0, 4.0, 6.0, 9.0, 5.0])
+    # share: v >= 0.5 * 10 -> positions 1, 3, 4, 5; sorted positions
+    np.testing.assert_array_equal(most_violated(v, 0, share=0.5, minimum=8), [1, 3, 4, 5])
+    # the cap keeps the largest of them
+    np.testing.assert_array_equal(most_violated(v, 0, share=0.5, minimum=2), [1, 4])
+    # the cap grows with the active set
+    np.testing.assert_array_equal(most_violated(v, 6, share=0.0, minimum=2, growth=0.5), [1, 3, 4])
+    # a zone with a zero diagonal (infinite violation) always enters
+    v2 = np.array([1.0, np.inf, 0.2])
+    np.testing.assert_array_equal(most_violated(v2, 0, share=0.5, minimum=4), [0, 1])
+
+
+def test_damped_policy_reverses_every_leaving_zone_and_the_worst_entering():
+    pol = DampedBlockPolicy()
+    state = np.full(300, LOWER, dtype=np.int8)
+    state[:10] = ACTIVE
+    infeasible = np.arange(0, 300, 2)  # 5 active zones leaving, 145 entering
+    violation = np.linspace(1.0, 2.0, infeasible.size)
+    chosen, rule = pol.choose(infeasible, state, violation)
+    assert rule == "block"
+    assert set(infeasible[:5]) <= set(chosen)  # every leaving zone
+    entering = np.setdiff1d(chosen, infeasible[:5])
+    # capped at 128 (more than half the 10 active zones), the most violated
+    # first: here the violation grows with the index
+    np.testing.assert_array_equal(entering, infeasible[5:][-ENTER_MIN:])
+
+
+def test_default_policy_depends_on_the_method():
+    assert type(make_policy(None, 3, "auto")) is DampedBlockPolicy
+    assert type(make_policy(None, 3, "factor")) is DampedBlockPolicy
+    for m in ("resolve", "storage", "schur"):
+        assert type(make_policy(None, 3, m)) is SafeguardedBlockPolicy
+    assert make_policy("single").name == "single"
+    with pytest.raises(binlin.ParameterError, match="policy: unknown policy"):
+        make_policy("greedy")
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_damped_default_does_not_overshoot_where_zones_relieve_each_other(seed):
+    # the exponential covariance of random points: positive entries, so q < 0
+    # on most zones although few are active; all of them at once would be a
+    # first factorisation many times the answer's
+    from scipy.spatial.distance import cdist
+
+    rng = np.random.default_rng(seed)
+    n = 1500
+    pts = rng.random((n, 2))
+    pl = T.planted(np.exp(-cdist(pts, pts) / 0.05), rng, fraction=0.05)
+    final = int(pl.active.sum())
+    assert (pl.problem.q < 0).sum() > 4 * final
+    sol = binlin.solve(pl.problem)
+    assert sol.success
+    np.testing.assert_allclose(sol.z, pl.z, atol=1e-10)
+    assert max(r.n_active for r in sol.trace) <= max(2 * final, ENTER_MIN)

@@ -77,7 +77,10 @@ def test_non_operator_problem_argument():
         ({"tol": "1e-9"}, r"tol: must be a number in \(0, 1\)"),
         ({"max_iter": -1}, r"max_iter: must be a non-negative integer"),
         ({"max_iter": 2.5}, r"max_iter: must be a non-negative integer"),
-        ({"policy": "greedy"}, r"policy: unknown policy 'greedy'; choose one of safeguarded"),
+        (
+            {"policy": "greedy"},
+            r"policy: unknown policy 'greedy'; choose one of damped, safeguarded",
+        ),
         ({"policy": 3}, r"policy: give a policy name or an AbstractPolicy"),
     ],
 )

@@ -161,7 +161,8 @@ def _suite_md(suite: dict[str, Any]) -> list[str]:
         "`err w` are "
         "binlin's relative errors against the best QP answer (smallest certificate violation); "
         "`known` against a planted or closed-form solution. `kernels` lists every kernel's "
-        "iteration count and whether it followed the same iterations as the default.",
+        "iteration count under the safeguarded paper rule and whether it followed the same "
+        "iterations as the section 2 method (`*`: it did not).",
         "",
     ]
     rows = []

@@ -157,11 +157,11 @@ def objective_analysis(solution: binlin.Solution, qp_objective: float | None) ->
 
 
 def _solve_record(
-    problem: binlin.LCP, method: str
+    problem: binlin.LCP, method: str, policy: str | None = None
 ) -> tuple[dict[str, Any], binlin.Solution | None]:
     t0 = time.perf_counter()
     try:
-        sol = binlin.solve(problem, method=method)
+        sol = binlin.solve(problem, method=method, policy=policy)
     except Exception as exc:  # recorded in the report, never hidden
         return {
             "method": method,
@@ -265,11 +265,15 @@ def crosscheck(case: Case) -> dict[str, Any]:
         rec["binlin"]["err_known_z"] = rel_err(sol.z, case.known_z)
     kernels = {}
     if sol is not None and p.n <= _KERNEL_CHECK_MAX:
-        for name in KERNELS:
-            k, ksol = _solve_record(p, name)
+        # every kernel under one policy (the paper's rule with its safeguard),
+        # so that their iterations can be compared with the section 2 method's
+        ref = None
+        for name in ("resolve", *(k for k in KERNELS if k != "resolve")):
+            k, ksol = _solve_record(p, name, "safeguarded")
             if ksol is not None:
                 k["diff_from_default"] = rel_err(ksol.z, sol.z)
-                k["same_iterations"] = k["toggles"] == default["toggles"]
+                ref = k["toggles"] if ref is None else ref
+                k["same_iterations"] = k["toggles"] == ref
             k.pop("toggles", None)
             kernels[name] = k
     rec["kernels"] = kernels

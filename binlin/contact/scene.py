@@ -289,7 +289,7 @@ def influence_contact(
     init: Any = None,
     tol: float | None = None,
     max_iter: int | None = None,
-    policy: str = "safeguarded",
+    policy: str | None = None,
     throw: bool = False,
 ) -> ContactResult:
     """Solve a contact scene for any weighting-function matrix ``W``.
@@ -486,7 +486,7 @@ def line_contact(
     init: Any = None,
     tol: float | None = None,
     max_iter: int | None = None,
-    policy: str = "safeguarded",
+    policy: str | None = None,
     throw: bool = False,
 ) -> ContactResult:
     r"""Frictionless plane-strain line contact of a body on a flat.

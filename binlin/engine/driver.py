@@ -39,7 +39,7 @@ from ..solution import DEFAULT_TOL, IterationRecord, Solution, Status
 from .factor import FactorKernel, solve_active_set
 from .initial import bound_state, default_state, regular_state, state_from_init
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
-from .policies import POLICIES, AbstractPolicy
+from .policies import AbstractPolicy, make_policy
 from .resolve import ResolveKernel
 from .schur import SchurKernel
 from .storage import StorageKernel
@@ -130,6 +130,23 @@ class _PivotRun:
         self.policy = policy
         self.trace: list[IterationRecord] = []
         self.iterations = 0
+        self._diag: np.ndarray | None = None
+
+    def violation(self, idx: np.ndarray, z: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """How wrong each mis-specified zone is, comparably across zones:
+        ``|w_i| / sqrt(M_ii)`` for a zone at a bound (infinite where
+        ``M_ii <= 0``), the distance of ``z_i`` beyond its bound times
+        ``sqrt(M_ii)`` for an active one (both are the square root of twice
+        the energy that reversing the zone alone would release)."""
+        if self._diag is None:
+            self._diag = self.problem.operator.diagonal()
+        d = self._diag[idx]
+        root = np.sqrt(np.where(d > 0, d, np.nan))
+        p = self.problem
+        beyond = np.maximum(p.lower[idx] - z[idx], z[idx] - p.upper[idx])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            v = np.where(beyond > 0, beyond * root, np.abs(w[idx]) / root)
+        return np.where(np.isnan(v), np.inf, v)
 
     def run(
         self, kernel: AbstractKernel, state: np.ndarray, rule0: str
@@ -160,7 +177,7 @@ class _PivotRun:
             if self.iterations >= self.max_iter:
                 return Status.MAX_ITERATIONS, z, w
             t0 = time.perf_counter()
-            chosen, rule = self.policy.choose(idx, kernel.state)
+            chosen, rule = self.policy.choose(idx, kernel.state, self.violation(idx, z, w))
             new = target[np.searchsorted(idx, chosen)]
             previous = kernel.state.copy()
             try:
@@ -295,7 +312,7 @@ def solve(
     max_iter: int | None = None,
     throw: bool = False,
     *,
-    policy: str | AbstractPolicy = "safeguarded",
+    policy: str | AbstractPolicy | None = None,
     max_stall: int = 3,
 ) -> Solution:
     r"""Solve an LCP, MLCP or box LCP (or a :class:`~binlin.BinarySystem`).
@@ -328,11 +345,16 @@ def solve(
     throw : bool
         Raise :class:`~binlin.SolveError` instead of returning an
         unsuccessful Solution.
-    policy : {"safeguarded", "block", "single"} or AbstractPolicy
+    policy : {"damped", "safeguarded", "block", "single"} or AbstractPolicy, optional
         Which mis-specified zones to reverse: ``"block"`` is the paper's rule
-        (all of them), ``"single"`` Murty's least-index rule, and
-        ``"safeguarded"`` (default) block steps with a fall-back to single
-        pivots after ``max_stall`` steps without progress.
+        (all of them), ``"single"`` Murty's least-index rule,
+        ``"safeguarded"`` block steps with a fall-back to single pivots after
+        ``max_stall`` steps without progress, and ``"damped"`` the same with
+        entering zones admitted most violated first and in bounded number
+        (:mod:`binlin.engine.policies`). Default: ``"damped"`` for ``"auto"``
+        and ``"factor"``, ``"safeguarded"`` for the paper's kernels
+        (``"resolve"``, ``"storage"``, ``"schur"``), which stay the reference
+        for the method.
 
     Returns
     -------
@@ -365,18 +387,7 @@ def solve(
         raise ParameterError(f"tol: must be a number in (0, 1), got {tol!r}")
     if max_iter is not None and (not isinstance(max_iter, (int, np.integer)) or max_iter < 0):
         raise ParameterError(f"max_iter: must be a non-negative integer, got {max_iter!r}")
-    if isinstance(policy, str):
-        if policy not in POLICIES:
-            raise ParameterError(
-                f"policy: unknown policy {policy!r}; choose one of {', '.join(POLICIES)}"
-            )
-        pol: AbstractPolicy = (
-            POLICIES[policy](max_stall) if policy == "safeguarded" else POLICIES[policy]()
-        )
-    elif isinstance(policy, AbstractPolicy):
-        pol = policy
-    else:
-        raise ParameterError("policy: give a policy name or an AbstractPolicy instance")
+    pol = make_policy(policy, max_stall, method)
     n_iter = _default_max_iter(problem.n) if max_iter is None else int(max_iter)
 
     if method == "lemke" and problem.n > LEMKE_MAX_N:

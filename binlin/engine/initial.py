@@ -3,11 +3,19 @@
 A good first estimate is what keeps the iteration count small (Figure 3 of
 the paper). Rules, by the shape of the problem:
 
-* no equality rows: the zones where ``w`` is negative with every ``z`` at its
-  bound (for the plain LCP, ``q_i < 0``);
+* no equality rows: of the zones where ``w`` has the wrong sign with every
+  ``z`` at its bound (for the plain LCP, ``q_i < 0``), the most violated
+  (:func:`~binlin.engine.policies.most_violated`: ``|w_i| / sqrt(M_ii)`` at
+  least half the largest, at most 128 zones); the damped steps of the
+  default policy add the rest as needed. Taking every ``q_i < 0`` zone
+  overshoots badly where entering zones relieve each other (a matrix with
+  positive off-diagonal entries: planted on an exponential covariance with
+  5 % of the zones active, ``q < 0`` on 63 % of them, and the first
+  factorisation was 13 times the answer's);
 * equality rows with a non-singular block ``M(F, F)`` (circuits: node
   voltages): solve the equality rows with every zone at its bound, and take
-  the zones whose ``w`` then has the wrong sign;
+  the most violated of the zones whose ``w`` then has the wrong sign, as
+  above;
 * equality rows with a singular ``M(F, F)``, the bordered form of the
   contact problem (eq. 9): the paper's rule of section 4.2, zones where the
   separation is smaller than the deformation under an evenly spread load
@@ -27,6 +35,7 @@ from scipy.linalg import qr
 from ..problem import LCP
 from .kernel import ACTIVE, LOWER, UPPER, SingularBlock, nonbasic_values
 from .linalg import factorize
+from .policies import most_violated
 
 __all__ = ["bound_state", "default_state", "regular_state", "state_from_init"]
 
@@ -38,8 +47,16 @@ def bound_state(problem: LCP) -> np.ndarray:
     return state
 
 
-def _wrong_sign(state: np.ndarray, w: np.ndarray) -> np.ndarray:
-    return ((state == LOWER) & (w < 0)) | ((state == UPPER) & (w > 0))
+def _most_violated_wrong_sign(problem: LCP, state: np.ndarray, w: np.ndarray, rows) -> None:
+    """Make active the most violated of ``rows`` whose ``w`` has the wrong
+    sign for their bound (in place)."""
+    s = state[rows]
+    wrong = rows[((s == LOWER) & (w[rows] < 0)) | ((s == UPPER) & (w[rows] > 0))]
+    if wrong.size:
+        d = problem.operator.diagonal()[wrong]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            v = np.where(d > 0, np.abs(w[wrong]) / np.sqrt(np.where(d > 0, d, 1.0)), np.inf)
+        state[wrong[most_violated(v, int((state == ACTIVE).sum()), share=0.0)]] = ACTIVE
 
 
 def default_state(problem: LCP) -> np.ndarray:
@@ -52,7 +69,7 @@ def default_state(problem: LCP) -> np.ndarray:
     bz = np.flatnonzero(b)
     base = q + (op.columns(bz) @ b[bz] if bz.size else 0.0)
     if F.size == 0:
-        state[_wrong_sign(state, base)] = ACTIVE
+        _most_violated_wrong_sign(problem, state, base, C)
         return state
     if C.size == 0:
         return state
@@ -61,8 +78,7 @@ def default_state(problem: LCP) -> np.ndarray:
         zF = factorize(colsF[F]).solve(-base[F])
     except SingularBlock:
         return _paper_rule(problem, state, F, C)
-    w = base + colsF @ zF
-    state[C[_wrong_sign(state[C], w[C])]] = ACTIVE
+    _most_violated_wrong_sign(problem, state, base + colsF @ zF, C)
     return state
 
 

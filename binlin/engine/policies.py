@@ -20,8 +20,18 @@ solve both orientations in ``n - 1`` iterations. Here a stalled count earns
 one single pivot, then block steps resume, and the exact cycle test keeps
 the whole finite (see :class:`SafeguardedBlockPolicy`).
 
-A policy sees index sets and the branch state, never the kernel or the
-domain.
+The :class:`DampedBlockPolicy` (the default of the ``"auto"`` and
+``"factor"`` methods) adds one rule to the safeguarded one: zones *entering*
+the active set are admitted most violated first, and only a bounded number
+per step (:func:`most_violated`). Reversing every mis-specified zone at once
+overshoots where entering zones relieve each other (a load-controlled
+contact whose first approach is too deep, a matrix with large positive
+off-diagonal entries): the overshoot then costs a factorisation larger than
+the answer's and many steps that release a zone or two each. Zones leaving
+the active set are always all reversed, as in the paper's rule.
+
+A policy sees index sets, the branch state and the size of each zone's
+violation, never the kernel or the domain.
 """
 
 from __future__ import annotations
@@ -30,13 +40,74 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from ..errors import ParameterError
+from .kernel import ACTIVE
+
 __all__ = [
     "AbstractPolicy",
     "BlockPolicy",
     "SafeguardedBlockPolicy",
     "SinglePivotPolicy",
+    "DampedBlockPolicy",
     "POLICIES",
+    "most_violated",
+    "make_policy",
 ]
+
+#: entering zones are admitted only if their violation is at least this share
+#: of the largest one (see :func:`most_violated`)
+ENTER_SHARE = 0.5
+#: at most ``max(ENTER_MIN, ENTER_GROWTH * |A|)`` zones enter in one step
+ENTER_MIN = 128
+ENTER_GROWTH = 0.5
+
+
+def most_violated(
+    violation: np.ndarray,
+    n_active: int,
+    share: float = ENTER_SHARE,
+    minimum: int = ENTER_MIN,
+    growth: float = ENTER_GROWTH,
+) -> np.ndarray:
+    r"""Positions of the entering zones to admit in one step.
+
+    With ``v_i`` the size of zone ``i``'s violation on a scale comparable
+    across zones (the driver passes ``|w_i| / sqrt(M_ii)``, whose square is
+    twice the energy released by entering zone ``i`` alone, and which is
+    invariant to a symmetric diagonal scaling of ``M``), admit the zones with
+
+    .. math::
+
+        v_i \ge \text{share} \cdot \max_j v_j ,
+
+    largest first, at most ``max(minimum, growth * n_active)`` of them (so
+    the active set grows geometrically instead of jumping to a superset of
+    the answer). Zones whose ``v_i`` is infinite (a zero diagonal) are
+    always admitted.
+
+    Parameters
+    ----------
+    violation : ndarray
+        ``v_i >= 0`` of the candidate zones.
+    n_active : int
+        Current size of the active set.
+
+    Returns
+    -------
+    ndarray of int
+        Sorted positions into ``violation``.
+    """
+    violation = np.asarray(violation, dtype=float)
+    finite = np.isfinite(violation)
+    pos = np.flatnonzero(~finite)
+    if finite.any():
+        f = np.flatnonzero(finite)
+        f = f[violation[f] >= share * violation[f].max()]
+        cap = max(int(minimum), int(growth * n_active)) - pos.size
+        if f.size > cap:
+            f = f[np.argsort(-violation[f], kind="stable")[: max(cap, 1)]]
+        pos = np.concatenate([pos, f])
+    return np.sort(pos)
 
 
 class AbstractPolicy(ABC):
@@ -49,11 +120,17 @@ class AbstractPolicy(ABC):
 
     @abstractmethod
     def choose(
-        self, infeasible: np.ndarray, state: np.ndarray | None = None
+        self,
+        infeasible: np.ndarray,
+        state: np.ndarray | None = None,
+        violation: np.ndarray | None = None,
     ) -> tuple[np.ndarray, str]:
         """Return ``(zones to reverse, rule)`` for the sorted, non-empty
         index array ``infeasible`` at the branch ``state`` (per row, as in
-        :mod:`binlin.engine.kernel`); ``rule`` is ``"block"`` or ``"single"``."""
+        :mod:`binlin.engine.kernel`); ``violation`` (aligned with
+        ``infeasible``, non-negative) says how wrong each zone is. ``rule``
+        is ``"block"`` or ``"single"``; a subset of the zones is a block
+        step too."""
 
 
 class BlockPolicy(AbstractPolicy):
@@ -62,7 +139,10 @@ class BlockPolicy(AbstractPolicy):
     name = "block"
 
     def choose(
-        self, infeasible: np.ndarray, state: np.ndarray | None = None
+        self,
+        infeasible: np.ndarray,
+        state: np.ndarray | None = None,
+        violation: np.ndarray | None = None,
     ) -> tuple[np.ndarray, str]:
         return infeasible, "block"
 
@@ -74,7 +154,10 @@ class SinglePivotPolicy(AbstractPolicy):
     name = "single"
 
     def choose(
-        self, infeasible: np.ndarray, state: np.ndarray | None = None
+        self,
+        infeasible: np.ndarray,
+        state: np.ndarray | None = None,
+        violation: np.ndarray | None = None,
     ) -> tuple[np.ndarray, str]:
         return infeasible[:1], "single"
 
@@ -117,7 +200,10 @@ class SafeguardedBlockPolicy(AbstractPolicy):
         self.seen: set[int] = set()
 
     def choose(
-        self, infeasible: np.ndarray, state: np.ndarray | None = None
+        self,
+        infeasible: np.ndarray,
+        state: np.ndarray | None = None,
+        violation: np.ndarray | None = None,
     ) -> tuple[np.ndarray, str]:
         if state is not None:
             key = hash(np.ascontiguousarray(state).tobytes())
@@ -128,16 +214,74 @@ class SafeguardedBlockPolicy(AbstractPolicy):
         if count < self.best:
             self.best = count
             self.stall = self.max_stall
-            return infeasible, "block"
+            return self._block(infeasible, state, violation), "block"
         if self.stall > 0:
             self.stall -= 1
-            return infeasible, "block"
+            return self._block(infeasible, state, violation), "block"
         self.stall = self.max_stall
         return infeasible[:1], "single"
 
+    def _block(
+        self, infeasible: np.ndarray, state: np.ndarray | None, violation: np.ndarray | None
+    ) -> np.ndarray:
+        """The zones of a block step: all of them (the paper's rule)."""
+        return infeasible
 
-POLICIES = {
+
+class DampedBlockPolicy(SafeguardedBlockPolicy):
+    """The safeguarded policy whose block steps admit entering zones most
+    violated first and in bounded number (:func:`most_violated`); zones
+    leaving the active set all reverse.
+
+    Still finite for every P-matrix: the argument of
+    :class:`SafeguardedBlockPolicy` never uses which zones a block step
+    reverses, only that block steps are taken from branch states met for
+    the first time.
+    """
+
+    name = "damped"
+
+    def _block(
+        self, infeasible: np.ndarray, state: np.ndarray | None, violation: np.ndarray | None
+    ) -> np.ndarray:
+        if state is None or violation is None:
+            return infeasible
+        entering = state[infeasible] != ACTIVE
+        if not entering.any():
+            return infeasible
+        e = np.flatnonzero(entering)
+        keep = ~entering
+        keep[e[most_violated(violation[e], int((state == ACTIVE).sum()))]] = True
+        return infeasible[keep]
+
+
+POLICIES: dict[str, type[AbstractPolicy]] = {
+    "damped": DampedBlockPolicy,
     "safeguarded": SafeguardedBlockPolicy,
     "block": BlockPolicy,
     "single": SinglePivotPolicy,
 }
+
+#: the paper's kernels keep the paper's rule (with the safeguard), so that
+#: they remain the reference for the method; the default kernel is damped
+_DEFAULT_POLICY = {"resolve": "safeguarded", "storage": "safeguarded", "schur": "safeguarded"}
+
+
+def make_policy(policy, max_stall: int = 3, method: str = "auto") -> AbstractPolicy:
+    """The policy object for ``solve(..., policy=policy, max_stall=...)``:
+    ``None`` gives the method's default (``"damped"`` for ``"auto"`` and
+    ``"factor"``, ``"safeguarded"`` for the paper's kernels)."""
+    if policy is None:
+        policy = _DEFAULT_POLICY.get(method, "damped")
+    if isinstance(policy, AbstractPolicy):
+        return policy
+    if not isinstance(policy, str):
+        raise ParameterError("policy: give a policy name or an AbstractPolicy instance")
+    if policy not in POLICIES:
+        raise ParameterError(
+            f"policy: unknown policy {policy!r}; choose one of {', '.join(POLICIES)}"
+        )
+    cls = POLICIES[policy]
+    if issubclass(cls, SafeguardedBlockPolicy):
+        return cls(max_stall)
+    return cls()

@@ -29,7 +29,7 @@ from ..solution import DEFAULT_TOL, Solution
 from .driver import _default_max_iter, _pivot_solve, solve
 from .factor import FactorKernel
 from .initial import default_state, state_from_init
-from .policies import POLICIES
+from .policies import make_policy
 
 __all__ = ["Sweep"]
 
@@ -61,15 +61,12 @@ class Sweep:
         *,
         tol: float | None = None,
         max_iter: int | None = None,
-        policy: str = "safeguarded",
+        policy: str | None = None,
         max_stall: int = 3,
     ) -> None:
         if not isinstance(problem, LCP):
             raise ProblemError(f"problem: expected a binlin.LCP, got {type(problem).__name__}")
-        if policy not in POLICIES:
-            raise ParameterError(
-                f"policy: unknown policy {policy!r}; choose one of {', '.join(POLICIES)}"
-            )
+        make_policy(policy, max_stall)  # validates the name now rather than at the first step
         self.problem = problem
         self.tol = DEFAULT_TOL if tol is None else float(tol)
         self.max_iter = max_iter
@@ -102,11 +99,7 @@ class Sweep:
         self.kernel.rebind(p)
         start = init if init is not None else self.previous
         state = default_state(p) if start is None else state_from_init(p, start)
-        pol = (
-            POLICIES[self.policy](self.max_stall)
-            if self.policy == "safeguarded"
-            else POLICIES[self.policy]()
-        )
+        pol = make_policy(self.policy, self.max_stall)
         n_iter = _default_max_iter(p.n) if self.max_iter is None else int(self.max_iter)
         t0 = time.perf_counter()
         status, z, _, state, trace, its = _pivot_solve(
