@@ -15,9 +15,8 @@ The oracle extracts the block from the operator (``op.block``) as binlin
 does, and uses the same product ``op.matvec``; it is given the answer's
 active set for free. binlin's time is the whole ``binlin.solve(problem)``
 call (``method="auto"``: first estimate, iterations, final re-solve with
-refinement, certificate) on a freshly built operator, so the one-time pass
-for ``||M||_inf`` (the tolerance scale) is included; its cost is reported
-separately (``norm_s``). Both times are the minimum over ``repeats`` runs
+refinement, certificate) on a freshly built operator, so nothing cached on
+the operator helps it. Both times are the minimum over ``repeats`` runs
 (the machine is shared), with ``OPENBLAS_NUM_THREADS=1`` unless set.
 
 Families (every case's solution is verified, and compared with the planted
@@ -251,7 +250,6 @@ def run_case(
     family: str, n: int, fraction: float, repeats: int, resolve_max: int, osqp_max: int, seed: int
 ) -> dict:
     build, z_planted = FAMILIES[family](n, fraction, seed)
-    t_norm, _ = _min_time(lambda: build().operator.norm_inf(), 1)
     t_bin, wall_bin, sol = _timed(lambda: binlin.solve(build()), repeats)
     if not sol.success:
         raise RuntimeError(f"{family} n={n} fraction={fraction}: binlin failed: {sol.status}")
@@ -267,7 +265,6 @@ def run_case(
         "active": int((active & ~problem.free).sum()),
         "iterations": sol.iterations,
         "binlin_s": t_bin,
-        "norm_s": t_norm,
         "oracle_s": t_orc,
         "ratio": t_bin / t_orc,
         "binlin_wall_s": wall_bin,
@@ -375,7 +372,7 @@ def markdown(report: dict) -> str:
         f"Times: CPU time of the process (minimum of {report['repeats']} runs; wall-clock ratios "
         "are in the JSON, inflated by the other processes on the machine), "
         f"OPENBLAS_NUM_THREADS={report['threads']}. binlin = the whole `binlin.solve(problem)` "
-        "on a freshly built operator (the one-time `||M||_inf` pass included, shown as norm_s). "
+        "on a freshly built operator. "
         "oracle = Cholesky of the final active block (border eliminated) "
         "+ one solve + one product for w.",
         "",
@@ -390,15 +387,15 @@ def markdown(report: dict) -> str:
             for f, v in s["by_family"].items()
         ],
         "",
-        "| family | n | fraction | active | its | binlin s | norm s | oracle s | ratio "
+        "| family | n | fraction | active | its | binlin s | oracle s | ratio "
         "| resolve/oracle | OSQP/oracle | "
         "peak MB binlin / oracle | err vs oracle | err vs planted |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         out.append(
             f"| {r['family']} | {r['n']} | {r['fraction']:g} | {r['active']} | {r['iterations']} | "
-            f"{r['binlin_s']:.4g} | {r['norm_s']:.2g} "
+            f"{r['binlin_s']:.4g} "
             f"| {r['oracle_s']:.4g} | **{r['ratio']:.2f}** | "
             f"{_fmt(r.get('resolve_over_oracle'), '.0f')} "
             f"| {_fmt(r.get('osqp_over_oracle'), '.0f')} | "

@@ -67,9 +67,13 @@ def mis_specified(
 
     ``z`` is judged on ``tol * max|z|`` over the zones, each ``w_i`` on
     ``tol * s_i`` with its own row scale ``s_i = (|M||z|)_i + |q_i|``
-    (:mod:`binlin.scale`), computed only for the rows whose sign is wrong.
-    Degenerate zones (``z_i`` at a bound and ``w_i = 0`` to within the
-    tolerance) are not mis-specified, so they cannot toggle endlessly."""
+    (:mod:`binlin.scale`), computed only for the rows whose sign is wrong
+    (from the columns of the support of ``z``; for all rows at once, one
+    product ``|M||z|``, when they are more than a quarter of them). No norm
+    of ``M`` is needed, so a dense ``M`` is never read beyond the columns of
+    the active zones. Degenerate zones (``z_i`` at a bound and ``w_i = 0`` to
+    within the tolerance) are not mis-specified, so they cannot toggle
+    endlessly."""
     tz = tol * zone_scale(problem, z)
     act = (state == ACTIVE) & ~problem.free
     below = act & (z < problem.lower - tz)
@@ -77,16 +81,11 @@ def mis_specified(
     cand = np.flatnonzero(((state == LOWER) & (w < 0)) | ((state == UPPER) & (w > 0)))
     leave = np.zeros(problem.n, dtype=bool)
     if cand.size:
-        # s_i <= |q_i| + ||M||_inf max|z|: a row beyond tol times that bound is
-        # wrong whatever its exact scale, which is computed only for the rest
-        bound = np.abs(problem.q[cand]) + problem.operator.norm_inf() * float(
-            np.abs(z).max(initial=0.0)
-        )
-        wrong = np.abs(w[cand]) > tol * bound
-        unsure = cand[~wrong]
-        leave[cand[wrong]] = True
-        if unsure.size:
-            leave[unsure] = np.abs(w[unsure]) > tol * row_scales(problem, z, unsure)
+        if 4 * cand.size > problem.n:
+            s = row_scales(problem, z)[cand]
+        else:
+            s = row_scales(problem, z, cand)
+        leave[cand] = np.abs(w[cand]) > tol * s
     target = np.zeros(problem.n, dtype=np.int8)
     target[below] = LOWER
     target[above] = UPPER
