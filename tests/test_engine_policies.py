@@ -222,3 +222,34 @@ def test_damped_default_does_not_overshoot_where_zones_relieve_each_other(seed):
     assert sol.success
     np.testing.assert_allclose(sol.z, pl.z, atol=1e-10)
     assert max(r.n_active for r in sol.trace) <= max(2 * final, ENTER_MIN)
+
+
+def test_damped_policy_stops_damping_where_the_coupling_has_mixed_signs():
+    n = 600
+    state = np.full(n, LOWER, dtype=np.int8)
+    first = np.arange(300)  # 300 entering: 128 admitted, 172 held back
+    violation = np.linspace(2.0, 1.0, first.size)  # the first zones the worst
+
+    def step(pol, infeasible):
+        st = state.copy()
+        st[admitted] = ACTIVE
+        v = np.linspace(2.0, 1.0, infeasible.size)
+        return pol.choose(infeasible, st, v)[0]
+
+    # positive coupling: the admitted zones relieved some of the held ones and
+    # made none mis-specified, so the next step is damped again
+    pol = DampedBlockPolicy()
+    admitted = pol.choose(first, state, violation)[0]
+    assert admitted.size == ENTER_MIN
+    held = np.setdiff1d(first, admitted)
+    assert step(pol, held[:150]).size == ENTER_MIN
+    # mixed signs: as many made mis-specified as relieved, so every zone enters
+    pol = DampedBlockPolicy()
+    admitted = pol.choose(first, state, violation)[0]
+    held = np.setdiff1d(first, admitted)
+    again = np.sort(np.concatenate([held[50:], np.arange(400, 450)]))  # 50 relieved, 50 new
+    chosen = step(pol, again)
+    np.testing.assert_array_equal(chosen, again)
+    # and a fresh policy damps the same step
+    pol = DampedBlockPolicy()
+    assert step(pol, again).size == ENTER_MIN

@@ -233,6 +233,15 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
     violated first and in bounded number (:func:`most_violated`); zones
     leaving the active set all reverse.
 
+    The damping is for zones that relieve each other (positive coupling:
+    contact, covariances). After a damped step the policy counts, among the
+    zones at a bound that it did not admit, how many the step relieved
+    (mis-specified before, not now) and how many it made mis-specified. If
+    the second count is at least ``MIXED`` times the first, the coupling has
+    mixed signs, the admitted zones do not stand in for the others, and
+    from then on block steps admit every entering zone, as the paper's rule
+    does.
+
     Still finite for every P-matrix: the argument of
     :class:`SafeguardedBlockPolicy` never uses which zones a block step
     reverses, only that block steps are taken from branch states met for
@@ -240,6 +249,13 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
     """
 
     name = "damped"
+    #: zones made mis-specified per zone relieved from which damping stops
+    MIXED = 0.5
+
+    def reset(self) -> None:
+        super().reset()
+        self._held: np.ndarray | None = None
+        self._damp = True
 
     def _block(
         self, infeasible: np.ndarray, state: np.ndarray | None, violation: np.ndarray | None
@@ -247,11 +263,20 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
         if state is None or violation is None:
             return infeasible
         entering = state[infeasible] != ACTIVE
-        if not entering.any():
+        e = infeasible[entering]
+        if self._held is not None and self._damp:
+            still = int(np.isin(self._held, e).sum())
+            relieved, worsened = self._held.size - still, e.size - still
+            self._damp = worsened < self.MIXED * relieved or relieved == worsened == 0
+        self._held = None
+        if not self._damp or e.size == 0:
             return infeasible
-        e = np.flatnonzero(entering)
+        pos = np.flatnonzero(entering)
         keep = ~entering
-        keep[e[most_violated(violation[e], int((state == ACTIVE).sum()))]] = True
+        keep[pos[most_violated(violation[pos], int((state == ACTIVE).sum()))]] = True
+        if keep.all():
+            return infeasible
+        self._held = infeasible[~keep]
         return infeasible[keep]
 
 
