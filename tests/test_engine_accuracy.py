@@ -79,11 +79,21 @@ def test_bordered_contact_solution_accuracy(kernel):
 
 
 @pytest.mark.parametrize("kernel", KERNELS)
-@pytest.mark.parametrize("policy", ["block", "safeguarded"])
+@pytest.mark.parametrize("policy", ["block", "safeguarded", "damped"])
 @pytest.mark.parametrize("fraction", [0.1, 0.4, 0.7, 0.95])
 @pytest.mark.parametrize("seed", range(4))
 def test_energy_decreases_on_contact_problems(kernel, policy, fraction, seed):
-    n = 80
+    _check_energy_decreases(80, kernel, policy, fraction, seed)
+
+
+@pytest.mark.parametrize("fraction", [0.1, 0.4, 0.7, 0.95])
+@pytest.mark.parametrize("seed", range(2))
+def test_energy_decreases_where_the_damped_cap_binds(fraction, seed):
+    # n = 600: up to 128 zones enter per step, fewer than are mis-specified
+    _check_energy_decreases(600, "factor", "damped", fraction, seed)
+
+
+def _check_energy_decreases(n, kernel, policy, fraction, seed):
     pl = T.bordered_contact_planted(n, np.random.default_rng(seed), fraction=fraction)
     sol = binlin.solve(pl.problem, method=kernel, policy=policy)
     assert sol.success
