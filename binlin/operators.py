@@ -196,6 +196,27 @@ class DenseOperator(AbstractOperator):
             return self.M[:, nz] @ x[nz]
         return self.M @ x
 
+    def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
+        if not self.symmetric:
+            return super()._abs_matvec(x)
+        # |M| |x| = |x|' |M| from the rows of the support (contiguous in C
+        # order, where columns are strided), in slabs through one buffer
+        nz = np.flatnonzero(x)
+        out = np.zeros(self.n)
+        if nz.size == 0:
+            return out
+        step = max(1, (1 << 21) // max(self.n, 1))
+        buf = np.empty((min(step, nz.size), self.n))
+        for i in range(0, nz.size, step):
+            rows = nz[i : i + step]
+            k = rows.size
+            if rows[-1] - rows[0] == k - 1:  # a contiguous run: a view, no gather
+                np.abs(self.M[rows[0] : rows[-1] + 1], out=buf[:k])
+            else:
+                np.abs(np.take(self.M, rows, axis=0, out=buf[:k]), out=buf[:k])
+            out += x[rows] @ buf[:k]
+        return out
+
     def _diagonal(self) -> np.ndarray:
         return np.diag(self.M).copy()
 

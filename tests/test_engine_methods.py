@@ -216,3 +216,35 @@ def test_solve_lcp_shortcut_matches_solve():
     b = binlin.solve(binlin.LCP(M, pl.problem.q, free=[20]), method="storage")
     np.testing.assert_array_equal(a.z, b.z)
     assert a.iterations == b.iterations
+
+
+@pytest.mark.parametrize("support", [5, 60, 120])
+@pytest.mark.parametrize("negative", [0.1, 1.0])
+@pytest.mark.parametrize("seed", range(2))
+def test_mis_specified_is_the_exact_componentwise_rule(support, negative, seed):
+    # whichever way the scales are obtained (rows of the support, one product
+    # |M||z| for all rows, or the ||M||_inf bound first when those would read
+    # much of M), a zone at a bound is mis-specified exactly when
+    # w_i < -tol s_i
+    from binlin.engine.kernel import ACTIVE, LOWER
+    from binlin.scale import row_scales
+
+    rng = np.random.default_rng(seed)
+    n, tol = 200, 1e-9
+    M = T.spd_matrix(n, rng)
+    problem = binlin.LCP(M, rng.standard_normal(n))
+    state = np.full(n, LOWER, dtype=np.int8)
+    act = rng.choice(n, support, replace=False)
+    state[act] = ACTIVE
+    z = np.zeros(n)
+    z[act] = rng.uniform(0.1, 1.0, support)
+    s = row_scales(problem, z)
+    inact = np.setdiff1d(np.arange(n), act)
+    # violations from a tenth of the threshold to a million times it, on a
+    # share of the zones at their bound; the others have w > 0
+    w = np.abs(rng.standard_normal(n)) * s
+    neg = inact[rng.random(inact.size) < negative]
+    w[neg] = -(10.0 ** rng.uniform(-1.0, 6.0, neg.size)) * tol * s[neg]
+    w[act] = 0.0
+    idx, _ = mis_specified(problem, state, z, w, tol)
+    np.testing.assert_array_equal(idx, neg[w[neg] < -tol * s[neg]])

@@ -60,6 +60,28 @@ def test_dottest_and_pieces_match_the_dense_matrix(kind, seed):
     np.testing.assert_allclose(op.block(mask, mask), D[np.ix_(np.sort(cols), np.sort(cols))])
 
 
+@pytest.mark.parametrize("symmetric", [True, False])
+@pytest.mark.parametrize("support", ["run", "scattered", "all", "none"])
+def test_dense_abs_matvec_reads_only_the_support(symmetric, support):
+    # a support of a contiguous run (slices), scattered (gathered rows), the
+    # whole vector (several slabs at n = 2100), and none
+    rng = np.random.default_rng(5)
+    n = 2100
+    A = rng.standard_normal((n, n))
+    if symmetric:
+        A = A + A.T
+    x = np.zeros(n)
+    idx = {
+        "run": np.arange(300, 1900),
+        "scattered": np.sort(rng.choice(n, 700, replace=False)),
+        "all": np.arange(n),
+        "none": np.arange(0),
+    }[support]
+    x[idx] = rng.standard_normal(idx.size)
+    op = DenseOperator(A, symmetric=symmetric)
+    np.testing.assert_allclose(op.abs_matvec(x), np.abs(A) @ np.abs(x), rtol=1e-13, atol=1e-300)
+
+
 def test_dottest_detects_an_inconsistent_operator():
     class Broken(DenseOperator):
         def _matvec(self, x):

@@ -67,13 +67,16 @@ def mis_specified(
 
     ``z`` is judged on ``tol * max|z|`` over the zones, each ``w_i`` on
     ``tol * s_i`` with its own row scale ``s_i = (|M||z|)_i + |q_i|``
-    (:mod:`binlin.scale`), computed only for the rows whose sign is wrong
-    (from the columns of the support of ``z``; for all rows at once, one
-    product ``|M||z|``, when they are more than a quarter of them). No norm
-    of ``M`` is needed, so a dense ``M`` is never read beyond the columns of
-    the active zones. Degenerate zones (``z_i`` at a bound and ``w_i = 0`` to
-    within the tolerance) are not mis-specified, so they cannot toggle
-    endlessly."""
+    (:mod:`binlin.scale`), computed only for the rows whose sign is wrong.
+    Those exact scales cost ``(rows) x (support of z)`` entries of ``M``
+    (one product ``|M||z|`` for all rows when the rows are more than a
+    quarter of them); when that exceeds an eighth of ``n^2``, the bound
+    ``s_i <= |q_i| + ||M||_inf max|z|`` first decides every row that is wrong
+    whatever its exact scale (``||M||_inf`` is computed once per operator),
+    and only the others get exact scales. So a dense ``M`` with a small
+    active set is never read beyond the columns of the active zones.
+    Degenerate zones (``z_i`` at a bound and ``w_i = 0`` to within the
+    tolerance) are not mis-specified, so they cannot toggle endlessly."""
     tz = tol * zone_scale(problem, z)
     act = (state == ACTIVE) & ~problem.free
     below = act & (z < problem.lower - tz)
@@ -81,11 +84,21 @@ def mis_specified(
     cand = np.flatnonzero(((state == LOWER) & (w < 0)) | ((state == UPPER) & (w > 0)))
     leave = np.zeros(problem.n, dtype=bool)
     if cand.size:
-        if 4 * cand.size > problem.n:
-            s = row_scales(problem, z)[cand]
-        else:
-            s = row_scales(problem, z, cand)
-        leave[cand] = np.abs(w[cand]) > tol * s
+        n, support = problem.n, int(np.count_nonzero(z))
+        rows = n if 4 * cand.size > n else cand.size  # rows of M the exact scales read
+        if 8 * rows * support > n * n:
+            bound = np.abs(problem.q[cand]) + problem.operator.norm_inf() * float(
+                np.abs(z).max(initial=0.0)
+            )
+            wrong = np.abs(w[cand]) > tol * bound
+            leave[cand[wrong]] = True
+            cand = cand[~wrong]
+        if cand.size:
+            if 4 * cand.size > n:
+                s = row_scales(problem, z)[cand]
+            else:
+                s = row_scales(problem, z, cand)
+            leave[cand] = np.abs(w[cand]) > tol * s
     target = np.zeros(problem.n, dtype=np.int8)
     target[below] = LOWER
     target[above] = UPPER
