@@ -20,6 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import binlin
+from binlin import testing as T
 from binlin.engine import driver
 from binlin.engine.factor import FactorKernel, solve_active_set
 from binlin.engine.kernel import ACTIVE, LOWER, SingularBlock
@@ -255,12 +256,19 @@ def test_trace_identical_to_refactoring(name, problem):
 @pytest.mark.parametrize("name,problem", list(_families()), ids=[n for n, _ in _families()])
 def test_kernels_agree(name, problem, policy):
     # under one policy every kernel takes the same steps (the kernel only
-    # computes iterates; the policy alone chooses the zones)
-    sols = {
-        m: binlin.solve(problem, method=m, policy=policy)
-        for m in ("auto", "factor", "resolve", "storage")
-    }
-    ref = sols["resolve"]
+    # computes iterates; the policy alone chooses the zones), except that the
+    # damped policy's removal chains need a kernel that can solve with the
+    # active block (the factor kernel): there the paper's kernels are the
+    # reference for the answer only
+    methods = ("auto", "factor", "resolve", "storage")
+    sols = {m: binlin.solve(problem, method=m, policy=policy) for m in methods}
+    ref = sols["resolve"] if policy == "safeguarded" else sols["factor"]
+    if policy == "damped":
+        for m in ("resolve", "storage"):
+            assert sols[m].success
+            scale = max(1.0, np.abs(ref.z).max())
+            np.testing.assert_allclose(sols[m].z, ref.z, rtol=1e-8, atol=1e-10 * scale)
+        sols = {m: sols[m] for m in ("auto", "factor")}
     assert all(s.success for s in sols.values())
     for m, s in sols.items():
         assert [len(r.toggled) for r in s.trace] == [len(r.toggled) for r in ref.trace], m
@@ -349,3 +357,49 @@ def test_dense_matvec_on_support(symmetric, support):
     op = DenseOperator(M)
     assert op.symmetric is symmetric
     assert np.allclose(op.matvec(x), M @ x, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("fraction", [0.1, 0.4, 0.8])
+@pytest.mark.parametrize("seed", range(3))
+def test_removal_chain_predicts_the_next_iterate(fraction, seed):
+    # from a superset of the contact band, the chain's prediction of z after
+    # the release is the iterate the kernel then computes, so the zones it
+    # adds are exactly those that this iterate puts below zero
+    from binlin.engine.initial import bound_state
+    from binlin.scale import zone_scale
+
+    n = 300
+    pl = T.bordered_contact_planted(n, np.random.default_rng(seed), fraction=fraction)
+    p = pl.problem
+    lo, hi = np.flatnonzero(pl.active[:n])[[0, -1]]
+    state = bound_state(p)
+    state[max(0, lo - 25) : min(n, hi + 26)] = ACTIVE  # the band and 25 zones each side
+    kernel = FactorKernel(p)
+    kernel.start(state)
+    z, _ = kernel.evaluate()
+    tz = 1e-9 * zone_scale(p, z)
+    leave = np.flatnonzero((kernel.state == ACTIVE) & ~p.free & (z < -tz))
+    assert leave.size
+    R, new = kernel.removal_chain(leave, np.full(leave.size, -1, np.int8), z, tz)
+    assert set(leave) <= set(R) and np.all(new == -1)
+    kernel.flip(R, new)
+    z2, _ = kernel.evaluate()
+    act = (kernel.state == ACTIVE) & ~p.free
+    if R.size < leave.size + FactorKernel.CHAIN_MAX:
+        assert z2[act].min() >= -tz  # nothing left to release
+    # the chain only removes: every zone of R was active, the rest stays
+    assert np.all(state[R] == ACTIVE)
+
+
+def test_removal_chains_shorten_the_tail_of_single_releases():
+    from binlin.engine.policies import DampedBlockPolicy
+
+    class NoChain(DampedBlockPolicy):
+        chain_removals = False
+
+    pl = T.bordered_contact_planted(1000, np.random.default_rng(0), fraction=0.3)
+    with_chain = binlin.solve(pl.problem)
+    without = binlin.solve(pl.problem, policy=NoChain())
+    assert with_chain.success and without.success
+    np.testing.assert_array_equal(with_chain.active, without.active)
+    assert with_chain.iterations < without.iterations

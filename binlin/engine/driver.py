@@ -142,6 +142,7 @@ class _PivotRun:
         self.policy = policy
         self.trace: list[IterationRecord] = []
         self.iterations = 0
+        self.chain = bool(getattr(policy, "chain_removals", False))
         self._diag: np.ndarray | None = None
 
     def violation(self, idx: np.ndarray, z: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -191,6 +192,8 @@ class _PivotRun:
             t0 = time.perf_counter()
             chosen, rule = self.policy.choose(idx, kernel.state, self.violation(idx, z, w))
             new = target[np.searchsorted(idx, chosen)]
+            if rule == "block" and self.chain and np.all(kernel.state[chosen] == ACTIVE):
+                chosen, new = kernel.removal_chain(chosen, new, z, self.tol * zone_scale(p, z))
             previous = kernel.state.copy()
             try:
                 kernel.flip(chosen, new)

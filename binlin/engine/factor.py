@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import ProblemError
 from ..scale import row_scales
-from .kernel import ACTIVE, AbstractKernel, nonbasic_values
+from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, nonbasic_values
 from .updating import ActiveSetFactor
 
 __all__ = ["FactorKernel", "solve_active_set", "ITERATE_RTOL"]
@@ -171,6 +171,69 @@ class FactorKernel(AbstractKernel):
             )
         self.problem = problem
         self.factor.priority = problem.q
+
+    #: a removal chain is followed only from steps releasing at most this
+    #: many zones (each zone costs one solve with the factor), and it adds at
+    #: most ``CHAIN_MAX`` zones
+    CHAIN_FROM = 8
+    CHAIN_MAX = 64
+
+    def removal_chain(
+        self, leave: np.ndarray, new_state: np.ndarray, z: np.ndarray, tz: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        r"""Follow the removal of ``leave`` with the factor of the current
+        active block ``A``: with ``G = M(A, A)^{-1}``, moving ``z_R`` to its
+        bounds ``b_R`` gives, on the zones that stay,
+
+        .. math::
+
+            z'_{A \setminus R} = z_{A \setminus R} - G_{A \setminus R, R}
+            G_{RR}^{-1} (z_R - b_R),
+
+        exactly the iterate the kernel would compute next (one solve with
+        the factor per zone of ``R``, no product with ``M``). Zones that
+        ``z'`` puts beyond a bound join ``R``, and so on, up to
+        ``CHAIN_MAX`` zones: a tail of steps that each release the next
+        zone at the edge of a contact band becomes one step. Followed only
+        from steps that release at most ``CHAIN_FROM`` zones: the tail, not
+        the large releases after an overshoot, where a solve per zone would
+        cost more than the step it saves."""
+        p = self.problem
+        A = np.flatnonzero(self.state == ACTIVE)
+        if leave.size > self.CHAIN_FROM or A.size <= leave.size + 1:
+            return leave, new_state
+        pos = np.full(p.n, -1, dtype=np.int64)
+        pos[A] = np.arange(A.size)
+        R, target = list(leave), list(new_state)
+        cols: list[np.ndarray] = []
+        zA = z[A]
+        lo, up = p.lower[A], p.upper[A]
+        free = p.free[A]
+        while True:
+            for r in R[len(cols) :]:
+                e = np.zeros(A.size)
+                e[pos[r]] = 1.0
+                cols.append(self.factor.solve(e))
+            GR = np.column_stack(cols)
+            Rp = pos[np.asarray(R)]
+            b = np.where(np.asarray(target) == LOWER, p.lower[R], p.upper[R])
+            try:
+                x = np.linalg.solve(GR[Rp], z[R] - b)
+            except np.linalg.LinAlgError:
+                break
+            zn = zA - GR @ x
+            out = np.ones(A.size, dtype=bool)
+            out[Rp] = False
+            out &= ~free
+            below = out & (zn < lo - tz)
+            above = out & (zn > up + tz)
+            add = np.flatnonzero(below | above)
+            if add.size == 0 or len(R) + add.size > leave.size + self.CHAIN_MAX:
+                break
+            R.extend(A[add].tolist())
+            target.extend(np.where(below[add], LOWER, UPPER).tolist())
+        order = np.argsort(R)
+        return np.asarray(R, dtype=np.int64)[order], np.asarray(target, dtype=np.int8)[order]
 
     def _start(self) -> None:
         self.factor.update(self.state == ACTIVE)

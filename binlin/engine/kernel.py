@@ -79,6 +79,16 @@ class AbstractKernel(ABC):
             raise SingularBlock("non-finite iterate: the active block is singular or badly scaled")
         return z, w
 
+    def removal_chain(
+        self, leave: np.ndarray, new_state: np.ndarray, z: np.ndarray, tz: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The zones to reverse when ``leave`` (active zones) go to their
+        bounds ``new_state``, extended by the active zones that this would
+        push beyond a bound (by more than ``tz``), found without a new
+        iterate. The default finds none: only kernels that can solve with
+        the active block cheaply override it."""
+        return leave, new_state
+
     @property
     def active(self) -> np.ndarray:
         return np.flatnonzero(self.state == ACTIVE)

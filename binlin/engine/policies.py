@@ -251,6 +251,9 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
     name = "damped"
     #: zones made mis-specified per zone relieved from which damping stops
     MIXED = 0.5
+    #: block steps that only release zones also release those that the
+    #: release would push beyond a bound (the kernel's removal chain)
+    chain_removals = True
 
     def reset(self) -> None:
         super().reset()
