@@ -380,6 +380,7 @@ def test_removal_chain_predicts_the_next_iterate(fraction, seed):
     tz = 1e-9 * zone_scale(p, z)
     leave = np.flatnonzero((kernel.state == ACTIVE) & ~p.free & (z < -tz))
     assert leave.size
+    leave = leave[: FactorKernel.CHAIN_FROM]  # chains start from short releases
     R, new = kernel.removal_chain(leave, np.full(leave.size, -1, np.int8), z, tz)
     assert set(leave) <= set(R) and np.all(new == -1)
     kernel.flip(R, new)
