@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["row_scales", "zone_scale"]
+__all__ = ["row_scales", "zone_scale", "violation_size"]
 
 _TINY = np.finfo(float).tiny
 _EPS = np.finfo(float).eps
@@ -64,3 +64,20 @@ def zone_scale(problem, z: np.ndarray) -> float:
     # are judged on that rounding level instead of their own noise
     floor = _EPS * float(np.abs(z).max(initial=0.0))
     return max(float(np.abs(zc).max(initial=0.0)), floor, _TINY)
+
+
+def violation_size(
+    problem, idx: np.ndarray, z: np.ndarray, w: np.ndarray, diagonal: np.ndarray
+) -> np.ndarray:
+    """How wrong each zone ``idx`` is, comparably across zones: the distance
+    of ``z_i`` beyond its bound times ``sqrt(M_ii)`` for an active zone,
+    ``|w_i| / sqrt(M_ii)`` for a zone at a bound; infinite where
+    ``M_ii <= 0``. Both are the square root of twice the energy that
+    reversing the zone alone would release, and neither changes under a
+    symmetric diagonal scaling ``D M D``. ``diagonal`` is ``diag(M)``."""
+    d = diagonal[idx]
+    root = np.sqrt(np.where(d > 0, d, np.nan))
+    beyond = np.maximum(problem.lower[idx] - z[idx], z[idx] - problem.upper[idx])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        v = np.where(beyond > 0, beyond * root, np.abs(w[idx]) / root)
+    return np.where(np.isnan(v), np.inf, v)

@@ -253,3 +253,28 @@ def test_damped_policy_stops_damping_where_the_coupling_has_mixed_signs():
     # and a fresh policy damps the same step
     pol = DampedBlockPolicy()
     assert step(pol, again).size == ENTER_MIN
+
+
+def test_violation_size_is_the_released_energy_and_scale_free():
+    from binlin.scale import violation_size
+
+    rng = np.random.default_rng(2)
+    n = 6
+    M = T.spd_matrix(n, rng)
+    M[5, 5] = 0.0  # a zero diagonal: infinite, so always admitted
+    p = binlin.LCP(M, rng.standard_normal(n))
+    z = np.array([0.0, 0.0, -0.3, 0.7, 0.0, 0.0])  # zone 2 active below its bound
+    w = np.array([-2.0, 1.5, 0.0, 0.0, -0.5, -1.0])
+    idx = np.array([0, 2, 4, 5])
+    v = violation_size(p, idx, z, w, np.diag(M))
+    d = np.diag(M)
+    np.testing.assert_allclose(v[[0, 2]], [2.0 / np.sqrt(d[0]), 0.5 / np.sqrt(d[4])])
+    assert v[1] == pytest.approx(0.3 * np.sqrt(d[2]))
+    assert v[3] == np.inf
+    # entering zone 0 alone releases w_0^2 / (2 M_00) = v_0^2 / 2
+    assert 0.5 * v[0] ** 2 == pytest.approx(w[0] ** 2 / (2 * d[0]))
+    # D M D, D z, D^-1-scaled forces: the same sizes
+    s = rng.uniform(0.1, 10.0, n)
+    ps = binlin.LCP(s[:, None] * M * s[None, :], s * p.q)
+    vs = violation_size(ps, idx, z / s, s * w, s * s * d)
+    np.testing.assert_allclose(vs, v)

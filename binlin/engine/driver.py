@@ -34,7 +34,7 @@ import numpy as np
 
 from ..errors import ParameterError, ProblemError, SolveError
 from ..problem import LCP
-from ..scale import row_scales, zone_scale
+from ..scale import row_scales, violation_size, zone_scale
 from ..solution import DEFAULT_TOL, IterationRecord, Solution, Status
 from .factor import FactorKernel, solve_active_set
 from .initial import bound_state, default_state, regular_state, state_from_init
@@ -142,24 +142,14 @@ class _PivotRun:
         self.policy = policy
         self.trace: list[IterationRecord] = []
         self.iterations = 0
-        self.chain = bool(getattr(policy, "chain_removals", False))
         self._diag: np.ndarray | None = None
 
     def violation(self, idx: np.ndarray, z: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """How wrong each mis-specified zone is, comparably across zones:
-        ``|w_i| / sqrt(M_ii)`` for a zone at a bound (infinite where
-        ``M_ii <= 0``), the distance of ``z_i`` beyond its bound times
-        ``sqrt(M_ii)`` for an active one (both are the square root of twice
-        the energy that reversing the zone alone would release)."""
+        """:func:`binlin.scale.violation_size` of the zones ``idx`` (the
+        diagonal of ``M`` asked of the operator once per run)."""
         if self._diag is None:
             self._diag = self.problem.operator.diagonal()
-        d = self._diag[idx]
-        root = np.sqrt(np.where(d > 0, d, np.nan))
-        p = self.problem
-        beyond = np.maximum(p.lower[idx] - z[idx], z[idx] - p.upper[idx])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            v = np.where(beyond > 0, beyond * root, np.abs(w[idx]) / root)
-        return np.where(np.isnan(v), np.inf, v)
+        return violation_size(self.problem, idx, z, w, self._diag)
 
     def run(
         self, kernel: AbstractKernel, state: np.ndarray, rule0: str
@@ -192,7 +182,8 @@ class _PivotRun:
             t0 = time.perf_counter()
             chosen, rule = self.policy.choose(idx, kernel.state, self.violation(idx, z, w))
             new = target[np.searchsorted(idx, chosen)]
-            if rule == "block" and self.chain and np.all(kernel.state[chosen] == ACTIVE):
+            releases_only = np.all(kernel.state[chosen] == ACTIVE)
+            if rule == "block" and self.policy.chain_removals and releases_only:
                 chosen, new = kernel.removal_chain(chosen, new, z, self.tol * zone_scale(p, z))
             previous = kernel.state.copy()
             try:

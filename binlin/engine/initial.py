@@ -4,9 +4,9 @@ A good first estimate is what keeps the iteration count small (Figure 3 of
 the paper). Rules, by the shape of the problem:
 
 * no equality rows: of the zones where ``w`` has the wrong sign with every
-  ``z`` at its bound (for the plain LCP, ``q_i < 0``), the most violated
-  (:func:`~binlin.engine.policies.most_violated`: ``|w_i| / sqrt(M_ii)`` at
-  least half the largest, at most 128 zones); the damped steps of the
+  ``z`` at its bound (for the plain LCP, ``q_i < 0``), the 128 most violated
+  by ``|w_i| / sqrt(M_ii)`` (all of them when there are fewer;
+  :func:`~binlin.engine.policies.most_violated`); the damped steps of the
   default policy add the rest as needed. Taking every ``q_i < 0`` zone
   overshoots badly where entering zones relieve each other (a matrix with
   positive off-diagonal entries: planted on an exponential covariance with
@@ -33,6 +33,7 @@ import numpy as np
 from scipy.linalg import qr
 
 from ..problem import LCP
+from ..scale import violation_size
 from .kernel import ACTIVE, LOWER, UPPER, SingularBlock, nonbasic_values
 from .linalg import factorize
 from .policies import most_violated
@@ -47,15 +48,17 @@ def bound_state(problem: LCP) -> np.ndarray:
     return state
 
 
+def _wrong_sign(state: np.ndarray, w: np.ndarray) -> np.ndarray:
+    return ((state == LOWER) & (w < 0)) | ((state == UPPER) & (w > 0))
+
+
 def _most_violated_wrong_sign(problem: LCP, state: np.ndarray, w: np.ndarray, rows) -> None:
     """Make active the most violated of ``rows`` whose ``w`` has the wrong
     sign for their bound (in place)."""
-    s = state[rows]
-    wrong = rows[((s == LOWER) & (w[rows] < 0)) | ((s == UPPER) & (w[rows] > 0))]
+    wrong = rows[_wrong_sign(state[rows], w[rows])]
     if wrong.size:
-        d = problem.operator.diagonal()[wrong]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            v = np.where(d > 0, np.abs(w[wrong]) / np.sqrt(np.where(d > 0, d, 1.0)), np.inf)
+        z = nonbasic_values(problem, state)
+        v = violation_size(problem, wrong, z, w, problem.operator.diagonal())
         state[wrong[most_violated(v, int((state == ACTIVE).sum()), share=0.0)]] = ACTIVE
 
 

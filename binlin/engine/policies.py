@@ -72,9 +72,8 @@ def most_violated(
     r"""Positions of the entering zones to admit in one step.
 
     With ``v_i`` the size of zone ``i``'s violation on a scale comparable
-    across zones (the driver passes ``|w_i| / sqrt(M_ii)``, whose square is
-    twice the energy released by entering zone ``i`` alone, and which is
-    invariant to a symmetric diagonal scaling of ``M``), admit the zones with
+    across zones (the driver passes :func:`binlin.scale.violation_size`,
+    ``|w_i| / sqrt(M_ii)`` for an entering zone), admit the zones with
 
     .. math::
 
@@ -114,6 +113,9 @@ class AbstractPolicy(ABC):
     """Chooses the zones to reverse from the currently mis-specified ones."""
 
     name: str
+    #: whether a block step that only releases zones is extended by the
+    #: kernel's removal chain (:meth:`~binlin.engine.kernel.AbstractKernel.removal_chain`)
+    chain_removals: bool = False
 
     def reset(self) -> None:  # noqa: B027 - a no-op by default: stateless policies keep it
         """Forget the history (called once at the start of a solve)."""
@@ -251,8 +253,6 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
     name = "damped"
     #: zones made mis-specified per zone relieved from which damping stops
     MIXED = 0.5
-    #: block steps that only release zones also release those that the
-    #: release would push beyond a bound (the kernel's removal chain)
     chain_removals = True
 
     def reset(self) -> None:
