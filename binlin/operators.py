@@ -31,6 +31,8 @@ __all__ = [
 
 #: relative tolerance used to detect symmetry of stored matrices
 SYMMETRY_RTOL = 1e-12
+#: blocks of fewer entries are gathered in one np.ix_ pass (cheaper to set up)
+_GATHER_SMALL = 4096
 
 
 def _as_index(idx: Any, n: int, name: str) -> np.ndarray:
@@ -171,7 +173,12 @@ class DenseOperator(AbstractOperator):
         self.symmetric = symmetric
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        return self.M[np.ix_(rows, cols)]
+        if rows.size * cols.size < _GATHER_SMALL:
+            return self.M[np.ix_(rows, cols)]
+        # whole rows first (contiguous copies), then the columns of those:
+        # two passes of take are 2 to 3 times faster than one np.ix_ gather
+        # on the blocks the engine factorises
+        return np.take(np.take(self.M, rows, axis=0), cols, axis=1)
 
     def _columns(self, cols: np.ndarray) -> np.ndarray:
         return self.M[:, cols]
@@ -192,29 +199,41 @@ class DenseOperator(AbstractOperator):
             return np.sum(runs, axis=0) if len(runs) > 1 else runs[0]
         if self.symmetric and 8 * nz.size < self.n:
             return x[nz] @ self.M[nz]  # gathering rows is contiguous, columns strided
+        if self.symmetric and 5 * nz.size < 2 * self.n:
+            # M x = x' M from the rows of the support, a slab at a time: the
+            # slab stays in cache, so this reads |supp x| n entries once,
+            # where the full product reads n^2
+            out = np.zeros(self.n)
+            for rows, slab in self._row_slabs(nz, 1 << 18):
+                out += x[rows] @ slab
+            return out
         if 64 * nz.size < self.n:
             return self.M[:, nz] @ x[nz]
         return self.M @ x
+
+    def _row_slabs(self, rows: np.ndarray, entries: int):
+        """Yield ``(rows, M[rows])`` slabs of about ``entries`` numbers,
+        each gathered into one reused buffer (a view when the rows are a
+        contiguous run): the caller may overwrite the slab."""
+        step = max(1, entries // max(self.n, 1))
+        buf = np.empty((min(step, rows.size), self.n))
+        for i in range(0, rows.size, step):
+            r = rows[i : i + step]
+            k = r.size
+            if r[-1] - r[0] == k - 1:
+                buf[:k] = self.M[r[0] : r[-1] + 1]
+            else:
+                np.take(self.M, r, axis=0, out=buf[:k])
+            yield r, buf[:k]
 
     def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
         if not self.symmetric:
             return super()._abs_matvec(x)
         # |M| |x| = |x|' |M| from the rows of the support (contiguous in C
-        # order, where columns are strided), in slabs through one buffer
-        nz = np.flatnonzero(x)
+        # order, where columns are strided)
         out = np.zeros(self.n)
-        if nz.size == 0:
-            return out
-        step = max(1, (1 << 21) // max(self.n, 1))
-        buf = np.empty((min(step, nz.size), self.n))
-        for i in range(0, nz.size, step):
-            rows = nz[i : i + step]
-            k = rows.size
-            if rows[-1] - rows[0] == k - 1:  # a contiguous run: a view, no gather
-                np.abs(self.M[rows[0] : rows[-1] + 1], out=buf[:k])
-            else:
-                np.abs(np.take(self.M, rows, axis=0, out=buf[:k]), out=buf[:k])
-            out += x[rows] @ buf[:k]
+        for rows, slab in self._row_slabs(np.flatnonzero(x), 1 << 18):
+            out += x[rows] @ np.abs(slab, out=slab)
         return out
 
     def _diagonal(self) -> np.ndarray:

@@ -243,11 +243,18 @@ def test_damped_policy_stops_damping_where_the_coupling_has_mixed_signs():
     assert admitted.size == ENTER_MIN
     held = np.setdiff1d(first, admitted)
     assert step(pol, held[:150]).size == ENTER_MIN
-    # mixed signs: as many made mis-specified as relieved, so every zone enters
+    # weak coupling: a few zones made mis-specified against the 128 admitted
+    # (fewer than half of them) are not mixed signs, so the damping stays
     pol = DampedBlockPolicy()
     admitted = pol.choose(first, state, violation)[0]
     held = np.setdiff1d(first, admitted)
     again = np.sort(np.concatenate([held[50:], np.arange(400, 450)]))  # 50 relieved, 50 new
+    assert step(pol, again).size == ENTER_MIN
+    # mixed signs: as many made mis-specified as admitted, so every zone enters
+    pol = DampedBlockPolicy()
+    admitted = pol.choose(first, state, violation)[0]
+    held = np.setdiff1d(first, admitted)
+    again = np.sort(np.concatenate([held[50:], np.arange(400, 528)]))  # 50 relieved, 128 new
     chosen = step(pol, again)
     np.testing.assert_array_equal(chosen, again)
     # and a fresh policy damps the same step

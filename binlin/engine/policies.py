@@ -239,10 +239,14 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
     contact, covariances). After a damped step the policy counts, among the
     zones at a bound that it did not admit, how many the step relieved
     (mis-specified before, not now) and how many it made mis-specified. If
-    the second count is at least ``MIXED`` times the first, the coupling has
-    mixed signs, the admitted zones do not stand in for the others, and
-    from then on block steps admit every entering zone, as the paper's rule
-    does.
+    the second count is at least ``MIXED`` times the larger of the first and
+    the number of zones the step admitted, the coupling has mixed signs, the
+    admitted zones do not stand in for the others, and from then on block
+    steps admit every entering zone, as the paper's rule does. (Against the
+    relieved count alone, a few zones made mis-specified by a large step on
+    a weakly coupled matrix, such as an exponential covariance of short
+    range, read as mixed signs: the undamped step then jumped from 697 to
+    4513 zones for an answer of 2957, at n = 5000.)
 
     Still finite for every P-matrix: the argument of
     :class:`SafeguardedBlockPolicy` never uses which zones a block step
@@ -251,13 +255,15 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
     """
 
     name = "damped"
-    #: zones made mis-specified per zone relieved from which damping stops
+    #: zones made mis-specified, per zone relieved or admitted, from which
+    #: damping stops
     MIXED = 0.5
     chain_removals = True
 
     def reset(self) -> None:
         super().reset()
         self._held: np.ndarray | None = None
+        self._admitted = 0
         self._damp = True
 
     def _block(
@@ -270,7 +276,7 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
         if self._held is not None and self._damp:
             still = int(np.isin(self._held, e).sum())
             relieved, worsened = self._held.size - still, e.size - still
-            self._damp = worsened < self.MIXED * relieved or relieved == worsened == 0
+            self._damp = worsened < self.MIXED * max(relieved, self._admitted) or worsened == 0
         self._held = None
         if not self._damp or e.size == 0:
             return infeasible
@@ -280,6 +286,7 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
         if keep.all():
             return infeasible
         self._held = infeasible[~keep]
+        self._admitted = int(np.count_nonzero(keep & entering))
         return infeasible[keep]
 
 
