@@ -61,10 +61,12 @@ def test_dottest_and_pieces_match_the_dense_matrix(kind, seed):
 
 
 @pytest.mark.parametrize("symmetric", [True, False])
-@pytest.mark.parametrize("support", ["run", "scattered", "all", "none"])
-def test_dense_abs_matvec_reads_only_the_support(symmetric, support):
-    # a support of a contiguous run (slices), scattered (gathered rows), the
-    # whole vector (several slabs at n = 2100), and none
+@pytest.mark.parametrize("support", ["run", "runs", "few", "scattered", "all", "none"])
+def test_dense_products_and_blocks_on_every_path(symmetric, support):
+    # supports of one contiguous run (slices), many runs, a few scattered
+    # zones (gathered rows or columns), a third of the zones (slabs of
+    # rows), the whole vector (several slabs at n = 2100), and none; blocks
+    # both below and above the size where the gather changes method
     rng = np.random.default_rng(5)
     n = 2100
     A = rng.standard_normal((n, n))
@@ -73,6 +75,8 @@ def test_dense_abs_matvec_reads_only_the_support(symmetric, support):
     x = np.zeros(n)
     idx = {
         "run": np.arange(300, 1900),
+        "runs": np.concatenate([np.arange(k, k + 20) for k in range(0, n, 60)]),
+        "few": np.sort(rng.choice(n, 30, replace=False)),
         "scattered": np.sort(rng.choice(n, 700, replace=False)),
         "all": np.arange(n),
         "none": np.arange(0),
@@ -80,6 +84,9 @@ def test_dense_abs_matvec_reads_only_the_support(symmetric, support):
     x[idx] = rng.standard_normal(idx.size)
     op = DenseOperator(A, symmetric=symmetric)
     np.testing.assert_allclose(op.abs_matvec(x), np.abs(A) @ np.abs(x), rtol=1e-13, atol=1e-300)
+    np.testing.assert_allclose(op.matvec(x), A @ x, rtol=1e-12, atol=1e-12 * n)
+    for rows, cols in [(idx[:5], idx[::-3]), (idx[::-1], idx[::2]), (rng.permutation(n), idx)]:
+        np.testing.assert_array_equal(op.block(rows, cols), A[np.ix_(rows, cols)])
 
 
 def test_dottest_detects_an_inconsistent_operator():
