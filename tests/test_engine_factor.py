@@ -93,10 +93,11 @@ def _random_walk(rng, n, free, steps, max_change):
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("family", ["spd", "bordered", "nonsymmetric"])
 @pytest.mark.parametrize("max_change", [1, 3, 40])
-@pytest.mark.parametrize("rhs", ["random", "fixed"])
+@pytest.mark.parametrize("rhs", ["random", "fixed", "matrix"])
 def test_updated_factor_matches_fresh_solve(family, seed, max_change, rhs):
     """``fixed``: the right-hand side is the restriction of one vector, as
-    ``-q`` is in the engine, so the cached forward substitution is reused."""
+    ``-q`` is in the engine, so the cached forward substitution is reused;
+    ``matrix``: three right-hand sides at once (the removal chain's)."""
     rng = np.random.default_rng(seed)
     n = 60
     if family == "spd":
@@ -115,8 +116,10 @@ def test_updated_factor_matches_fresh_solve(family, seed, max_change, rhs):
         f.update(active)
         kinds.add((f._kind, f.fresh))
         A = np.flatnonzero(active)
-        r = r_all[A] if rhs == "fixed" else rng.standard_normal(A.size)
+        shape = (A.size, 3) if rhs == "matrix" else A.size
+        r = r_all[A] if rhs == "fixed" else rng.standard_normal(shape)
         x = f.solve(r)
+        assert x.shape == r.shape
         ref = np.linalg.solve(M[np.ix_(A, A)], r)
         assert np.abs(x - ref).max() <= 1e-8 * max(1.0, np.abs(ref).max())
     assert f.updates > 0  # the updates were exercised, not only refactorisations

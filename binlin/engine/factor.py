@@ -190,14 +190,15 @@ class FactorKernel(AbstractKernel):
             z'_{A \setminus R} = z_{A \setminus R} - G_{A \setminus R, R}
             G_{RR}^{-1} (z_R - b_R),
 
-        exactly the iterate the kernel would compute next (one solve with
-        the factor per zone of ``R``, no product with ``M``). Zones that
+        exactly the iterate the kernel would compute next (the columns of
+        ``G`` for the zones of ``R``, solved with the factor together, and
+        no product with ``M``). Zones that
         ``z'`` puts beyond a bound join ``R``, and so on, up to
         ``CHAIN_MAX`` zones: a tail of steps that each release the next
         zone at the edge of a contact band becomes one step. Followed only
         from steps that release at most ``CHAIN_FROM`` zones: the tail, not
-        the large releases after an overshoot, where a solve per zone would
-        cost more than the step it saves."""
+        the large releases after an overshoot, where the columns of ``G``
+        would cost more than the step they save."""
         p = self.problem
         A = np.flatnonzero(self.state == ACTIVE)
         if leave.size > self.CHAIN_FROM or A.size <= leave.size + 1:
@@ -206,15 +207,17 @@ class FactorKernel(AbstractKernel):
         pos[A] = np.arange(A.size)
         R, target = list(leave), list(new_state)
         cols: list[np.ndarray] = []
+        done = 0  # zones of R whose column of G is in cols
         zA = z[A]
         lo, up = p.lower[A], p.upper[A]
         free = p.free[A]
         while True:
-            for r in R[len(cols) :]:
-                e = np.zeros(A.size)
-                e[pos[r]] = 1.0
-                cols.append(self.factor.solve(e))
-            GR = np.column_stack(cols)
+            new = pos[np.asarray(R[done:])]
+            e = np.zeros((A.size, new.size))
+            e[new, np.arange(new.size)] = 1.0
+            cols.append(self.factor.solve(e))
+            done = len(R)
+            GR = np.hstack(cols)
             Rp = pos[np.asarray(R)]
             b = np.where(np.asarray(target) == LOWER, p.lower[R], p.upper[R])
             try:

@@ -432,17 +432,22 @@ class ActiveSetFactor:
 
     # -- solves -------------------------------------------------------------
     def solve(self, r: np.ndarray) -> np.ndarray:
-        """``x = M(A, A)^{-1} r`` for ``r`` given on the active rows in
-        increasing order (as ``np.flatnonzero(active)``); returns ``x`` in the
-        same order."""
+        """``x = M(A, A)^{-1} r`` for ``r`` (a vector, or a matrix of
+        right-hand sides as columns) given on the active rows in increasing
+        order (as ``np.flatnonzero(active)``); returns ``x`` in the same
+        order."""
         A = np.flatnonzero(self.active)
-        full = np.zeros(self.n)
+        full = np.zeros((self.n,) + np.shape(r)[1:])
         full[A] = r
         base, k0, chg = self._base, self._base.size, self._chg
         rB = full[base]  # zero on the zones that left, as the augmented system needs
-        rC = np.where(self._in_base[chg], 0.0, full[chg])
+        rC = full[chg]
+        rC[self._in_base[chg]] = 0.0
         if self._kind == "cholesky":
-            h = self._forward(rB)
+            if rB.ndim == 1:
+                h = self._forward(rB)
+            else:  # several right-hand sides: the forward cache is for one
+                h = self._trs(rB, trans=1) if k0 else rB
             if chg.size:
                 x = self._S_solve(rC - self._G.T @ h)
                 h = h - self._G @ x
