@@ -178,6 +178,11 @@ def test_most_violated_keeps_the_largest_share_within_the_cap():
     # a zone with a zero diagonal (infinite violation) always enters
     v2 = np.array([1.0, np.inf, 0.2])
     np.testing.assert_array_equal(most_violated(v2, 0, share=0.5, minimum=4), [0, 1])
+    # few candidates for the active set (the tail): all enter, small or not
+    np.testing.assert_array_equal(most_violated(v, 18, share=0.5, minimum=8), np.arange(6))
+    np.testing.assert_array_equal(most_violated(v, 17, share=0.5, minimum=8), [1, 3, 4, 5])
+    # ... within the cap, largest first
+    np.testing.assert_array_equal(most_violated(v, 30, minimum=2, growth=0.1), [1, 3, 4])
 
 
 def test_damped_policy_reverses_every_leaving_zone_and_the_worst_entering():

@@ -57,6 +57,8 @@ __all__ = [
 #: entering zones are admitted only if their violation is at least this share
 #: of the largest one (see :func:`most_violated`)
 ENTER_SHARE = 0.5
+#: ... unless they number at most this share of the active set: then all enter
+ENTER_TAIL = 1.0 / 3.0
 #: at most ``max(ENTER_MIN, ENTER_GROWTH * |A|)`` zones enter in one step
 ENTER_MIN = 128
 ENTER_GROWTH = 0.5
@@ -68,6 +70,7 @@ def most_violated(
     share: float = ENTER_SHARE,
     minimum: int = ENTER_MIN,
     growth: float = ENTER_GROWTH,
+    tail: float = ENTER_TAIL,
 ) -> np.ndarray:
     r"""Positions of the entering zones to admit in one step.
 
@@ -81,8 +84,12 @@ def most_violated(
 
     largest first, at most ``max(minimum, growth * n_active)`` of them (so
     the active set grows geometrically instead of jumping to a superset of
-    the answer). Zones whose ``v_i`` is infinite (a zero diagonal) are
-    always admitted.
+    the answer). When the candidates number at most ``tail * n_active``, the
+    share test is dropped and all of them enter: in the tail of a solve,
+    zones with small violations still have to enter, and holding them back
+    cost a step each time, while the overshoot this risks is at most a
+    third of the active set. Zones whose ``v_i`` is infinite (a zero
+    diagonal) are always admitted.
 
     Parameters
     ----------
@@ -101,7 +108,8 @@ def most_violated(
     pos = np.flatnonzero(~finite)
     if finite.any():
         f = np.flatnonzero(finite)
-        f = f[violation[f] >= share * violation[f].max()]
+        if f.size > tail * n_active:
+            f = f[violation[f] >= share * violation[f].max()]
         cap = max(int(minimum), int(growth * n_active)) - pos.size
         if f.size > cap:
             f = f[np.argsort(-violation[f], kind="stable")[: max(cap, 1)]]
