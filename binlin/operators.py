@@ -33,6 +33,10 @@ __all__ = [
 SYMMETRY_RTOL = 1e-12
 #: blocks of fewer entries are gathered in one np.ix_ pass (cheaper to set up)
 _GATHER_SMALL = 4096
+#: rows of a dense matrix for a product are gathered at once up to this many
+#: entries, and beyond it in slabs of _SLAB entries
+_ONE_GATHER = 1 << 21
+_SLAB = 1 << 18
 
 
 def _as_index(idx: Any, n: int, name: str) -> np.ndarray:
@@ -173,11 +177,11 @@ class DenseOperator(AbstractOperator):
         self.symmetric = symmetric
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        if rows.size * cols.size < _GATHER_SMALL:
+        if rows.size * cols.size < _GATHER_SMALL or 8 * cols.size < self.n:
             return self.M[np.ix_(rows, cols)]
         # whole rows first (contiguous copies), then the columns of those:
-        # two passes of take are 2 to 3 times faster than one np.ix_ gather
-        # on the blocks the engine factorises
+        # when the columns are a good share of a row, two passes of take are
+        # 2 to 3 times faster than one np.ix_ gather
         return np.take(np.take(self.M, rows, axis=0), cols, axis=1)
 
     def _columns(self, cols: np.ndarray) -> np.ndarray:
@@ -197,26 +201,28 @@ class DenseOperator(AbstractOperator):
             else:
                 runs = [self.M[:, a:b] @ x[a:b] for a, b in zip(starts, ends, strict=True)]
             return np.sum(runs, axis=0) if len(runs) > 1 else runs[0]
-        if self.symmetric and 8 * nz.size < self.n:
-            return x[nz] @ self.M[nz]  # gathering rows is contiguous, columns strided
         if self.symmetric and 5 * nz.size < 2 * self.n:
-            # M x = x' M from the rows of the support, a slab at a time: the
-            # slab stays in cache, so this reads |supp x| n entries once,
+            # M x = x' M from the rows of the support (gathering rows is
+            # contiguous, columns strided): |supp x| n entries read once,
             # where the full product reads n^2
             out = np.zeros(self.n)
-            for rows, slab in self._row_slabs(nz, 1 << 18):
+            for rows, slab in self._row_slabs(nz):
                 out += x[rows] @ slab
             return out
         if 64 * nz.size < self.n:
             return self.M[:, nz] @ x[nz]
         return self.M @ x
 
-    def _row_slabs(self, rows: np.ndarray, entries: int):
-        """Yield ``(rows, M[rows])`` slabs of about ``entries`` numbers,
-        each gathered into one reused buffer (a view when the rows are a
-        contiguous run): the caller may overwrite the slab."""
-        step = max(1, entries // max(self.n, 1))
-        buf = np.empty((min(step, rows.size), self.n))
+    def _row_slabs(self, rows: np.ndarray):
+        """Yield ``(rows, M[rows])`` as new arrays the caller may overwrite:
+        in one gather up to ``_ONE_GATHER`` numbers, beyond that in slabs of
+        ``_SLAB`` numbers through one reused buffer (which stays in cache)."""
+        if rows.size * self.n <= _ONE_GATHER:
+            if rows.size:
+                yield rows, self.M[rows]
+            return
+        step = max(1, _SLAB // self.n)
+        buf = np.empty((step, self.n))
         for i in range(0, rows.size, step):
             r = rows[i : i + step]
             k = r.size
@@ -232,7 +238,7 @@ class DenseOperator(AbstractOperator):
         # |M| |x| = |x|' |M| from the rows of the support (contiguous in C
         # order, where columns are strided)
         out = np.zeros(self.n)
-        for rows, slab in self._row_slabs(np.flatnonzero(x), 1 << 18):
+        for rows, slab in self._row_slabs(np.flatnonzero(x)):
             out += x[rows] @ np.abs(slab, out=slab)
         return out
 
