@@ -173,10 +173,14 @@ class FactorKernel(AbstractKernel):
         self.factor.priority = problem.q
 
     #: a removal chain is followed only from steps releasing at most this
-    #: many zones (each zone costs one solve with the factor), and it adds at
-    #: most ``CHAIN_MAX`` zones
+    #: many zones (each zone's column of ``M(A, A)^{-1}`` is a solve with the
+    #: factor), and it adds at most ``CHAIN_MAX`` zones
     CHAIN_FROM = 8
     CHAIN_MAX = 64
+    #: columns of ``G`` solved ahead for the zones nearest their bounds (a
+    #: solve with a few more right-hand sides costs about the same: it reads
+    #: the factor once)
+    CHAIN_PREFETCH = 8
 
     def removal_chain(
         self, leave: np.ndarray, new_state: np.ndarray, z: np.ndarray, tz: float
@@ -205,38 +209,45 @@ class FactorKernel(AbstractKernel):
             return leave, new_state
         pos = np.full(p.n, -1, dtype=np.int64)
         pos[A] = np.arange(A.size)
-        R, target = list(leave), list(new_state)
-        cols: list[np.ndarray] = []
-        done = 0  # zones of R whose column of G is in cols
+        R, target = pos[leave], np.asarray(new_state, dtype=np.int8)  # R by position in A
         zA = z[A]
         lo, up = p.lower[A], p.upper[A]
         free = p.free[A]
+        G = np.zeros((A.size, 0))  # columns of M(A, A)^{-1} computed so far
+        col = np.full(A.size, -1, dtype=np.int64)  # where each zone's column is in G
+        zn = zA
         while True:
-            new = pos[np.asarray(R[done:])]
-            e = np.zeros((A.size, new.size))
-            e[new, np.arange(new.size)] = 1.0
-            cols.append(self.factor.solve(e))
-            done = len(R)
-            GR = np.hstack(cols)
-            Rp = pos[np.asarray(R)]
-            b = np.where(np.asarray(target) == LOWER, p.lower[R], p.upper[R])
+            miss = R[col[R] < 0]
+            if miss.size:
+                # with the columns R needs, those of the zones nearest their
+                # bounds, which the release pushes off next: one solve for all
+                margin = np.minimum(zn - lo, up - zn)
+                margin[free | (col >= 0)] = np.inf
+                margin[R] = np.inf
+                near = np.argsort(margin)[: self.CHAIN_PREFETCH]
+                new = np.concatenate([miss, near[np.isfinite(margin[near])]])
+                e = np.zeros((A.size, new.size))
+                e[new, np.arange(new.size)] = 1.0
+                col[new] = G.shape[1] + np.arange(new.size)
+                G = np.hstack([G, self.factor.solve(e)])
+            GR = G[:, col[R]]
+            b = np.where(target == LOWER, lo[R], up[R])
             try:
-                x = np.linalg.solve(GR[Rp], z[R] - b)
+                x = np.linalg.solve(GR[R], zA[R] - b)
             except np.linalg.LinAlgError:
                 break
             zn = zA - GR @ x
-            out = np.ones(A.size, dtype=bool)
-            out[Rp] = False
-            out &= ~free
+            out = ~free
+            out[R] = False
             below = out & (zn < lo - tz)
             above = out & (zn > up + tz)
             add = np.flatnonzero(below | above)
-            if add.size == 0 or len(R) + add.size > leave.size + self.CHAIN_MAX:
+            if add.size == 0 or R.size + add.size > leave.size + self.CHAIN_MAX:
                 break
-            R.extend(A[add].tolist())
-            target.extend(np.where(below[add], LOWER, UPPER).tolist())
-        order = np.argsort(R)
-        return np.asarray(R, dtype=np.int64)[order], np.asarray(target, dtype=np.int8)[order]
+            R = np.concatenate([R, add])
+            target = np.concatenate([target, np.where(below[add], LOWER, UPPER).astype(np.int8)])
+        order = np.argsort(A[R])
+        return A[R][order], target[order]
 
     def _start(self) -> None:
         self.factor.update(self.state == ACTIVE)
