@@ -64,11 +64,11 @@ def test_dottest_and_pieces_match_the_dense_matrix(kind, seed):
 @pytest.mark.parametrize("support", ["run", "runs", "few", "scattered", "all", "none"])
 def test_dense_products_and_blocks_on_every_path(symmetric, support):
     # supports of one contiguous run (slices), many runs, a few scattered
-    # zones (gathered rows or columns), a third of the zones (slabs of
-    # rows), the whole vector (several slabs at n = 2100), and none; blocks
-    # both below and above the size where the gather changes method
+    # zones (gathered rows or columns), a third of the zones (slabs of rows
+    # at n = 2600), the whole vector, and none; blocks both below and above
+    # the size where the gather changes method
     rng = np.random.default_rng(5)
-    n = 2100
+    n = 2600
     A = rng.standard_normal((n, n))
     if symmetric:
         A = A + A.T
@@ -77,7 +77,7 @@ def test_dense_products_and_blocks_on_every_path(symmetric, support):
         "run": np.arange(300, 1900),
         "runs": np.concatenate([np.arange(k, k + 20) for k in range(0, n, 60)]),
         "few": np.sort(rng.choice(n, 30, replace=False)),
-        "scattered": np.sort(rng.choice(n, 700, replace=False)),
+        "scattered": np.sort(rng.choice(n, 900, replace=False)),
         "all": np.arange(n),
         "none": np.arange(0),
     }[support]
