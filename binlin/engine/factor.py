@@ -196,10 +196,10 @@ class FactorKernel(AbstractKernel):
 
         exactly the iterate the kernel would compute next (the columns of
         ``G`` for the zones of ``R``, solved with the factor together, and
-        no product with ``M``). Zones that
-        ``z'`` puts beyond a bound join ``R``, and so on, up to
-        ``CHAIN_MAX`` zones: a tail of steps that each release the next
-        zone at the edge of a contact band becomes one step. Followed only
+        no product with ``M``). Zones that ``z'`` puts beyond a bound join
+        ``R``, and so on, up to ``CHAIN_MAX`` zones: a tail of steps that
+        each release the next zone at the edge of a contact band becomes
+        one step. Followed only
         from steps that release at most ``CHAIN_FROM`` zones: the tail, not
         the large releases after an overshoot, where the columns of ``G``
         would cost more than the step they save."""
