@@ -177,11 +177,16 @@ class DenseOperator(AbstractOperator):
         self.symmetric = symmetric
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        if rows.size * cols.size < _GATHER_SMALL or 8 * cols.size < self.n:
+        if rows.size * cols.size < _GATHER_SMALL:
             return self.M[np.ix_(rows, cols)]
-        # whole rows first (contiguous copies), then the columns of those:
-        # when the columns are a good share of a row, two passes of take are
-        # 2 to 3 times faster than one np.ix_ gather
+        # whole rows of the smaller index set first (contiguous copies), then
+        # the other set from those: on a large matrix, where every entry of
+        # one np.ix_ gather is a cache miss, 3 to 5 times faster (n = 5000).
+        # A symmetric M can give either set as rows, M[r, c] = M[c, r]'
+        if self.symmetric and cols.size < rows.size:
+            return np.ascontiguousarray(np.take(np.take(self.M, cols, axis=0), rows, axis=1).T)
+        if not self.symmetric and 8 * cols.size < self.n:
+            return self.M[np.ix_(rows, cols)]  # whole rows would read far more than the block
         return np.take(np.take(self.M, rows, axis=0), cols, axis=1)
 
     def _columns(self, cols: np.ndarray) -> np.ndarray:
