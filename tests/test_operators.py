@@ -85,7 +85,13 @@ def test_dense_products_and_blocks_on_every_path(symmetric, support):
     op = DenseOperator(A, symmetric=symmetric)
     np.testing.assert_allclose(op.abs_matvec(x), np.abs(A) @ np.abs(x), rtol=1e-13, atol=1e-300)
     np.testing.assert_allclose(op.matvec(x), A @ x, rtol=1e-12, atol=1e-12 * n)
-    for rows, cols in [(idx[:5], idx[::-3]), (idx[::-1], idx[::2]), (rng.permutation(n), idx)]:
+    pairs = [
+        (idx[:5], idx[::-3]),
+        (idx[::7], idx),
+        (idx[::-1], idx[::2]),
+        (rng.permutation(n), idx),
+    ]
+    for rows, cols in pairs:
         np.testing.assert_array_equal(op.block(rows, cols), A[np.ix_(rows, cols)])
 
 
