@@ -108,8 +108,16 @@ class AbstractOperator(ABC):
         return np.asarray(self._abs_matvec(np.abs(x)), dtype=np.float64)
 
     def diagonal(self) -> np.ndarray:
-        """The diagonal of ``M``."""
-        return np.asarray(self._diagonal(), dtype=np.float64)
+        """The diagonal of ``M``, as a new array. Computed once per operator
+        (operators are not modified after construction): the first estimate,
+        the policy's violation sizes and the factor all ask for it, and the
+        generic :meth:`_diagonal` costs ``n`` block requests."""
+        value = self.__dict__.get("_diagonal_value")
+        if value is None:
+            value = self.__dict__["_diagonal_value"] = np.asarray(
+                self._diagonal(), dtype=np.float64
+            )
+        return value.copy()
 
     def to_dense(self) -> np.ndarray:
         """The full ``n x n`` array. Lazy operators build it only when asked."""

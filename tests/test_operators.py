@@ -178,3 +178,21 @@ def test_lazy_operator_is_never_materialised_by_the_factor_kernel():
     sol = binlin.solve(problem, method="factor")
     assert sol.success
     np.testing.assert_allclose(sol.z, pl.z, atol=1e-10)
+
+
+def test_diagonal_is_computed_once_and_handed_out_as_a_copy():
+    # the generic diagonal costs n block requests: the engine asks for it
+    # several times per solve, so the operator keeps it
+    calls = []
+
+    class Counted(DenseOperator):
+        def _diagonal(self):
+            calls.append(1)
+            return super()._diagonal()
+
+    A = np.array([[2.0, 1.0], [1.0, 3.0]])
+    op = Counted(A)
+    d = op.diagonal()
+    d[0] = -1.0  # the caller's copy: the operator's value is unchanged
+    np.testing.assert_array_equal(op.diagonal(), [2.0, 3.0])
+    assert len(calls) == 1

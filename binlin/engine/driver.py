@@ -142,14 +142,6 @@ class _PivotRun:
         self.policy = policy
         self.trace: list[IterationRecord] = []
         self.iterations = 0
-        self._diag: np.ndarray | None = None
-
-    def violation(self, idx: np.ndarray, z: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """:func:`binlin.scale.violation_size` of the zones ``idx`` (the
-        diagonal of ``M`` asked of the operator once per run)."""
-        if self._diag is None:
-            self._diag = self.problem.operator.diagonal()
-        return violation_size(self.problem, idx, z, w, self._diag)
 
     def run(
         self, kernel: AbstractKernel, state: np.ndarray, rule0: str
@@ -180,10 +172,14 @@ class _PivotRun:
             if self.iterations >= self.max_iter:
                 return Status.MAX_ITERATIONS, z, w
             t0 = time.perf_counter()
-            chosen, rule = self.policy.choose(idx, kernel.state, self.violation(idx, z, w))
+            violation = violation_size(p, idx, z, w, p.operator.diagonal())
+            chosen, rule = self.policy.choose(idx, kernel.state, violation)
             new = target[np.searchsorted(idx, chosen)]
-            releases_only = np.all(kernel.state[chosen] == ACTIVE)
-            if rule == "block" and self.policy.chain_removals and releases_only:
+            if (
+                rule == "block"
+                and self.policy.chain_removals
+                and np.all(kernel.state[chosen] == ACTIVE)  # the step only releases zones
+            ):
                 chosen, new = kernel.removal_chain(chosen, new, z, self.tol * zone_scale(p, z))
             previous = kernel.state.copy()
             try:
