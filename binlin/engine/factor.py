@@ -199,10 +199,10 @@ class FactorKernel(AbstractKernel):
         no product with ``M``). Zones that ``z'`` puts beyond a bound join
         ``R``, and so on, up to ``CHAIN_MAX`` zones: a tail of steps that
         each release the next zone at the edge of a contact band becomes
-        one step. Followed only
-        from steps that release at most ``CHAIN_FROM`` zones: the tail, not
-        the large releases after an overshoot, where the columns of ``G``
-        would cost more than the step they save."""
+        one step. Followed only from steps that release at most
+        ``CHAIN_FROM`` zones: the tail, not the large releases after an
+        overshoot, where the columns of ``G`` would cost more than the step
+        they save."""
         p = self.problem
         A = np.flatnonzero(self.state == ACTIVE)
         if leave.size > self.CHAIN_FROM or A.size <= leave.size + 1:

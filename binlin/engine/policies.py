@@ -87,8 +87,8 @@ def most_violated(
     the answer). When the candidates number at most ``tail * n_active``, the
     share test is dropped and all of them enter: in the tail of a solve,
     zones with small violations still have to enter, and holding them back
-    cost a step each time, while the overshoot this risks is at most a
-    third of the active set. Zones whose ``v_i`` is infinite (a zero
+    cost a step each time, while the overshoot this risks is at most
+    ``tail * n_active`` zones. Zones whose ``v_i`` is infinite (a zero
     diagonal) are always admitted.
 
     Parameters
