@@ -332,16 +332,25 @@ class Solution:
         method: str,
         tol: float,
         t_start: float,
+        *,
+        w: np.ndarray | None = None,
     ) -> Solution:
         """Build the frozen Solution of an iterate, certified from the original
-        data: ``w = M z + q`` is recomputed, ``status`` is demoted to
+        data: ``w = M z + q`` is computed (or taken from ``w``, which must be
+        that product for this very ``z``, computed from the operator and
+        ``q``: a final re-solve's), ``status`` is demoted to
         ``NOT_VERIFIED`` when the certificate fails (``NUMERICAL_ERROR`` for a
         non-finite ``z``), and ``success`` is True only for a ``SOLVED``
         status with a passing certificate. ``t_start`` is the
         ``time.perf_counter()`` at which the solve began. Every solver in
         binlin (and a domain's own inner loop) returns through here."""
         finite = bool(np.all(np.isfinite(z)))
-        w = problem.operator.matvec(z) + problem.q if finite else np.full(problem.n, np.nan)
+        if not finite:
+            w = np.full(problem.n, np.nan)
+        elif w is None:
+            w = problem.operator.matvec(z) + problem.q
+        else:
+            w = np.array(w, dtype=np.float64)
         cert = certify(problem, z, w=w.copy(), tol=tol)
         if status is Status.SOLVED and not cert.ok:
             status = Status.NOT_VERIFIED

@@ -247,7 +247,11 @@ def _pivot_solve(
     max_iter: int,
     policy: AbstractPolicy,
     kernel: AbstractKernel | None = None,
-) -> tuple[Status, np.ndarray, np.ndarray, np.ndarray, list[IterationRecord], int]:
+) -> tuple[Status, np.ndarray, np.ndarray | None, np.ndarray, list[IterationRecord], int]:
+    """Principal pivoting from ``state``, then the final re-solve. Returns
+    ``(status, z, w, state, trace, iterations)``; ``w = M z + q`` as the
+    final re-solve computed it from the original data (None when there was
+    none to use: the certificate computes it)."""
     run = _PivotRun(problem, tol, max_iter, policy)
     kernel = (
         kernel_cls(problem) if kernel is None else kernel
@@ -273,24 +277,17 @@ def _pivot_solve(
                 break
             # re-solve the final choice from the original data, with refinement
             # (a factor kernel's factorisation of that very block is reused)
-            z, w = solve_active_set(problem, state, refine_steps=2, kernel=kernel)
+            z, w = solve_active_set(problem, state, refine_steps=2, kernel=kernel, residual=True)
             idx, _ = mis_specified(problem, state, z, w, tol)
             if idx.size == 0:
-                break
+                return status, z, w, state, run.trace, run.iterations
             # the kernel's rounding hid a mis-specified zone: resume from here
             kernel = FactorKernel(problem)
             status, z, w = run.run(kernel, state, "polish")
             state = kernel.state
     except SingularBlock:
-        return (
-            Status.SINGULAR,
-            np.zeros(problem.n),
-            problem.q.copy(),
-            kernel.state,
-            run.trace,
-            run.iterations,
-        )
-    return status, z, w, state, run.trace, run.iterations
+        return Status.SINGULAR, np.zeros(problem.n), None, kernel.state, run.trace, run.iterations
+    return status, z, None, state, run.trace, run.iterations
 
 
 #: Lemke's method keeps a dense tableau of about n x n: above this size (2 GB)
@@ -402,9 +399,9 @@ def solve(
     else:
         state = default_state(problem) if init is None else state_from_init(problem, init)
         kernel_cls = KERNELS["factor" if method == "auto" else method]
-        status, z, _, state, trace, its = _pivot_solve(problem, kernel_cls, state, tol, n_iter, pol)
+        status, z, w, state, trace, its = _pivot_solve(problem, kernel_cls, state, tol, n_iter, pol)
         sol = Solution.certified(
-            problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start
+            problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start, w=w
         )
         if method == "auto" and not sol.success and problem.n <= LEMKE_MAX_N:
             fallback = Solution.certified(

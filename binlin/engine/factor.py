@@ -68,42 +68,60 @@ def _relative_residual(
 
 
 def _solve_with(
-    problem, factor: ActiveSetFactor, state: np.ndarray, refine_steps: int, rtol: float | None
+    problem,
+    factor: ActiveSetFactor,
+    state: np.ndarray,
+    refine_steps: int,
+    rtol: float | None,
+    start: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, float]:
-    """``z`` and ``w`` for ``state`` with ``factor`` (already at the active
-    set of ``state``), refined with residuals from the original data: up to
-    ``refine_steps`` corrections while the relative residual exceeds
-    ``rtol``. Returns ``(z, w, relative residual)``. With ``rtol=None`` all
-    ``refine_steps`` corrections are made and the residual is not measured
-    (NaN): near machine precision every active row fails the cheap bound of
-    :func:`_relative_residual`, and its exact scales cost more than a
-    correction (one product and two triangular solves)."""
+    """``z`` and ``w = M z + q`` for ``state`` with ``factor`` (already at
+    the active set of ``state``), refined with residuals from the original
+    data: up to ``refine_steps`` corrections while the relative residual
+    exceeds ``rtol``. ``start``, a ``(z, M z + q)`` for this state, is
+    refined instead of a fresh solve. Returns ``(z, w, relative residual)``,
+    ``w`` as computed (its active rows are the residual). With ``rtol=None``
+    all ``refine_steps`` corrections are made and the residual is not
+    measured (NaN): near machine precision every active row fails the cheap
+    bound of :func:`_relative_residual`, and its exact scales cost more than
+    a correction (one product and two triangular solves)."""
     op, q = problem.operator, problem.q
     A = np.flatnonzero(state == ACTIVE)
-    z = nonbasic_values(problem, state)
-    base = q + op.matvec(z) if np.any(z) else q
-    rhs = -base[A]
-    if A.size:
-        z[A] = factor.solve(rhs)
-    for step in range(refine_steps + 1):
+    if start is None:
+        z = nonbasic_values(problem, state)
+        base = q + op.matvec(z) if np.any(z) else q
+        if A.size:
+            z[A] = factor.solve(-base[A])
         w = op.matvec(z) + q
-        r = -w[A]
-        if rtol is None:
-            rel = float("nan")
-            if step == refine_steps:
+    else:
+        z, w = start[0].copy(), start[1]
+    rel = float("nan")
+    for step in range(refine_steps + 1):
+        if rtol is not None:
+            rel = _relative_residual(problem, z, w, A, factor.diagonal, rtol)
+            if rel <= rtol:
                 break
-            z[A] += factor.solve(r)
-            continue
-        rel = _relative_residual(problem, z, w, A, factor.diagonal, rtol)
-        if step == refine_steps or rel <= rtol:
+        if step == refine_steps:
             break
-        z[A] += factor.solve(r)
-    w[A] = 0.0
+        z[A] += factor.solve(-w[A])
+        w = op.matvec(z) + q
     return z, w, rel
 
 
+def _zero_active(state: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``w`` with its active rows set to zero (the branch law there)."""
+    w = w.copy()
+    w[state == ACTIVE] = 0.0
+    return w
+
+
 def solve_active_set(
-    problem, state: np.ndarray, refine_steps: int = 0, kernel: AbstractKernel | None = None
+    problem,
+    state: np.ndarray,
+    refine_steps: int = 0,
+    kernel: AbstractKernel | None = None,
+    *,
+    residual: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The iterate of a given branch choice, with residuals from the original
     data.
@@ -119,18 +137,28 @@ def solve_active_set(
         epsilons of their scale.
     kernel : FactorKernel, optional
         The kernel whose factorisation is at ``state`` already (the driver's
-        final re-solve): it is reused, and only the refinement is done. Any
-        other kernel, or a factor kernel at another state or problem
-        operator, is ignored and the block is factorised afresh.
+        final re-solve): it is reused, and its last iterate, computed with
+        that factor from the same data, is refined instead of solved for
+        again. Any other kernel, or a factor kernel at another state or
+        problem, is ignored and the block is factorised afresh.
+    residual : bool
+        Return ``w`` as computed, its active rows holding the residual of
+        the solve, instead of zero there.
 
     Returns
     -------
     z, w : ndarray
-        ``w = M z + q`` computed from the operator, set to zero on the active
-        rows.
+        ``w = M z + q`` computed from the operator for this ``z``.
     """
-    factor = None
+    state = np.asarray(state)
+    factor, start = None, None
     if (
+        isinstance(kernel, FactorKernel)
+        and kernel.problem is problem
+        and np.array_equal(kernel.state, state)
+    ):
+        factor, start = kernel.factor, kernel.last
+    elif (
         isinstance(kernel, FactorKernel)
         and kernel.problem.operator is problem.operator
         and np.array_equal(kernel.state, state)
@@ -139,8 +167,8 @@ def solve_active_set(
     if factor is None:
         factor = ActiveSetFactor(problem.operator, problem.symmetric, problem.free)
         factor.reset(state == ACTIVE)
-    z, w, _ = _solve_with(problem, factor, np.asarray(state), refine_steps, None)
-    return z, w
+    z, w, _ = _solve_with(problem, factor, state, refine_steps, None, start)
+    return z, (w if residual else _zero_active(state, w))
 
 
 class FactorKernel(AbstractKernel):
@@ -159,6 +187,7 @@ class FactorKernel(AbstractKernel):
         super().__init__(problem)
         self.factor = ActiveSetFactor(problem.operator, problem.symmetric, problem.free)
         self.factor.priority = problem.q  # zones with the smallest q first in the base
+        self._last: tuple[np.ndarray, np.ndarray] | None = None
 
     def rebind(self, problem) -> None:
         """Use ``problem`` (same operator and equality rows, new ``q`` or
@@ -171,6 +200,7 @@ class FactorKernel(AbstractKernel):
             )
         self.problem = problem
         self.factor.priority = problem.q
+        self._last = None
 
     #: a removal chain is followed only from steps releasing at most this
     #: many zones (each zone's column of ``M(A, A)^{-1}`` is a solve with the
@@ -249,10 +279,18 @@ class FactorKernel(AbstractKernel):
         order = np.argsort(A[R])
         return A[R][order], target[order]
 
+    @property
+    def last(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The last iterate ``(z, M z + q)`` at the current state, ``w`` as
+        computed (None if the state changed since)."""
+        return self._last
+
     def _start(self) -> None:
+        self._last = None
         self.factor.update(self.state == ACTIVE)
 
     def _flip(self, idx: np.ndarray, old: np.ndarray) -> None:
+        self._last = None
         self.factor.update(self.state == ACTIVE)
 
     def _evaluate(self) -> tuple[np.ndarray, np.ndarray]:
@@ -260,4 +298,5 @@ class FactorKernel(AbstractKernel):
         if rel > ITERATE_RTOL and not self.factor.fresh:
             self.factor.reset(self.state == ACTIVE)
             z, w, rel = _solve_with(self.problem, self.factor, self.state, 1, ITERATE_RTOL)
-        return z, w
+        self._last = (z.copy(), w)
+        return z, _zero_active(self.state, w)

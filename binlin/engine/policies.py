@@ -282,7 +282,9 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
         entering = state[infeasible] != ACTIVE
         e = infeasible[entering]
         if self._held is not None and self._damp:
-            still = int(np.isin(self._held, e).sum())
+            mark = np.zeros(state.size, dtype=bool)
+            mark[e] = True
+            still = int(np.count_nonzero(mark[self._held]))  # held back, still entering
             relieved, worsened = self._held.size - still, e.size - still
             self._damp = worsened < self.MIXED * max(relieved, self._admitted) or worsened == 0
         self._held = None

@@ -102,7 +102,7 @@ class Sweep:
         pol = make_policy(self.policy, self.max_stall)
         n_iter = _default_max_iter(p.n) if self.max_iter is None else int(self.max_iter)
         t0 = time.perf_counter()
-        status, z, _, state, trace, its = _pivot_solve(
+        status, z, w, state, trace, its = _pivot_solve(
             p, FactorKernel, state, self.tol, n_iter, pol, kernel=self.kernel
         )
         sol = Solution.certified(
@@ -115,6 +115,7 @@ class Sweep:
             FactorKernel.name,
             self.tol,
             t0,
+            w=w,
         )
         if not sol.success:
             sol = solve(

@@ -53,6 +53,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import lapack
 
+from . import blas
 from .kernel import SingularBlock
 from .linalg import RCOND_MIN, factorize
 
@@ -66,32 +67,22 @@ REFACTOR_FRACTION = 0.5
 CAPACITANCE_SHARE = 0.25
 
 
-def _chol_upper(B: np.ndarray) -> np.ndarray | None:
-    """Upper Cholesky factor of the symmetric ``B`` with the plain kernel's
-    conditioning test, or None if ``B`` is not (numerically) positive
-    definite."""
-    anorm = float(np.abs(B).sum(axis=0).max(initial=0.0))
+def _cholesky_in_place(C: np.ndarray, anorm: float) -> bool:
+    """Cholesky factor of the symmetric block ``C`` (a view of the factor's
+    buffer; upper triangle read and overwritten) with the plain kernel's
+    conditioning test; ``anorm`` is the 1-norm of the block. False if it is
+    not (numerically) positive definite."""
     if not (np.isfinite(anorm) and anorm > 0.0):
-        return None
-    # B is symmetric, so B.T is the same matrix in Fortran order: LAPACK
-    # factorises it in place instead of copying k^2 numbers
-    c, info = lapack.dpotrf(B.T, lower=False, clean=True, overwrite_a=True)
-    if info != 0:
-        return None
-    rcond, _ = lapack.dpocon(c, anorm)
-    return c if rcond >= RCOND_MIN else None
+        return False
+    if blas.potrf(C) != 0:
+        return False
+    return blas.pocon(C, anorm) >= RCOND_MIN
 
 
-def _identity_padded(U: np.ndarray, cap: int) -> np.ndarray:
-    """``[[U, 0], [0, I]]`` of order ``cap`` in Fortran order: room for the
-    factor to grow in place, and still a triangular matrix LAPACK can solve
-    with as a whole."""
-    k = U.shape[0]
-    out = np.zeros((cap, cap), order="F")
-    out[:k, :k] = U
-    idx = np.arange(k, cap)
-    out[idx, idx] = 1.0
-    return out
+def _upper_norm1(C: np.ndarray) -> float:
+    """1-norm of the symmetric matrix whose upper triangle ``C`` holds."""
+    a = np.abs(np.triu(C))
+    return float((a.sum(axis=0) + a.sum(axis=1) - a.diagonal()).max(initial=0.0))
 
 
 class ActiveSetFactor:
@@ -131,7 +122,12 @@ class ActiveSetFactor:
         self._diag: np.ndarray | None = None
         self._in_base = np.zeros(self.n, dtype=bool)
         self._pos = np.full(self.n, -1, dtype=np.int64)
-        self._set_base("cholesky", np.empty(0, np.int64), np.zeros((0, 0)))
+        #: the Cholesky factor is the leading ``k x k`` block of this
+        #: Fortran-ordered buffer (upper triangle; the rest is scratch), with
+        #: room for more zones: appends factorise in place, solves read the
+        #: block where it is (:mod:`binlin.engine.blas`)
+        self._U = np.zeros((0, 0), order="F")
+        self._set_base("cholesky", np.empty(0, np.int64), None)
 
     # -- state --------------------------------------------------------------
     @property
@@ -152,14 +148,16 @@ class ActiveSetFactor:
         """Order ``c`` of the capacitance system."""
         return int(self._chg.size)
 
-    def _set_base(self, kind: str, base: np.ndarray, factor) -> None:
+    def _set_base(self, kind: str, base: np.ndarray, lu) -> None:
+        """Start from the base ``base``: an LU factor ``lu`` of its block, or
+        (``"cholesky"``) an empty base that the caller extends."""
         self._kind = kind
         if kind == "cholesky":
-            self._U = factor
-            d = (factor * factor).sum(axis=0)  # diag(U'U) = diag(M_BB)
+            d = self.diagonal[base]
         else:
-            self._lu = factor
-            d = np.abs(np.diag(factor.lu)) if factor.kind == "lu" else np.empty(0)
+            self._lu = lu
+            self._U = np.zeros((0, 0), order="F")  # give the buffer back
+            d = np.abs(np.diag(lu.lu)) if lu.kind == "lu" else np.empty(0)
         self._alpha = float(d.mean()) if d.size else 1.0
         self._base = base
         self._in_base[:] = False
@@ -189,16 +187,11 @@ class ActiveSetFactor:
         self.refactorizations += 1
         self._valid = False
         if self.symmetric:
-            self._set_base("cholesky", np.empty(0, np.int64), np.zeros((0, 0), order="F"))
+            self._set_base("cholesky", np.empty(0, np.int64), None)
             base = self._ordered(np.flatnonzero(self.active & ~self.free))
             if base.size == 0 or self._extend(base):
-                # scale of the multiplier rows: the mean of diag(M_BB) = diag(U'U)
-                k = base.size
-                self._alpha = (
-                    float(np.einsum("ij,ij->j", self._U[:k, :k], self._U[:k, :k]).mean())
-                    if k
-                    else 1.0
-                )
+                # scale of the multiplier rows: the mean of diag(M_BB)
+                self._alpha = float(self.diagonal[base].mean()) if base.size else 1.0
                 if self._sync():
                     self._valid = True
                     return
@@ -220,11 +213,15 @@ class ActiveSetFactor:
             \quad X = U^{-T} M_{BE},\quad U_{22}' U_{22} = M_{EE} - X' X,
 
         and extend the capacitance columns ``G = U^{-T} Y`` with the new rows
-        ``U_22^{-T} (Y_E - X' G)``. False if the extended block is not
-        positive definite (the caller refactorises)."""
-        B, U, k0 = self._base, self._U, self._base.size
-        X = np.zeros((k0, E.size), order="F")
-        todo = np.ones(E.size, dtype=bool)
+        ``U_22^{-T} (Y_E - X' G)``. Everything is computed where it is
+        stored, in the columns ``k0:k`` of the buffer. False if the extended
+        block is not positive definite (the caller refactorises; the base
+        is unchanged)."""
+        B, k0 = self._base, self._base.size
+        k = k0 + E.size
+        U = self._reserve(k)
+        X = U[:k0, k0:k]
+        todo = None
         if self._cut is not None and self._cut[1].shape[0] == k0 and k0:
             # zones cut off with the rows after a leaving zone: their columns
             # X = U^{-T} M(B, e) are the old factor's, unchanged above the cut
@@ -234,29 +231,30 @@ class ActiveSetFactor:
             known = j >= 0
             X[:, known] = self._cut[1][:, j[known]]
             todo = ~known
-        if k0 and todo.any():
-            X[:, todo] = self._trs(self.op.block(B, E[todo]), trans=1)
         self._cut = None
-        C = self.op.block(E, E)
+        if k0 and todo is None:
+            X[...] = self.op.block(B, E)
+            blas.trsm(U[:k0, :k0], X, trans=True)
+        elif k0 and todo.any():
+            X[:, todo] = self._trs(self.op.block(B, E[todo]), trans=1)
+        C = U[k0:k, k0:k]
+        C[...] = self.op.block(E, E)
         if k0:
-            C -= X.T @ X
-        U22 = _chol_upper(C)  # reads the upper triangle only
-        if U22 is None:
+            blas.syrk(C, X)  # the Schur complement M_EE - X'X, upper triangle
+            anorm = _upper_norm1(C)
+        else:
+            anorm = float(np.abs(C).sum(axis=0).max(initial=0.0))
+        if not _cholesky_in_place(C, anorm):
             return False
-        k = k0 + E.size
-        if k > U.shape[0]:  # grow the storage, with room for a few more zones
-            U = _identity_padded(U[:k0, :k0], k + k // 16 + 32)
-        U[:k0, k0:k] = X
-        U[k0:k, k0:k] = U22
         chg, G = self._chg, self._G
         if chg.size:
             YE = np.zeros((E.size, chg.size))
             ent = ~self._in_base[chg]
             if ent.any():
                 YE[:, ent] = self.op.block(E, chg[ent])
-            GE, info = lapack.dtrtrs(U22, YE - X.T @ G, lower=0, trans=1)
+            GE = np.asfortranarray(YE - X.T @ G)
+            blas.trsm(C, GE, trans=True)
             G = np.vstack([G, GE])
-        self._U = U
         self._base = np.concatenate([B, E])
         self._in_base[E] = True
         self._pos[E] = k0 + np.arange(E.size)
@@ -267,17 +265,15 @@ class ActiveSetFactor:
     def _truncate(self, p: int) -> None:
         """Keep the leading ``p`` zones of a Cholesky base: the leading block
         of ``U`` is the factor of the leading block of ``M``, so this costs
-        only resetting the cut columns to the identity padding (the active
+        nothing but keeping the cut columns of the survivors (the active
         zones cut off are appended again by the caller)."""
-        cut, k0 = self._base[p:], self._base.size
-        self._drop(np.isin(self._chg, cut))  # zones that left are no longer in the base
+        cut = self._base[p:]
+        self._drop(self._pos[self._chg] >= p)  # zones that left are no longer in the base
         U = self._U
         survivors = self.active[cut]
         self._cut = (cut[survivors], U[:p, p + np.flatnonzero(survivors)].copy(order="F"))
-        U[:k0, p:k0] = 0.0
-        U[p:k0, p:k0] = np.eye(k0 - p)
-        if U.shape[0] > 2 * p + 64:  # mostly padding: give the memory back
-            self._U = _identity_padded(U[:p, :p], p + p // 16 + 32)
+        if U.shape[0] > 2 * p + 64:  # mostly unused: give the memory back
+            self._U = self._resized(p, p)
         self._G = np.asfortranarray(self._G[:p])
         self._fw_valid = min(self._fw_valid, p)
         self._base = self._base[:p]
@@ -340,7 +336,7 @@ class ActiveSetFactor:
                 self.reset(active)
             return
         want = np.flatnonzero(active ^ self._in_base)
-        n_add = want.size - int(np.isin(self._chg, want).sum())
+        n_add = want.size - int(np.count_nonzero((active ^ self._in_base)[self._chg]))
         c = want.size
         cost_update = k0 * k0 * n_add + 2.0 * k0 * c * c + (2.0 / 3.0) * c**3
         if n_add and cost_update > REFACTOR_FRACTION * k**3 / 3.0:
@@ -365,8 +361,8 @@ class ActiveSetFactor:
         singular (the caller refactorises, which gives the plain test)."""
         want = self.active ^ self._in_base
         self._drop(~want[self._chg])
+        want[self._chg] = False  # already in the capacitance system
         add = np.flatnonzero(want)
-        add = add[~np.isin(add, self._chg)]
         if add.size:
             self._add_columns(add)
         return self._factor_S()
@@ -417,18 +413,37 @@ class ActiveSetFactor:
         return True
 
     def _trs(self, b: np.ndarray, trans: int) -> np.ndarray:
-        """``U^{-T} b`` (``trans=1``) or ``U^{-1} b`` for the base factor: the
-        stored ``[[U, 0], [0, I]]`` is solved with ``b`` padded by zeros,
-        which leaves the padding zero and the leading part exact."""
-        k0, cap = self._base.size, self._U.shape[0]
-        if cap != k0:
-            pad = np.zeros((cap,) + b.shape[1:], order="F")
-            pad[:k0] = b
-            b = pad
-        x, info = lapack.dtrtrs(self._U, b, lower=0, trans=trans, overwrite_b=cap != k0)
-        if info != 0:
-            raise SingularBlock("singular triangular factor")
-        return x[:k0]
+        """``U^{-T} b`` (``trans=1``) or ``U^{-1} b`` for the base factor
+        (a vector, or right-hand sides as columns), into a new array."""
+        k0 = self._base.size
+        x = np.array(b, dtype=np.float64, order="F")
+        U = self._U[:k0, :k0]
+        if x.ndim == 1:
+            blas.trsv(U, x, trans=bool(trans))
+        else:
+            blas.trsm(U, x, trans=bool(trans))
+        return x
+
+    #: room left for zones to enter when the factor's buffer grows: a share of
+    #: the base (the damped policy admits at most half the active set per
+    #: step), so that a growing active set reallocates a few times at most
+    GROWTH = 0.5
+
+    def _resized(self, k: int, keep: int) -> np.ndarray:
+        """A new buffer with room for ``k`` zones and more (at most the zones
+        that can be in a base), holding the leading ``keep x keep`` block of
+        the current one."""
+        limit = int(np.count_nonzero(~self.free)) if self._kind == "cholesky" else k
+        cap = max(k, min(limit, k + int(self.GROWTH * k) + 32))
+        U = np.zeros((cap, cap), order="F")
+        U[:keep, :keep] = self._U[:keep, :keep]
+        return U
+
+    def _reserve(self, k: int) -> np.ndarray:
+        """The buffer, grown if needed to hold a factor of order ``k``."""
+        if k > self._U.shape[0]:
+            self._U = self._resized(k, self._base.size)
+        return self._U
 
     # -- solves -------------------------------------------------------------
     def solve(self, r: np.ndarray) -> np.ndarray:
@@ -482,10 +497,8 @@ class ActiveSetFactor:
             U = self._U
             h = np.empty(k0)
             h[:v] = self._fw[:v]
-            tail = rB[v:] - U[:v, v:k0].T @ h[:v]
-            h[v:], info = lapack.dtrtrs(np.asfortranarray(U[v:k0, v:k0]), tail, lower=0, trans=1)
-            if info != 0:
-                raise SingularBlock("singular triangular factor")
+            h[v:] = rB[v:] - U[:v, v:k0].T @ h[:v]
+            blas.trsv(U[v:k0, v:k0], h[v:], trans=True)
         self._fw_rhs, self._fw, self._fw_valid = rB.copy(), h.copy(), k0
         return h
 
