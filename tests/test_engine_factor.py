@@ -112,9 +112,11 @@ def test_updated_factor_matches_fresh_solve(family, seed, max_change, rhs):
     f.priority = rng.permutation(n).astype(float)
     r_all = rng.standard_normal(n)
     kinds = set()
+    spare = False  # solved with the leading block of a larger buffer
     for active in _random_walk(rng, n, free, steps=80, max_change=max_change):
         f.update(active)
         kinds.add((f._kind, f.fresh))
+        spare |= f._kind == "cholesky" and f._U.shape[0] > f._base.size
         A = np.flatnonzero(active)
         shape = (A.size, 3) if rhs == "matrix" else A.size
         r = r_all[A] if rhs == "fixed" else rng.standard_normal(shape)
@@ -125,6 +127,7 @@ def test_updated_factor_matches_fresh_solve(family, seed, max_change, rhs):
     assert f.updates > 0  # the updates were exercised, not only refactorisations
     if family != "nonsymmetric":
         assert ("cholesky", False) in kinds
+        assert spare
     else:
         assert {k for k, _ in kinds} == {"lu"}
 

@@ -188,8 +188,10 @@ def _peak_mb(fn) -> float:
 
 
 CATEGORIES = (
-    ("factorisation", ("_chol_upper", "dpotrf", "dgetrf", "factorize", "__init__ (linalg")),
-    ("triangular solves", ("_trs", "dtrtrs", "dpotrs", "dgetrs", "_S_solve")),
+    # binlin.engine.blas: potrf and syrk (the Schur complement of an append)
+    # build the factor, trsm and trsv solve with it (the appends' X included)
+    ("factorisation", ("potrf", "syrk", "dpotrf", "dgetrf", "factorize", "__init__ (linalg")),
+    ("triangular solves", ("trsm", "trsv", "dtrtrs", "dpotrs", "dgetrs", "_S_solve")),
     ("products M z", ("matvec", "_matvec", "_convolver", "__call__")),
     ("block extraction", ("_block", "block", "columns")),
 )

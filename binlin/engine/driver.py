@@ -277,7 +277,7 @@ def _pivot_solve(
                 break
             # re-solve the final choice from the original data, with refinement
             # (a factor kernel's factorisation of that very block is reused)
-            z, w = solve_active_set(problem, state, refine_steps=2, kernel=kernel, residual=True)
+            z, w = solve_active_set(problem, state, refine_steps=1, kernel=kernel, residual=True)
             idx, _ = mis_specified(problem, state, z, w, tol)
             if idx.size == 0:
                 return status, z, w, state, run.trace, run.iterations

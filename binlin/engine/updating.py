@@ -54,7 +54,6 @@ import numpy as np
 from scipy.linalg import lapack
 
 from . import blas
-from .kernel import SingularBlock
 from .linalg import RCOND_MIN, factorize
 
 __all__ = ["ActiveSetFactor"]
@@ -76,7 +75,7 @@ def _cholesky_in_place(C: np.ndarray, anorm: float) -> bool:
         return False
     if blas.potrf(C) != 0:
         return False
-    return blas.pocon(C, anorm) >= RCOND_MIN
+    return bool(blas.pocon(C, anorm) >= RCOND_MIN)
 
 
 def _upper_norm1(C: np.ndarray) -> float:
@@ -221,7 +220,7 @@ class ActiveSetFactor:
         k = k0 + E.size
         U = self._reserve(k)
         X = U[:k0, k0:k]
-        todo = None
+        todo: np.ndarray | None = None
         if self._cut is not None and self._cut[1].shape[0] == k0 and k0:
             # zones cut off with the rows after a leaving zone: their columns
             # X = U^{-T} M(B, e) are the old factor's, unchanged above the cut
@@ -235,7 +234,7 @@ class ActiveSetFactor:
         if k0 and todo is None:
             X[...] = self.op.block(B, E)
             blas.trsm(U[:k0, :k0], X, trans=True)
-        elif k0 and todo.any():
+        elif k0 and todo is not None and todo.any():
             X[:, todo] = self._trs(self.op.block(B, E[todo]), trans=1)
         C = U[k0:k, k0:k]
         C[...] = self.op.block(E, E)
