@@ -232,12 +232,12 @@ class ActiveSetFactor:
             todo = ~known
         self._cut = None
         if k0 and todo is None:
-            X[...] = self.op.block(B, E)
+            X[...] = self._sym_block(B, E)
             blas.trsm(U[:k0, :k0], X, trans=True)
         elif k0 and todo is not None and todo.any():
-            X[:, todo] = self._trs(self.op.block(B, E[todo]), trans=1)
+            X[:, todo] = self._trs(self._sym_block(B, E[todo]), trans=1)
         C = U[k0:k, k0:k]
-        C[...] = self.op.block(E, E)
+        C[...] = self._sym_block(E, E)
         if k0:
             blas.syrk(C, X)  # the Schur complement M_EE - X'X, upper triangle
             anorm = _upper_norm1(C)
@@ -278,6 +278,12 @@ class ActiveSetFactor:
         self._base = self._base[:p]
         self._in_base[cut] = False
         self._pos[cut] = -1
+
+    def _sym_block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """``M(rows, cols)`` of a symmetric ``M`` as a Fortran-ordered view,
+        gathered as ``M(cols, rows)'``: copied into the factor's column-major
+        storage contiguously (the operators return C-ordered blocks)."""
+        return self.op.block(cols, rows).T
 
     def _ordered(self, zones: np.ndarray) -> np.ndarray:
         if self.priority is None or zones.size < 2:
@@ -374,7 +380,11 @@ class ActiveSetFactor:
         left = np.flatnonzero(~entered)
         Y = np.zeros((k0, add.size), order="F")
         if k0 and entered.any():
-            Y[:, entered] = self.op.block(base, add[entered])
+            Y[:, entered] = (
+                self._sym_block(base, add[entered])
+                if self._kind == "cholesky"
+                else self.op.block(base, add[entered])
+            )
         Y[self._pos[add[left]], left] = self._alpha
         if self._kind == "cholesky":
             Y = self._trs(Y, trans=1) if k0 else Y
@@ -461,7 +471,7 @@ class ActiveSetFactor:
             if rB.ndim == 1:
                 h = self._forward(rB)
             else:  # several right-hand sides: the forward cache is for one
-                h = self._trs(rB, trans=1) if k0 else rB
+                h = self._forward_block(rB)
             if chg.size:
                 x = self._S_solve(rC - self._G.T @ h)
                 h = h - self._G @ x
@@ -499,6 +509,22 @@ class ActiveSetFactor:
             h[v:] = rB[v:] - U[:v, v:k0].T @ h[:v]
             blas.trsv(U[v:k0, v:k0], h[v:], trans=True)
         self._fw_rhs, self._fw, self._fw_valid = rB.copy(), h.copy(), k0
+        return h
+
+    def _forward_block(self, R: np.ndarray) -> np.ndarray:
+        """``U^{-T} R`` for right-hand sides as columns. Forward substitution
+        leaves the leading zero rows of ``R`` zero, so only the trailing block
+        of ``U`` from the first non-zero row is read: the removal chain's
+        unit columns are of zones near the end of the base (its order puts
+        the zones that change last), and cost a fraction of a full solve."""
+        k0 = R.shape[0]
+        nz = np.flatnonzero(np.any(R != 0.0, axis=1))
+        p0 = int(nz[0]) if nz.size else k0
+        h = np.zeros(R.shape, order="F")
+        if p0 < k0:
+            t = np.array(R[p0:], dtype=np.float64, order="F")
+            blas.trsm(self._U[p0:k0, p0:k0], t, trans=True)
+            h[p0:] = t
         return h
 
     def _S_solve(self, t: np.ndarray) -> np.ndarray:
