@@ -192,8 +192,10 @@ CATEGORIES = (
     # build the factor, trsm and trsv solve with it (the appends' X included)
     ("factorisation", ("potrf", "syrk", "dpotrf", "dgetrf", "factorize", "__init__ (linalg")),
     ("triangular solves", ("trsm", "trsv", "dtrtrs", "dpotrs", "dgetrs", "_S_solve")),
-    ("products M z", ("matvec", "_matvec", "_convolver", "__call__")),
-    ("block extraction", ("_block", "block", "columns")),
+    ("products M z", ("matvec", "_matvec", "_row_slabs", "_convolver", "__call__")),
+    ("block extraction", ("_block", "block", "columns", "<method 'take'")),
+    # a growing factor moved to a larger buffer (fresh pages and a copy)
+    ("factor storage", ("_resized",)),
 )
 
 
@@ -210,7 +212,7 @@ def where_time_goes(build) -> tuple[dict[str, float], float]:
     tracemalloc.stop()
     stats = pstats.Stats(prof).stats  # type: ignore[attr-defined]
     shares = {name: 0.0 for name, _ in CATEGORIES}
-    shares["other (Python, small arrays)"] = 0.0
+    shares["other (Python, small arrays, copies inside engine functions)"] = 0.0
     total, scales = 0.0, 0.0
     for (path, _, func), (_, _, tottime, cumtime, _) in stats.items():
         if func in ("row_scales", "abs_matvec") and path.endswith(("scale.py", "operators.py")):
@@ -221,7 +223,7 @@ def where_time_goes(build) -> tuple[dict[str, float], float]:
                 shares[name] += tottime
                 break
         else:
-            shares["other (Python, small arrays)"] += tottime
+            shares["other (Python, small arrays, copies inside engine functions)"] += tottime
     shares["tolerance scales (binlin.scale, cumulative)"] = scales
     return ({k: v / total for k, v in shares.items()} if total else shares), peak / 2**20
 

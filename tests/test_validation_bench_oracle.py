@@ -1,0 +1,33 @@
+"""The oracle benchmark on one small case of each family: it runs, its
+oracle agrees with binlin, and its profile accounts for the whole solve.
+(Correctness only; the timings it writes are not asserted.)"""
+
+import json
+
+import pytest
+
+from validation import bench_oracle
+
+
+@pytest.mark.parametrize("family", list(bench_oracle.FAMILIES))
+def test_one_case_per_family(family):
+    row = bench_oracle.run_case(family, 300, 0.3, repeats=1, resolve_max=0, osqp_max=0, seed=1)
+    assert row["active"] > 0 and row["ratio"] > 0.0
+    assert row["err_vs_oracle"] < 1e-9
+    assert row["certificate_rel"] < 1e-9
+    if row["err_vs_planted"] is not None:
+        assert row["err_vs_planted"] < 1e-9
+    split = row["time_split"]
+    cumulative = "tolerance scales (binlin.scale, cumulative)"
+    own = sum(v for k, v in split.items() if k != cumulative)
+    assert own == pytest.approx(1.0)
+    assert split["factorisation"] > 0.0 and split["triangular solves"] > 0.0
+
+
+def test_main_writes_the_report(tmp_path):
+    argv = ["--sizes", "300", "--fractions", "0.3", "--families", "spd", "--repeats", "1"]
+    argv += ["--sweep-n", "200", "--sweep-steps", "5", "--osqp-max", "0", "--out", str(tmp_path)]
+    assert bench_oracle.main(argv) == 0
+    report = json.loads((tmp_path / "bench_oracle.json").read_text())
+    assert len(report["cases"]) == 1 and report["sweep"]["steps"] == 5
+    assert "Median ratio" in (tmp_path / "bench_oracle.md").read_text()
