@@ -20,9 +20,10 @@ r"""The pivot engine: one loop for every kernel and policy.
 4. the *policy* picks which of them to reverse; the kernel updates; go to 2.
 
 Then the final branch choice is re-solved once from the original data with
-iterative refinement (the reported solution does not carry the rounding of
-however many storage-matrix updates), re-checked, and certified. Only a
-certified solution has ``success=True``.
+a step of iterative refinement (the reported solution does not carry the
+rounding of however many storage-matrix updates; the default kernel, whose
+factor is of that very block, refines its last iterate instead), re-checked,
+and certified. Only a certified solution has ``success=True``.
 """
 
 from __future__ import annotations
