@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import binlin
@@ -291,6 +291,8 @@ def test_qp_cross_check_of_each_state(seed):
 
 @settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), dim=st.sampled_from([2, 3]), wires=st.booleans())
+# the path stopped 8.7e-9 below the LP's factor (a gap the probes cannot resolve)
+@example(seed=20721, dim=3, wires=True)
 def test_property_collapse_events_equal_lp(seed, dim, wires):
     rng = np.random.default_rng(seed)
     truss, loads = random_truss(rng, dim=dim, nx=2 + (dim == 2), two_sided=None if wires else True)

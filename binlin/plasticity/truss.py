@@ -33,7 +33,7 @@ from ..engine.kernel import ACTIVE, LOWER, UPPER, SingularBlock
 from ..engine.linalg import factorize
 from ..errors import NumericalError, ParameterError, ProblemError
 from ..problem import LCP
-from ..solution import Solution
+from ..solution import DEFAULT_TOL, Solution
 from ..system import BinarySystem
 from .formulation import FORMULATIONS, BoxForm, MultiplierForm, box_form, multiplier_form
 
@@ -755,6 +755,10 @@ class Truss:
             "the truss may be degenerate (parallel identical members): perturb its data"
         )
 
+    #: relative load step below which a probe cannot tell a state from a
+    #: collapse mechanism: ten times the certificate's default tolerance
+    PROBE_RESOLUTION = 10.0 * DEFAULT_TOL
+
     def _step_past(
         self, P: np.ndarray, form: BoxForm, prev: np.ndarray, alpha: float
     ) -> np.ndarray | None:
@@ -769,9 +773,11 @@ class Truss:
         first. If it finds no state, then for perfectly plastic members the
         limit-analysis LP decides: its factor equal to ``alpha`` confirms
         collapse; otherwise the engine probes inside the remaining gap, by
-        principal pivoting and by Lemke's method (``"auto"``), and if that
-        fails too the path cannot be continued (NumericalError). With
-        hardening, no state from either method means collapse.
+        principal pivoting and by Lemke's method (``"auto"``). If that finds
+        no state either, a gap of at most ``PROBE_RESOLUTION`` (relative) is
+        collapse at ``alpha`` (the probes cannot resolve it), and a wider one
+        means the path cannot be continued (NumericalError). With hardening,
+        no state from either method means collapse.
         """
         steps: tuple[float, ...] = (1e-4, 1e-6)
         state = self._probe(P, form, prev, alpha, "factor", steps)
@@ -787,6 +793,13 @@ class Truss:
             state = self._probe(P, form, prev, alpha, method, steps)
             if state is not None:
                 return state
+        if gap <= self.PROBE_RESOLUTION:
+            # no state found in a gap the probes cannot resolve: a state a
+            # relative step this small beyond collapse would pass the
+            # certificate, so the engine cannot tell a state from a mechanism
+            # there, and the LP's factor differs from alpha by no more than
+            # the rounding that the near-mechanism amplifies in either method
+            return None
         raise NumericalError(
             f"load path: stuck at a degenerate event at load factor {alpha:.12g}, "
             f"below the limit-analysis collapse factor {alpha_lp:.12g}; use "
