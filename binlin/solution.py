@@ -351,6 +351,10 @@ class Solution:
             w = problem.operator.matvec(z) + problem.q
         else:
             w = np.array(w, dtype=np.float64)
+            if w.shape != (problem.n,):
+                raise ProblemError(
+                    f"w: expected a vector of length {problem.n}, got shape {w.shape}"
+                )
         cert = certify(problem, z, w=w.copy(), tol=tol)
         if status is Status.SOLVED and not cert.ok:
             status = Status.NOT_VERIFIED

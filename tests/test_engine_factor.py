@@ -305,6 +305,14 @@ def test_final_resolve_reuses_kernel_factor():
     assert not kernel.factor.fresh  # the reused factor is an updated one
     assert np.allclose(z1, z2, rtol=1e-13, atol=1e-15)
     assert np.allclose(w1, w2, rtol=1e-12, atol=1e-14)
+    # residual=True: the same z and w = M z + q as computed (the active rows
+    # hold the residual of the solve instead of zero)
+    z3, w3 = solve_active_set(problem, kernel.state, refine_steps=2, kernel=kernel, residual=True)
+    assert np.array_equal(z3, z1)
+    assert np.array_equal(w3, problem.operator.matvec(z3) + problem.q)
+    act = kernel.state == ACTIVE
+    assert np.array_equal(w3[~act], w1[~act]) and np.all(w1[act] == 0.0)
+    assert np.abs(w3[act]).max() < 1e-12 * np.abs(problem.q).max()
 
 
 # -- sweeps -----------------------------------------------------------------

@@ -142,3 +142,18 @@ def test_certified_builds_a_frozen_verified_solution_or_demotes_the_status():
         p, binlin.Status.SOLVED, np.array([np.nan, 0.0]), state.copy(), [], 0, "hand", 1e-9, 0.0
     )
     assert not nan.success and nan.status is binlin.Status.NUMERICAL_ERROR
+
+
+def test_certified_uses_a_given_w_and_checks_its_shape():
+    p = binlin.LCP(M2, Q2)
+    state = np.zeros(2, dtype=np.int8)
+    w = p.operator.matvec(Z2) + p.q
+    args = (p, binlin.Status.SOLVED, Z2.copy(), state.copy(), [], 0, "hand", 1e-9, 0.0)
+    sol = binlin.Solution.certified(*args, w=w)
+    assert sol.success and np.all(sol.w == 0.0)
+    assert np.array_equal(w, p.operator.matvec(Z2) + p.q)  # the caller's array is not modified
+    # a w that is not M z + q fails the certificate like a wrong z does
+    wrong = binlin.Solution.certified(*args, w=w + [0.0, -1.0])
+    assert not wrong.success and wrong.status is binlin.Status.NOT_VERIFIED
+    with pytest.raises(binlin.ProblemError, match="w: expected a vector of length 2"):
+        binlin.Solution.certified(*args, w=np.zeros(3))
