@@ -127,6 +127,11 @@ def test_public_methods_validate_indices_and_vectors():
     op = DenseOperator(np.eye(4))
     with pytest.raises(binlin.ProblemError, match=r"rows: indices must lie in \[0, 4\)"):
         op.block([0, 4], [0])
+    # int64 arrays (the engine's requests) take a shorter path, range-checked too
+    for bad in (np.array([0, 4]), np.array([-1, 2]), np.arange(8)[::2]):
+        with pytest.raises(binlin.ProblemError, match=r"cols: indices must lie in \[0, 4\)"):
+            op.block(np.array([0, 1]), bad)
+    assert np.array_equal(op.block(np.array([1]), np.arange(4)[::2]), [[0.0, 0.0]])
     with pytest.raises(binlin.ProblemError, match="cols: boolean mask must have length 4"):
         op.columns(np.array([True, False]))
     with pytest.raises(binlin.ProblemError, match="x: expected a vector of length 4"):

@@ -50,13 +50,11 @@ _dsyrk = _routine(cython_blas, "dsyrk", 10)
 _dpotrf = _routine(cython_lapack, "dpotrf", 5)
 _dpocon = _routine(cython_lapack, "dpocon", 9)
 
-_CHAR = {c: ctypes.c_char(c.encode()) for c in "LNTU"}
-_ONE, _MINUS_ONE = ctypes.c_double(1.0), ctypes.c_double(-1.0)
 _ref = ctypes.byref  # a reference that lives as long as the call's arguments
-
-
-def _c(letter: str):
-    return _ref(_CHAR[letter])
+#: the constant arguments, made once (a reference may be passed to any number of calls)
+_C = {c: _ref(ctypes.c_char(c.encode())) for c in "LNTU"}
+_ONE, _MINUS_ONE = _ref(ctypes.c_double(1.0)), _ref(ctypes.c_double(-1.0))
+_INT_ONE = _ref(ctypes.c_int(1))
 
 
 def _int(value: int):
@@ -84,8 +82,8 @@ def trsm(U: np.ndarray, B: np.ndarray, trans: bool) -> None:
         return
     a, lda = _matrix(U)
     b, ldb = _matrix(B)
-    _dtrsm(_c("L"), _c("U"), _c("T" if trans else "N"), _c("N"), _int(k), _int(m),
-           _ref(_ONE), a, lda, b, ldb)  # fmt: skip
+    _dtrsm(_C["L"], _C["U"], _C["T" if trans else "N"], _C["N"], _int(k), _int(m),
+           _ONE, a, lda, b, ldb)  # fmt: skip
 
 
 def trsv(U: np.ndarray, x: np.ndarray, trans: bool) -> None:
@@ -96,8 +94,8 @@ def trsv(U: np.ndarray, x: np.ndarray, trans: bool) -> None:
     if x.dtype != np.float64 or x.ndim != 1 or x.strides[0] != 8:
         raise ValueError("expected a contiguous float64 vector")
     a, lda = _matrix(U)
-    _dtrsv(_c("U"), _c("T" if trans else "N"), _c("N"), _int(x.size), a, lda,
-           x.ctypes.data, _int(1))  # fmt: skip
+    _dtrsv(_C["U"], _C["T" if trans else "N"], _C["N"], _int(x.size), a, lda,
+           x.ctypes.data, _INT_ONE)  # fmt: skip
 
 
 def syrk(C: np.ndarray, X: np.ndarray) -> None:
@@ -108,7 +106,7 @@ def syrk(C: np.ndarray, X: np.ndarray) -> None:
         return
     x, ldx = _matrix(X)
     c, ldc = _matrix(C)
-    _dsyrk(_c("U"), _c("T"), _int(m), _int(k), _ref(_MINUS_ONE), x, ldx, _ref(_ONE), c, ldc)
+    _dsyrk(_C["U"], _C["T"], _int(m), _int(k), _MINUS_ONE, x, ldx, _ONE, c, ldc)
 
 
 def potrf(C: np.ndarray) -> int:
@@ -120,7 +118,7 @@ def potrf(C: np.ndarray) -> int:
         return 0
     c, ldc = _matrix(C)
     info = ctypes.c_int(0)
-    _dpotrf(_c("U"), _int(m), c, ldc, _ref(info))
+    _dpotrf(_C["U"], _int(m), c, ldc, _ref(info))
     return info.value
 
 
@@ -133,6 +131,6 @@ def pocon(U: np.ndarray, anorm: float) -> float:
     a, lda = _matrix(U)
     rcond, info = ctypes.c_double(0.0), ctypes.c_int(0)
     work, iwork = np.empty(3 * m), np.empty(m, dtype=np.intc)
-    _dpocon(_c("U"), _int(m), a, lda, _ref(ctypes.c_double(anorm)), _ref(rcond),
+    _dpocon(_C["U"], _int(m), a, lda, _ref(ctypes.c_double(anorm)), _ref(rcond),
             work.ctypes.data, iwork.ctypes.data, _ref(info))  # fmt: skip
     return rcond.value
