@@ -42,18 +42,16 @@ _SLAB = 1 << 18
 def _as_index(idx: Any, n: int, name: str) -> np.ndarray:
     """Return ``idx`` as a 1-D int64 array of indices in ``[0, n)``."""
     if type(idx) is np.ndarray and idx.dtype == np.int64 and idx.ndim == 1:
-        # the engine's own requests: only the range is checked
-        if idx.size and (idx.min() < 0 or idx.max() >= n):
-            raise ProblemError(
-                f"{name}: indices must lie in [0, {n}), got {idx.min()}..{idx.max()}"
-            )
-        return idx
-    arr = np.asarray(idx)
-    if arr.dtype == bool:
-        if arr.shape != (n,):
-            raise ProblemError(f"{name}: boolean mask must have length {n}, got shape {arr.shape}")
-        return np.flatnonzero(arr)
-    arr = arr.astype(np.int64, copy=False).ravel()
+        arr = idx  # the engine's own requests: only the range is checked
+    else:
+        arr = np.asarray(idx)
+        if arr.dtype == bool:
+            if arr.shape != (n,):
+                raise ProblemError(
+                    f"{name}: boolean mask must have length {n}, got shape {arr.shape}"
+                )
+            return np.flatnonzero(arr)
+        arr = arr.astype(np.int64, copy=False).ravel()
     if arr.size and (arr.min() < 0 or arr.max() >= n):
         raise ProblemError(f"{name}: indices must lie in [0, {n}), got {arr.min()}..{arr.max()}")
     return arr

@@ -197,6 +197,7 @@ CATEGORIES = (
     # a growing factor moved to a larger buffer (fresh pages and a copy)
     ("factor storage", ("_resized",)),
 )
+OTHER = "other (Python, small arrays, copies inside engine functions)"
 
 
 def where_time_goes(build) -> tuple[dict[str, float], float]:
@@ -212,7 +213,7 @@ def where_time_goes(build) -> tuple[dict[str, float], float]:
     tracemalloc.stop()
     stats = pstats.Stats(prof).stats  # type: ignore[attr-defined]
     shares = {name: 0.0 for name, _ in CATEGORIES}
-    shares["other (Python, small arrays, copies inside engine functions)"] = 0.0
+    shares[OTHER] = 0.0
     total, scales = 0.0, 0.0
     for (path, _, func), (_, _, tottime, cumtime, _) in stats.items():
         if func in ("row_scales", "abs_matvec") and path.endswith(("scale.py", "operators.py")):
@@ -223,7 +224,7 @@ def where_time_goes(build) -> tuple[dict[str, float], float]:
                 shares[name] += tottime
                 break
         else:
-            shares["other (Python, small arrays, copies inside engine functions)"] += tottime
+            shares[OTHER] += tottime
     shares["tolerance scales (binlin.scale, cumulative)"] = scales
     return ({k: v / total for k, v in shares.items()} if total else shares), peak / 2**20
 

@@ -154,16 +154,11 @@ def solve_active_set(
     factor, start = None, None
     if (
         isinstance(kernel, FactorKernel)
-        and kernel.problem is problem
-        and np.array_equal(kernel.state, state)
-    ):
-        factor, start = kernel.factor, kernel.last
-    elif (
-        isinstance(kernel, FactorKernel)
         and kernel.problem.operator is problem.operator
         and np.array_equal(kernel.state, state)
     ):
         factor = kernel.factor
+        start = kernel.last if kernel.problem is problem else None  # same q: its iterate
     if factor is None:
         factor = ActiveSetFactor(problem.operator, problem.symmetric, problem.free)
         factor.reset(state == ACTIVE)

@@ -231,10 +231,11 @@ class ActiveSetFactor:
             X[:, known] = self._cut[1][:, j[known]]
             todo = ~known
         self._cut = None
-        if k0 and todo is None:
-            X[...] = self._sym_block(B, E)
-            blas.trsm(U[:k0, :k0], X, trans=True)
-        elif k0 and todo is not None and todo.any():
+        if todo is None:
+            if k0:
+                X[...] = self._sym_block(B, E)
+                blas.trsm(U[:k0, :k0], X, trans=True)
+        elif todo.any():
             X[:, todo] = self._trs(self._sym_block(B, E[todo]), trans=1)
         C = U[k0:k, k0:k]
         C[...] = self._sym_block(E, E)
@@ -440,9 +441,9 @@ class ActiveSetFactor:
 
     def _resized(self, k: int, keep: int) -> np.ndarray:
         """A new buffer with room for ``k`` zones and more (at most the zones
-        that can be in a base), holding the leading ``keep x keep`` block of
-        the current one."""
-        limit = int(np.count_nonzero(~self.free)) if self._kind == "cholesky" else k
+        that can be in a Cholesky base: the equality rows never are), holding
+        the leading ``keep x keep`` block of the current one."""
+        limit = int(np.count_nonzero(~self.free))
         cap = max(k, min(limit, k + int(self.GROWTH * k) + 32))
         U = np.zeros((cap, cap), order="F")
         U[:keep, :keep] = self._U[:keep, :keep]
