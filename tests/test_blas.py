@@ -95,3 +95,16 @@ def test_a_wrong_layout_is_refused(bad):
     U = np.asfortranarray(np.eye(bad.shape[0]))
     with pytest.raises(ValueError, match="Fortran-ordered"):
         blas.trsm(U, bad, trans=True)
+
+
+def test_mismatched_shapes_are_refused():
+    # the routines write where the shapes say: a wrong one must not reach BLAS
+    U = np.asfortranarray(np.eye(3))
+    with pytest.raises(ValueError, match="3 x 3 block"):
+        blas.trsm(np.asfortranarray(np.eye(2)), np.zeros((3, 2), order="F"), trans=True)
+    with pytest.raises(ValueError, match="4 x 4 block"):
+        blas.trsv(U, np.zeros(4), trans=False)
+    with pytest.raises(ValueError, match="2 x 2 block"):
+        blas.syrk(np.zeros((3, 3), order="F"), np.zeros((5, 2), order="F"))
+    with pytest.raises(ValueError, match="3 x 3 block"):
+        blas.potrf(np.zeros((3, 2), order="F"))

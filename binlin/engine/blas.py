@@ -74,10 +74,17 @@ def _matrix(a: np.ndarray) -> tuple[int, object]:
     return a.ctypes.data, _int(max(ld, a.shape[0], 1))
 
 
+def _order(U: np.ndarray, k: int) -> None:
+    """``U`` must be ``k x k``: the routines write where the shapes say."""
+    if U.shape != (k, k):
+        raise ValueError(f"expected a {k} x {k} block, got shape {U.shape}")
+
+
 def trsm(U: np.ndarray, B: np.ndarray, trans: bool) -> None:
     """``B <- U^{-T} B`` (``trans``) or ``U^{-1} B``, in place, for the upper
     triangular ``U`` (``k x k``) and ``B`` (``k x m``)."""
     k, m = B.shape
+    _order(U, k)
     if k == 0 or m == 0:
         return
     a, lda = _matrix(U)
@@ -89,10 +96,11 @@ def trsm(U: np.ndarray, B: np.ndarray, trans: bool) -> None:
 def trsv(U: np.ndarray, x: np.ndarray, trans: bool) -> None:
     """``x <- U^{-T} x`` (``trans``) or ``U^{-1} x``, in place, for the upper
     triangular ``U`` and a contiguous vector ``x``."""
+    if x.dtype != np.float64 or x.ndim != 1 or (x.size > 1 and x.strides[0] != 8):
+        raise ValueError("expected a contiguous float64 vector")
+    _order(U, x.size)
     if x.size == 0:
         return
-    if x.dtype != np.float64 or x.ndim != 1 or x.strides[0] != 8:
-        raise ValueError("expected a contiguous float64 vector")
     a, lda = _matrix(U)
     _dtrsv(_C["U"], _C["T" if trans else "N"], _C["N"], _int(x.size), a, lda,
            x.ctypes.data, _INT_ONE)  # fmt: skip
@@ -102,6 +110,7 @@ def syrk(C: np.ndarray, X: np.ndarray) -> None:
     """``C <- C - X' X`` on the upper triangle of ``C`` (``m x m``), in place,
     for ``X`` (``k x m``)."""
     k, m = X.shape
+    _order(C, m)
     if m == 0 or k == 0:
         return
     x, ldx = _matrix(X)
@@ -114,6 +123,7 @@ def potrf(C: np.ndarray) -> int:
     LAPACK's ``info`` (0 on success, ``j > 0`` if the leading minor of order
     ``j`` is not positive definite)."""
     m = C.shape[0]
+    _order(C, m)
     if m == 0:
         return 0
     c, ldc = _matrix(C)
@@ -126,6 +136,7 @@ def pocon(U: np.ndarray, anorm: float) -> float:
     """Reciprocal condition estimate (1-norm) of ``U'U`` from its Cholesky
     factor ``U`` and the 1-norm ``anorm`` of the factorised matrix."""
     m = U.shape[0]
+    _order(U, m)
     if m == 0:
         return 1.0
     a, lda = _matrix(U)
