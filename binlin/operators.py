@@ -18,7 +18,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .errors import ProblemError
+from .arrays import real_array
+from .errors import ParameterError, ProblemError
 
 __all__ = [
     "AbstractOperator",
@@ -333,10 +334,10 @@ class BorderedOperator(AbstractOperator):
     ) -> None:
         self.A = A
         m = A.n
-        self.B = np.asarray(B, dtype=np.float64).reshape(m, -1)
+        self.B = real_array(B, "B", copy=False).reshape(m, -1)
         k = self.B.shape[1]
-        self.C = self.B.T.copy() if C is None else np.asarray(C, dtype=np.float64).reshape(k, m)
-        self.D = np.zeros((k, k)) if D is None else np.asarray(D, dtype=np.float64).reshape(k, k)
+        self.C = self.B.T.copy() if C is None else real_array(C, "C", copy=False).reshape(k, m)
+        self.D = np.zeros((k, k)) if D is None else real_array(D, "D", copy=False).reshape(k, k)
         self.m, self.k = m, k
         self.shape = (m + k, m + k)
         self.symmetric = bool(
@@ -398,15 +399,12 @@ def as_operator(M: Any, symmetric: bool | None = None) -> AbstractOperator:
     elif sp.issparse(M):
         if M.ndim != 2 or M.shape[0] != M.shape[1]:
             raise ProblemError(f"M: must be a square matrix, got shape {M.shape}")
-        data = sp.csc_matrix(M).data
+        data = real_array(sp.csc_matrix(M).data, "M", "a matrix of floats", copy=False)
         if not np.all(np.isfinite(data)):
             raise ProblemError("M: contains NaN or infinite entries; every entry must be finite")
         op = SparseOperator(M, symmetric=symmetric)
     else:
-        try:
-            arr = np.asarray(M, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ProblemError(f"M: cannot be read as a matrix of floats ({exc})") from None
+        arr = real_array(M, "M", "a matrix of floats", copy=False)
         if arr.ndim != 2 or arr.shape[0] != arr.shape[1]:
             raise ProblemError(f"M: must be a square two-dimensional matrix, got shape {arr.shape}")
         if not np.all(np.isfinite(arr)):
@@ -417,14 +415,33 @@ def as_operator(M: Any, symmetric: bool | None = None) -> AbstractOperator:
     return op
 
 
-def dottest(op: AbstractOperator, rng: np.random.Generator | None = None, k: int = 3) -> float:
+def dottest(
+    op: AbstractOperator, rng: np.random.Generator | int | None = None, k: int = 3
+) -> float:
     """Check an operator's pieces against each other: ``block``, ``columns``,
     ``matvec`` and ``diagonal`` must agree. Returns the largest relative
     discrepancy (a correct operator gives about machine precision).
 
     Use it when writing a new operator, as PyLops users use its ``dottest``.
+
+    Parameters
+    ----------
+    op : AbstractOperator
+    rng : numpy.random.Generator or int, optional
+        Draws the rows and columns tested (an int is a seed; default 0).
+    k : int
+        Rows and columns tested.
     """
-    rng = np.random.default_rng(0) if rng is None else rng
+    if not isinstance(op, AbstractOperator):
+        raise ParameterError(f"op: expected a binlin operator, got {type(op).__name__}")
+    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
+        rng = np.random.default_rng(int(rng))
+    elif rng is None:
+        rng = np.random.default_rng(0)
+    elif not isinstance(rng, np.random.Generator):
+        raise ParameterError("rng: pass a numpy.random.Generator or an integer seed")
+    if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 1:
+        raise ParameterError(f"k: must be a positive integer, got {k!r}")
     n = op.n
     cols = rng.choice(n, size=min(k, n), replace=False)
     rows = rng.choice(n, size=min(k, n), replace=False)

@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from .arrays import real_array
 from .errors import ProblemError
 from .operators import AbstractOperator, as_operator
 
@@ -40,10 +41,7 @@ __all__ = ["LCP"]
 
 
 def _vector(x: Any, n: int, name: str) -> np.ndarray:
-    try:
-        arr = np.array(x, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ProblemError(f"{name}: cannot be read as a vector of floats ({exc})") from None
+    arr = real_array(x, name, "a vector of floats")
     if arr.ndim == 2 and 1 in arr.shape:
         arr = arr.ravel()
     if arr.shape != (n,):

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .arrays import real_array
 from .errors import ProblemError
 from .scale import row_scales, zone_scale
 
@@ -268,7 +269,7 @@ def check_lcp(
     from .problem import LCP
 
     problem = M if isinstance(M, LCP) else LCP(M, q, free=free, lower=lower, upper=upper)
-    zz = np.asarray(z, dtype=np.float64).ravel()
+    zz = real_array(z, "z", "a vector of floats", copy=False).ravel()
     if zz.shape != (problem.n,):
         raise ProblemError(f"z: expected a vector of length {problem.n}, got shape {np.shape(z)}")
     return certify(problem, zz, tol=tol)

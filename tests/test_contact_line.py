@@ -166,6 +166,9 @@ V = (X - 5e-3) ** 2
         ({"gap": np.c_[V, V]}, "shape"),
         ({"approach": 1e-3}, "exactly one"),
         ({"load": None}, "exactly one"),
+        ({"load": None, "approach": "deep"}, "approach: must be a number"),
+        ({"load": None, "approach": np.inf}, "approach: must be finite"),
+        ({"gap": V * (1 + 1j)}, "gap: has complex entries"),
         ({"influence": "boussinesq"}, "influence"),
         ({"operator": "sparse"}, "operator"),
     ],
@@ -176,3 +179,9 @@ def test_bad_input_raises_problem_error(kwargs, match):
     extra = {k: args.pop(k) for k in ("approach", "influence", "operator") if k in args}
     with pytest.raises(ProblemError, match=match):
         line_contact(args["x"], args["gap"], args["E_star"], args["load"], **extra)
+
+
+@pytest.mark.parametrize("dx", [0.0, -1.0, np.nan, "wide"])
+def test_influence_contact_refuses_a_bad_zone_width(dx):
+    with pytest.raises(ProblemError, match="dx: must be"):
+        influence_contact(np.eye(11) + 0.1, V, 1e3, dx=dx)

@@ -103,6 +103,22 @@ def test_dottest_detects_an_inconsistent_operator():
     assert binlin.dottest(Broken(np.eye(5) + 1.0)) > 1e-3
 
 
+def test_dottest_takes_a_seed_and_refuses_bad_arguments():
+    op = DenseOperator(np.eye(4) + 1.0)
+    assert binlin.dottest(op, 3) == binlin.dottest(op, np.random.default_rng(3))
+    with pytest.raises(binlin.ParameterError, match="rng: pass a numpy.random.Generator"):
+        binlin.dottest(op, rng="seed")
+    with pytest.raises(binlin.ParameterError, match="k: must be a positive integer"):
+        binlin.dottest(op, k=0)
+    with pytest.raises(binlin.ParameterError, match="op: expected a binlin operator"):
+        binlin.dottest(np.eye(4))
+
+
+def test_bordered_operator_refuses_complex_borders():
+    with pytest.raises(binlin.ProblemError, match="B: has complex entries"):
+        BorderedOperator(DenseOperator(np.eye(3)), np.ones((3, 1)) * 1j)
+
+
 def test_symmetry_detection():
     rng = np.random.default_rng(0)
     A = rng.standard_normal((6, 6))

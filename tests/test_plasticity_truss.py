@@ -384,6 +384,25 @@ def test_bad_loads_and_options():
         truss.solve(LOAD, -1.0)
     with pytest.raises(binlin.ParameterError, match="method"):
         truss.collapse_factor(LOAD, method="guess")
+    with pytest.raises(binlin.ProblemError, match=r"loads\[0\]: has complex entries"):
+        truss.solve({0: (0.0, 1j)})
+    for bad in (-1.0, np.nan, "far"):
+        with pytest.raises(binlin.ParameterError, match="factor_max: must be a non-negative"):
+            truss.load_path(LOAD, bad)
+
+
+@pytest.mark.parametrize("bad", ["yes", 0.5, [True, False]])
+def test_two_sided_must_be_booleans(bad):
+    with pytest.raises(binlin.ProblemError, match="two_sided: give one boolean"):
+        Truss(
+            [(0, 0), (1, 0), (0, 1)],
+            [(0, 1), (1, 2), (0, 2)],
+            A,
+            E,
+            SY,
+            {0: PIN, 1: PIN},
+            two_sided=bad,
+        )
 
 
 def test_truss_is_a_binary_system():

@@ -32,6 +32,11 @@ Q3 = -np.ones(3)
         (I3, [1.0, np.nan, 0.0], {}, r"q: contains NaN or infinite"),
         (I3, [1.0, -np.inf, 0.0], {}, r"q: contains NaN or infinite"),
         (I3, ["x", 1, 2], {}, r"q: cannot be read"),
+        # a real solver must not drop imaginary parts with a warning
+        (I3 * (1.0 + 1e-3j), Q3, {}, r"M: has complex entries"),
+        (sp.csc_matrix(I3 * 1j), Q3, {}, r"M: has complex entries"),
+        (I3, Q3 + 1j, {}, r"q: has complex entries"),
+        (I3, Q3, {"lower": [0.0, 1j, 0.0]}, r"lower: has complex entries"),
         (I3, Q3, {"free": [3]}, r"free: row indices must lie in \[0, 3\)"),
         (I3, Q3, {"free": [-1]}, r"free: row indices must lie in \[0, 3\)"),
         (I3, Q3, {"free": [1, 1]}, r"free: contains repeated row indices"),
@@ -58,6 +63,12 @@ def test_malformed_problem_raises_problem_error(M, q, kwargs, match):
     if not {"lower", "upper"} & set(kwargs):  # solve_lcp's signature is (M, q, free, ...)
         with pytest.raises(binlin.BinlinError, match=match):
             binlin.solve_lcp(M, q, **kwargs)
+
+
+def test_complex_data_with_zero_imaginary_part_is_taken():
+    p = binlin.LCP(I3.astype(complex), Q3.astype(complex))
+    assert p.q.dtype == np.float64
+    assert binlin.solve(p).success
 
 
 def test_non_operator_problem_argument():

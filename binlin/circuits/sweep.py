@@ -18,6 +18,7 @@ from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..arrays import real_array
 from ..errors import ParameterError, ProblemError
 from .circuit import NameMap, OperatingPoint
 from .elements import CurrentSource, VoltageSource
@@ -166,10 +167,9 @@ def dc_sweep(
         raise ProblemError(
             f"source: {source!r} is a {type(element).__name__}; sweep a V or I source"
         )
-    try:
-        xs = np.array(values, dtype=np.float64).ravel()
-    except (TypeError, ValueError):
-        raise ParameterError("values: give a sequence of numbers (the source values)") from None
+    xs = real_array(
+        values, "values", "a sequence of numbers (the source values)", error=ParameterError
+    ).ravel()
     if xs.size == 0 or not np.all(np.isfinite(xs)):
         raise ParameterError("values: need at least one value, all finite")
     problem = circuit.to_lcp()

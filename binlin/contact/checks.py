@@ -7,12 +7,25 @@ from typing import Any
 
 import numpy as np
 
+from ..arrays import real_array
 from ..errors import ProblemError
 
-__all__ = ["positive", "uniform_spacing", "UNIFORM_RTOL"]
+__all__ = ["finite", "positive", "uniform_spacing", "UNIFORM_RTOL"]
 
 #: largest relative deviation of the spacing for a grid to count as uniform
 UNIFORM_RTOL = 1e-6
+
+
+def finite(value: Any, name: str, hint: str = "") -> float:
+    """``value`` as a finite float."""
+    tail = f"; {hint}" if hint else ""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ProblemError(f"{name}: must be a number, got {value!r}{tail}") from None
+    if not np.isfinite(v):
+        raise ProblemError(f"{name}: must be finite, got {value!r}{tail}")
+    return v
 
 
 def positive(value: Any, name: str, hint: str = "", allow_inf: bool = False) -> float:
@@ -36,10 +49,7 @@ def uniform_spacing(x: Any, name: str = "x") -> tuple[np.ndarray, float]:
         If ``x`` is not a finite 1-D array of at least two increasing,
         uniformly spaced values (the influence matrix is Toeplitz only then).
     """
-    try:
-        arr = np.array(x, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ProblemError(f"{name}: cannot be read as an array of floats") from None
+    arr = real_array(x, name)
     if arr.ndim != 1 or arr.size < 2:
         raise ProblemError(
             f"{name}: need a 1-D array of at least two zone centres, got shape {arr.shape}"

@@ -59,12 +59,13 @@ from typing import Any
 
 import numpy as np
 
+from ..arrays import real_array
 from ..engine.driver import solve
 from ..errors import ProblemError
 from ..operators import AbstractOperator, BorderedOperator, DenseOperator, as_operator
 from ..problem import LCP
 from ..solution import DEFAULT_TOL, IterationRecord, Solution, Status, certify
-from .checks import positive, uniform_spacing
+from .checks import finite, positive, uniform_spacing
 from .influence import flamant_kernel, strip_kernel
 from .toeplitz import ToeplitzOperator
 
@@ -182,10 +183,7 @@ class ContactResult:
 
 
 def _finite_vector(v: Any, n: int, name: str) -> np.ndarray:
-    try:
-        arr = np.array(v, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ProblemError(f"{name}: cannot be read as an array of floats") from None
+    arr = real_array(v, name)
     if arr.shape != (n,):
         raise ProblemError(f"{name}: expected shape ({n},) to match x, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -326,6 +324,7 @@ def influence_contact(
     if not op.symmetric:
         raise ProblemError("W: an influence matrix must be symmetric (reciprocal theorem)")
     v = _finite_vector(gap, n, "gap")
+    dx = positive(dx, "dx", "the zone width, for the pressure and the contact width")
     xs = dx * np.arange(n) if x is None else _finite_vector(x, n, "x")
     if (load is None) == (approach is None):
         raise ProblemError(
@@ -334,9 +333,7 @@ def influence_contact(
     if load is not None:
         F = positive(load, "load", "a contact needs a compressive total load (load > 0)")
     else:
-        Dp = float(approach)  # type: ignore[arg-type]
-        if not np.isfinite(Dp):
-            raise ProblemError(f"approach: must be finite, got {approach!r}")
+        Dp = finite(approach, "approach", "the prescribed approach of the bodies")
     diag = op.diagonal()
     if np.any(diag <= 0):
         raise ProblemError("W: its diagonal must be positive (a zone moves away from its own load)")

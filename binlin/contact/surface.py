@@ -89,12 +89,13 @@ from typing import Any
 import numpy as np
 from scipy.linalg import blas, lapack
 
+from ..arrays import real_array
 from ..errors import ParameterError, ProblemError
 from ..operators import BorderedOperator, DenseOperator
 from ..problem import LCP
 from ..solution import DEFAULT_TOL, IterationRecord, Solution, Status
 from .block_toeplitz import BlockToeplitzOperator
-from .checks import positive, uniform_spacing
+from .checks import finite, positive, uniform_spacing
 from .love import love_rectangle
 
 __all__ = ["surface_contact", "SurfaceContact", "love_kernel", "deformation_bound"]
@@ -648,10 +649,7 @@ def surface_contact(
     t_start = time.perf_counter()
     x, dx = uniform_spacing(x, "x")
     y, dy = uniform_spacing(y, "y")
-    try:
-        g = np.array(gap, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ProblemError(f"gap: cannot be read as an array of floats ({exc})") from None
+    g = real_array(gap, "gap")
     if g.shape != (x.size, y.size):
         raise ProblemError(
             f"gap: expected shape (len(x), len(y)) = ({x.size}, {y.size}), got {g.shape}"
@@ -669,12 +667,7 @@ def surface_contact(
     if load is not None:
         load = positive(load, "load", "in N")
     else:
-        try:
-            D_pres = float(approach)  # type: ignore[arg-type]
-        except (TypeError, ValueError):
-            raise ProblemError(f"approach: expected a number in m, got {approach!r}") from None
-        if not np.isfinite(D_pres):
-            raise ProblemError(f"approach: must be finite (m), got {approach!r}")
+        D_pres = finite(approach, "approach", "the prescribed approach in m")
     tol = DEFAULT_TOL if tol is None else tol
     if not (isinstance(tol, (int, float)) and np.isfinite(tol) and 0 < tol < 1):
         raise ParameterError(f"tol: must be a number in (0, 1), got {tol!r}")

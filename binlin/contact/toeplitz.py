@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import scipy.fft
 
+from ..arrays import real_array
 from ..errors import ProblemError
 from ..operators import AbstractOperator
 
@@ -76,7 +77,7 @@ class ToeplitzOperator(AbstractOperator):
     """
 
     def __init__(self, kernel: Any) -> None:
-        c = np.array(kernel, dtype=np.float64).ravel()
+        c = real_array(kernel, "kernel").ravel()
         if c.size == 0:
             raise ProblemError("kernel: must have at least one entry")
         if not np.all(np.isfinite(c)):

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from ..arrays import real_array
 from ..engine.driver import solve as engine_solve
 from ..engine.kernel import ACTIVE, LOWER, UPPER, SingularBlock
 from ..engine.linalg import factorize
@@ -47,12 +48,7 @@ _AXES = "xyz"
 def _per_member(value: Any, m: int, name: str, *, allow_zero: bool = False) -> np.ndarray:
     """A per-member property from a scalar or ``m`` values, each finite and
     positive (non-negative with ``allow_zero``)."""
-    try:
-        arr = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ProblemError(
-            f"{name}: must be a number or a sequence of {m} numbers, one per member"
-        ) from None
+    arr = real_array(value, name, f"a number or a sequence of {m} numbers, one per member")
     if arr.ndim == 0:
         arr = np.full(m, float(arr))
     if arr.shape != (m,):
@@ -309,12 +305,7 @@ class Truss:
         two_sided: Any = True,
         hardening: Any = 0.0,
     ) -> None:
-        try:
-            X = np.array(nodes, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ProblemError(
-                "nodes: must be a sequence of coordinate tuples (2-D or 3-D)"
-            ) from None
+        X = real_array(nodes, "nodes", "a sequence of coordinate tuples (2-D or 3-D)")
         if X.ndim != 2 or X.shape[1] not in (2, 3) or X.shape[0] < 2:
             raise ProblemError(f"nodes: expected shape (n_nodes >= 2, 2 or 3), got {X.shape}")
         bad = np.flatnonzero(~np.all(np.isfinite(X), axis=1))
@@ -329,7 +320,7 @@ class Truss:
         self.yield_stress = _per_member(yield_stress, m, "yield_stress")
         self.hardening = _per_member(hardening, m, "hardening", allow_zero=True)
         ts = np.array(two_sided)
-        if ts.ndim == 0:
+        if ts.ndim == 0 and ts.dtype.kind in "bi":
             ts = np.full(m, bool(ts))
         if ts.shape != (m,) or ts.dtype.kind not in "bi":
             raise ProblemError(f"two_sided: give one boolean, or {m} booleans (one per member)")
@@ -459,12 +450,7 @@ class Truss:
                     f"loads: node {node!r} is not a node index "
                     f"(the truss has nodes 0..{self.n_nodes - 1})"
                 )
-            try:
-                f = np.array(force, dtype=np.float64).ravel()
-            except (TypeError, ValueError):
-                raise ProblemError(
-                    f"loads[{node}]: must be a vector of {self.dim} numbers"
-                ) from None
+            f = real_array(force, f"loads[{node}]", f"a vector of {self.dim} numbers").ravel()
             if f.shape != (self.dim,) or not np.all(np.isfinite(f)):
                 raise ProblemError(
                     f"loads[{node}]: expected {self.dim} finite components, got {force!r}"
@@ -664,6 +650,12 @@ class Truss:
         and certified by :func:`binlin.solve`, warm-started with the path's
         branch choice (0 iterations when the path is right).
         """
+        if not isinstance(factor_max, (int, float, np.integer, np.floating)) or not (
+            factor_max >= 0
+        ):
+            raise ParameterError(
+                f"factor_max: must be a non-negative number (inf: to collapse), got {factor_max!r}"
+            )
         P = self.load_vector(loads)
         path = self._continuation(P, stop=factor_max)
         points = []
