@@ -137,7 +137,10 @@ class Certificate:
     terms that make up that row (:mod:`binlin.scale`):
     ``s_i = (|M| |z|)_i + |q_i|`` and ``s_z = max |z|`` over ``C``, so
     ``rel_min_z = min(min_z, 0) / s_z``, ``rel_min_w = min_i (signed w_i / s_i)``,
-    ``rel_complementarity = max_i (products_i / s_i) / s_z`` and
+    ``rel_complementarity = max_i products_i / (s_i s_{z,i})`` with
+    ``s_{z,i} = max(s_z, |b_i|)`` for the product's bound ``b_i`` (the
+    distance ``z_i - l_i`` is of the size of the bound when the solution is
+    small beside it: a box ``[-1, 2]`` around a zone at ``1e-17``), and
     ``rel_equality = max_i |w_i| / s_i`` over equality rows. ``ok`` is True
     when every relative violation is at most ``tol``. The measures do not
     depend on the units of each row, on a constant added to the influence
@@ -209,15 +212,17 @@ def certify(
     s = row_scales(problem, z)
     s_w = float(s.max())
     rel_w = np.concatenate([(w / s)[c & ~np.isfinite(up)], (-w / s)[c & ~np.isfinite(lo)]])
-    rel_comp = (
-        np.concatenate(
-            [
-                np.abs((z - lo)[finite_lo] * wp[finite_lo]) / s[finite_lo],
-                np.abs((up - z)[finite_up] * wm[finite_up]) / s[finite_up],
-            ]
-        ).max(initial=0.0)
-        / s_z
-    )
+    rel_comp = np.concatenate(
+        [
+            # divided in turn: the product of two tiny scales underflows
+            np.abs((z - lo)[finite_lo] * wp[finite_lo])
+            / s[finite_lo]
+            / np.maximum(s_z, np.abs(lo[finite_lo])),
+            np.abs((up - z)[finite_up] * wm[finite_up])
+            / s[finite_up]
+            / np.maximum(s_z, np.abs(up[finite_up])),
+        ]
+    ).max(initial=0.0)
     min_z = 0.0 if min_z == np.inf else min_z
     min_w = 0.0 if min_w == np.inf else min_w
     rel = (

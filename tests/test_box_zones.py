@@ -302,6 +302,28 @@ def test_test_vector_rules():
     assert target.tolist() == [LOWER, UPPER, ACTIVE, ACTIVE]
 
 
+@pytest.mark.parametrize("method", (*METHODS, "lemke"))
+@pytest.mark.parametrize("q_scale", [1e-18, 1e-9, 1.0])
+def test_solution_far_inside_its_boxes_is_certified(method, q_scale):
+    """Zones strictly inside boxes ``[-1, 2]``, with ``q`` (and so ``z``) up
+    to 18 orders smaller: the distance to a bound is of the size of the
+    bound, not of ``z``, so the certificate must not read rounding of ``w``
+    times that distance as a violation (it did, for ``q`` at 1e-18)."""
+    rng = np.random.default_rng(3)
+    M = spd_matrix(8, rng)
+    z0 = rng.uniform(-0.5, 0.5, 8) * q_scale
+    q = -M @ z0
+    p = binlin.LCP(M, q, lower=np.full(8, -1.0), upper=np.r_[np.full(4, 2.0), np.full(4, np.inf)])
+    sol = binlin.solve(p, method=method)
+    assert sol.success, sol.status
+    np.testing.assert_allclose(sol.z, z0, rtol=1e-9, atol=1e-12 * q_scale)
+    # a real violation is still caught: w_0 = 1e-3 s_0 on an interior zone
+    s = np.abs(M) @ np.abs(z0) + np.abs(q)
+    z_bad = z0 + np.linalg.solve(M, 1e-3 * s[0] * (np.arange(8) == 0))
+    cert = binlin.check_lcp(p, None, z_bad)
+    assert not cert.ok and cert.rel_complementarity > 1e-5
+
+
 def test_transition_through_interior():
     """A zone that must go from its lower to its upper bound passes through
     the interior (two pivots), which the trace records."""
