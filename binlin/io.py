@@ -70,14 +70,21 @@ PathLike = str | os.PathLike
 _DATA = Path(__file__).resolve().parent / "data"
 
 
+def _existing_file(path: Path) -> Path:
+    if path.is_dir():
+        raise ProblemError(f"{path}: is a directory (give the path of a problem file)")
+    if not path.is_file():
+        raise ProblemError(f"{path}: file not found (give the path of an existing file)")
+    return path
+
+
 class _Tokens:
     """Whitespace-separated tokens of a file, read in order, with errors that
     name the file and the item being read."""
 
     def __init__(self, path: PathLike) -> None:
         self.path = Path(path)
-        if not self.path.is_file():
-            raise ProblemError(f"{self.path}: file not found (give the path of an existing file)")
+        _existing_file(self.path)
         try:
             self.toks = self.path.read_text(encoding="utf-8", errors="replace").split()
         except OSError as exc:
@@ -368,9 +375,7 @@ def save_npz(path: PathLike, problem: LCP) -> None:
 def load_npz(path: PathLike) -> LCP:
     """Load a problem written by :func:`save_npz` (or any ``.npz`` with at
     least ``M`` and ``q``)."""
-    p = Path(path)
-    if not p.is_file():
-        raise ProblemError(f"{p}: file not found (give the path of an existing file)")
+    p = _existing_file(Path(path))
     try:
         with np.load(p, allow_pickle=False) as f:
             data = {k: f[k] for k in f.files}
@@ -416,9 +421,7 @@ def load(path: PathLike) -> LCP:
     :func:`read_siconos_lcp` otherwise. (The two layouts can share their
     first numbers, so the reader is not guessed from the content.)
     """
-    p = Path(path)
-    if not p.is_file():
-        raise ProblemError(f"{p}: file not found (give the path of an existing file)")
+    p = _existing_file(Path(path))
     if p.suffix.lower() == ".npz":
         return load_npz(p)
     if "mlcp" in p.name.lower():

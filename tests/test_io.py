@@ -132,6 +132,8 @@ def test_missing_file(tmp_path):
     for reader in (io.read_siconos_lcp, io.read_siconos_mlcp, io.load, io.load_npz):
         with pytest.raises(binlin.ProblemError, match="file not found"):
             reader(tmp_path / "nope.dat")
+        with pytest.raises(binlin.ProblemError, match="is a directory"):
+            reader(tmp_path)
 
 
 def test_sparse_block_inconsistent(tmp_path):
