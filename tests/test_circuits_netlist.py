@@ -220,6 +220,7 @@ def test_python_build_equals_netlist() -> None:
         ("V1 a 0 1\nR1 a 0 1k\n.tran 1n 1u\n", 3, "not supported"),
         ("V1 a 0 1\nR1 a 0 1k\n.frobnicate\n", 3, "unknown control card"),
         ("+ R1 a 0 1k\nV1 a 0 1\n", 1, "continuation"),
+        ("V1 a 0 1\n( )\nR1 a 0 1k\n", 2, "is not a card"),
     ],
 )
 def test_errors_name_the_line(text: str, line: int, message: str) -> None:
@@ -227,6 +228,11 @@ def test_errors_name_the_line(text: str, line: int, message: str) -> None:
         Circuit.from_netlist(text, title=False)
     assert f"line {line}" in str(info.value)
     assert message in str(info.value)
+
+
+def test_a_first_line_of_punctuation_is_a_title() -> None:
+    c = Circuit.from_netlist("( )\nV1 a 0 1\nR1 a 0 1k\n")
+    assert c.title == "( )" and len(c.elements) == 2
 
 
 def test_continuation_error_reports_first_line() -> None:

@@ -152,7 +152,10 @@ def _cards(text: str) -> list[_Card]:
             rest = s[1:].strip()
             cards[-1] = _Card(prev.tokens + _tokens(rest), prev.line, f"{prev.text} {rest}")
             continue
-        cards.append(_Card(_tokens(s), number, s))
+        tokens = _tokens(s)
+        if not tokens:
+            raise ProblemError(f"line {number}: {s!r} is not a card (no name, nodes or values)")
+        cards.append(_Card(tokens, number, s))
     return cards
 
 
@@ -312,16 +315,20 @@ def parse_netlist(text: str, title: bool | None = None) -> Circuit:
         head = lines[first].strip()
         is_title = bool(title)
         if title is None and not head.startswith(("*", ".", "+")):
-            head_cards = _cards(head)
-            try:  # the models declared below, so that a diode card is recognised
-                rest_models = _collect_models(_cards("\n".join(lines[first + 1 :])))
-            except ProblemError:  # reported with its true line number by the full parse
-                rest_models = {}
-            # a broken element card (R1 a 1k) must raise its error, not become the title
-            is_title = bool(head_cards) and not (
-                _ELEMENT_NAME.match(head_cards[0].tokens[0])
-                or _looks_like_card(head_cards[0], rest_models)
-            )
+            text_of_head = _strip_comment(head)
+            if not _tokens(text_of_head):  # punctuation only: a title; a comment: nothing
+                is_title = bool(text_of_head)
+            else:
+                head_card = _cards(head)[0]
+                try:  # the models declared below, so that a diode card is recognised
+                    rest_models = _collect_models(_cards("\n".join(lines[first + 1 :])))
+                except ProblemError:  # reported with its true line number by the full parse
+                    rest_models = {}
+                # a broken element card (R1 a 1k) must raise its error, not become the title
+                is_title = not (
+                    _ELEMENT_NAME.match(head_card.tokens[0])
+                    or _looks_like_card(head_card, rest_models)
+                )
         if is_title:
             circuit_title = head
             lines[first] = ""  # keep the numbering of the other lines
