@@ -341,3 +341,17 @@ def test_conjugate_gradient_and_factorised_iterates_agree(monkeypatch, case):
     np.testing.assert_allclose(
         cg.pressure, direct.pressure, rtol=0, atol=1e-9 * direct.pressure.max()
     )
+
+
+@pytest.mark.parametrize("method", ["fft", "engine"])
+def test_approach_that_closes_no_zone_of_the_coarse_grid(method):
+    """Under approach control the coarse estimate can have no zone in contact
+    (every zone of the grid coarsened by two has a gap larger than the
+    approach, here 2.3e-7 m against 1.5e-7 m): its iteration must take the
+    empty set (no force), not fail on it (a ValueError before)."""
+    x, y = np.linspace(-1.5e-3, 1.5e-3, 36), np.linspace(-1e-3, 1e-3, 39)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    gap = (X**2 + Y**2) / 0.02
+    res = surface_contact(x, y, gap, 1e11, approach=1.5e-7, method=method)
+    assert res.success
+    assert res.in_contact.sum() == int(((gap - 1.5e-7) < 0).sum()) == 2

@@ -499,7 +499,9 @@ def _iterate(
     while True:
         t0 = time.perf_counter()
         A = np.flatnonzero(act)
-        if _factorise(level, A):
+        if A.size == 0:  # every zone left (approach control: a gap everywhere)
+            p, u, D = np.zeros(qf.size), np.zeros(qf.size), 0.0
+        elif _factorise(level, A):
             if not factor.update(A):
                 return "singular", act, p, D
             A = factor.order
