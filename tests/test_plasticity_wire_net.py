@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import binlin
 from binlin.plasticity import wire_net
 
 
@@ -59,3 +60,22 @@ def test_solve_between_events(net, formulation, method):
         np.testing.assert_array_equal(res.yield_state, path.points[k].yield_state)
         if res.from_load_path:
             assert res.solution.iterations == 0
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"nx": 1}, "nx: need an integer of at least 2"),
+        ({"ny": 2.5}, "ny: need an integer of at least 2"),
+        ({"nx": "4"}, "nx: need an integer"),
+        ({"span": (4.0,)}, "span: give two plan dimensions"),
+        ({"span": (4.0, 0.0)}, "span: both plan dimensions must be positive"),
+        ({"sag": np.nan}, "sag: must be a finite number"),
+        ({"hanger": "high"}, "hanger: must be a finite number"),
+        ({"area_spread": 1.0}, r"area_spread: must lie in \[0, 1\)"),
+        ({"rng": 7}, "rng: pass a numpy.random.Generator"),
+    ],
+)
+def test_bad_arguments_raise_parameter_error(kwargs, match):
+    with pytest.raises(binlin.ParameterError, match=match):
+        wire_net(**kwargs)

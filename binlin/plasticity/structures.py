@@ -69,10 +69,26 @@ def wire_net(
     centre : int
         The interior node nearest the middle of the net.
     """
-    if nx < 2 or ny < 2:
-        raise ParameterError(f"nx, ny: need at least 2 panels each, got {nx}, {ny}")
-    rng = np.random.default_rng(0) if rng is None else rng
-    Lx, Ly = span
+    for name, k in (("nx", nx), ("ny", ny)):
+        if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 2:
+            raise ParameterError(f"{name}: need an integer of at least 2 panels, got {k!r}")
+    try:
+        Lx, Ly = (float(v) for v in span)
+    except (TypeError, ValueError):
+        raise ParameterError(f"span: give two plan dimensions in m, got {span!r}") from None
+    if not (np.isfinite(Lx) and np.isfinite(Ly) and Lx > 0 and Ly > 0):
+        raise ParameterError(f"span: both plan dimensions must be positive, got {span!r}")
+    for name, v in (("sag", sag), ("hanger", hanger)):
+        if not isinstance(v, (int, float, np.integer, np.floating)) or not np.isfinite(v):
+            raise ParameterError(f"{name}: must be a finite number of metres, got {v!r}")
+    if not isinstance(area_spread, (int, float, np.integer, np.floating)) or not (
+        0.0 <= area_spread < 1.0
+    ):
+        raise ParameterError(f"area_spread: must lie in [0, 1), got {area_spread!r}")
+    if rng is None:
+        rng = np.random.default_rng(0)
+    elif not isinstance(rng, np.random.Generator):
+        raise ParameterError("rng: pass a numpy.random.Generator, e.g. np.random.default_rng(0)")
     xs, ys = np.linspace(0.0, 1.0, nx + 1), np.linspace(0.0, 1.0, ny + 1)
 
     def idx(i: int, j: int) -> int:
