@@ -343,3 +343,30 @@ def test_solve_options_pass_through() -> None:
     stuck = c.operating_point(max_iter=0, throw=False)
     assert not stuck.success and stuck.solution.status is binlin.Status.MAX_ITERATIONS
     assert c.operating_point(policy="block").success
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: lib.diode_ladder(2.5), "stages: must be an integer >= 1"),
+        (lambda: lib.diode_ladder(0), "stages: must be an integer >= 1"),
+        (lambda: lib.or_gate(()), "inputs: give at least one"),
+        (lambda: lib.random_network("a"), "seed: must be an integer >= 0"),
+        (lambda: lib.random_network(-1), "seed: must be an integer >= 0"),
+        (lambda: lib.random_network(0, n_nodes=1), "n_nodes: must be an integer >= 2"),
+        (lambda: lib.random_network(0, n_diodes=-1), "n_diodes: must be an integer >= 0"),
+        (lambda: lib.random_network(0, n_nodes=3, n_vsources=4), "n_vsources: at most one"),
+    ],
+)
+def test_library_refuses_bad_arguments(make, match) -> None:
+    with pytest.raises(binlin.ParameterError, match=match):
+        make()
+
+
+@pytest.mark.parametrize("ideal", [False, True])
+@pytest.mark.parametrize("n_vsources", [0, 2])
+def test_random_network_with_every_node_pinned_or_none(ideal, n_vsources) -> None:
+    # two nodes, both pinned by sources: no room for an ideal diode forest
+    # (the draw of two unpinned nodes failed with a numpy ValueError)
+    c = lib.random_network(1, n_nodes=2, n_diodes=6, n_vsources=n_vsources, ideal=ideal)
+    assert c.operating_point().success

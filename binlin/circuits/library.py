@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError
 from .circuit import Circuit
 
 __all__ = [
@@ -20,6 +21,12 @@ __all__ = [
     "diode_ladder",
     "random_network",
 ]
+
+
+def _count(value: object, name: str, minimum: int) -> int:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < minimum:
+        raise ParameterError(f"{name}: must be an integer >= {minimum}, got {value!r}")
+    return int(value)
 
 
 def half_wave_rectifier(
@@ -91,6 +98,8 @@ def or_gate(
 ) -> Circuit:
     """A diode OR gate: each input ``V_k in_k 0`` drives ``D_k in_k out``, with a
     pull-down ``RL out 0``; the output follows the highest input less ``vf``."""
+    if len(inputs) == 0:
+        raise ParameterError("inputs: give at least one input voltage")
     lines = ["Diode OR gate"]
     for k, v in enumerate(inputs, start=1):
         lines += [f"VIN{k} in{k} 0 {v!r}", f"D{k} in{k} out DOR"]
@@ -113,6 +122,7 @@ def diode_ladder(
 
     Every stage drops at least ``vf``, so the first stages conduct and the
     rest are off with their nodes at 0 V."""
+    stages = _count(stages, "stages", 1)
     lines = ["Diode ladder", f"V1 n0 0 {vin!r}"]
     for k in range(1, stages + 1):
         lines += [
@@ -149,6 +159,18 @@ def random_network(
     outside the range of the sources and ``A_D' Z A_D`` is again positive
     definite.
     """
+    seed = _count(seed, "seed", 0)
+    n_nodes = _count(n_nodes, "n_nodes", 2)
+    for name, value in (
+        ("n_diodes", n_diodes),
+        ("n_isources", n_isources),
+        ("extra_resistors", extra_resistors),
+    ):
+        _count(value, name, 0)
+    if _count(n_vsources, "n_vsources", 0) > n_nodes:
+        raise ParameterError(
+            f"n_vsources: at most one source per node ({n_nodes}), got {n_vsources}"
+        )
     rng = np.random.default_rng(seed)
     names = ["0", *(f"n{k}" for k in range(1, n_nodes + 1))]
     lines = [f"Random network seed={seed}"]
@@ -184,7 +206,8 @@ def random_network(
             return x
 
         d = 0
-        for _ in range(50 * n_diodes):
+        # (a forest on the unpinned nodes: fewer diodes where it cannot hold more)
+        for _ in range(50 * n_diodes if len(free) > 1 else 0):
             if d == n_diodes:
                 break
             a, b = (int(x) for x in rng.choice(free, size=2, replace=False))
