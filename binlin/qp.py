@@ -100,7 +100,13 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .errors import MissingDependencyError, ParameterError, ProblemError
+from .errors import (
+    BinlinError,
+    MissingDependencyError,
+    NumericalError,
+    ParameterError,
+    ProblemError,
+)
 from .problem import LCP
 from .solution import Certificate, certify
 
@@ -442,7 +448,13 @@ def _solve_cvxpy(form: QPForm, backend: str, settings: dict):
     prob = cp.Problem(cp.Minimize(obj), cons)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        prob.solve(solver=backend.upper(), **settings)
+        try:
+            prob.solve(solver=backend.upper(), **settings)
+        except cp.error.SolverError as exc:
+            if "setting" in str(exc).lower():
+                raise  # refused settings: solve_qp reports them
+            # cvxpy raises where the backend gives up: a status, as for the others
+            return np.full(form.k, np.nan), None, "solver_error", False, None
     status = str(prob.status)
     solved = status == "optimal"
     xv = np.full(form.k, np.nan) if x.value is None else np.asarray(x.value, dtype=float)
@@ -523,7 +535,9 @@ def solve_qp(problem: LCP | QPForm, solver: str = "osqp", **settings: Any) -> QP
     MissingDependencyError
         If the backend's package is not installed.
     ParameterError
-        For an unknown solver name.
+        For an unknown solver name, or settings the backend refuses.
+    NumericalError
+        If the backend fails without being given settings.
 
     Examples
     --------
@@ -547,7 +561,18 @@ def solve_qp(problem: LCP | QPForm, solver: str = "osqp", **settings: Any) -> QP
         )
     with _quiet_stdout():
         t0 = time.perf_counter()
-        x, y, status, solved, solver_seconds = run()
+        try:
+            x, y, status, solved, solver_seconds = run()
+        except BinlinError:
+            raise
+        except Exception as exc:  # each backend has its own types for this
+            what = f"{type(exc).__name__}: {exc}"
+            if settings:
+                raise ParameterError(
+                    f"settings: the QP solver {solver!r} refused {sorted(settings)} ({what}); "
+                    "see that solver's documentation for its setting names and ranges"
+                ) from exc
+            raise NumericalError(f"solver: the QP solver {solver!r} failed ({what})") from exc
         seconds = time.perf_counter() - t0
     p = form.problem
     z = form.lift(x, y)

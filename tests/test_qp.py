@@ -150,6 +150,23 @@ def test_unknown_solver():
         qp.solve_qp(binlin.LCP([[1.0]], [-1.0]), "gurobi-direct")
 
 
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_settings_a_backend_refuses_raise_parameter_error(solver):
+    # each backend has its own exception for these (TypeError, ValueError,
+    # AttributeError, OSQPException, cvxpy's SolverError)
+    with pytest.raises(binlin.ParameterError, match=r"settings: .*refused \['no_such_setting'\]"):
+        qp.solve_qp(binlin.LCP([[2.0]], [-1.0]), solver, no_such_setting=3)
+
+
+def test_a_failing_backend_is_a_numerical_error(monkeypatch):
+    def broken(form, settings):
+        raise RuntimeError("segfault avoided")
+
+    monkeypatch.setattr(qp, "_solve_osqp", broken)
+    with pytest.raises(binlin.NumericalError, match="'osqp' failed .*segfault avoided"):
+        qp.solve_qp(binlin.LCP([[2.0]], [-1.0]), "osqp")
+
+
 def test_missing_dependency(monkeypatch):
     monkeypatch.setitem(sys.modules, "osqp", None)  # makes `import osqp` fail
     with pytest.raises(binlin.MissingDependencyError, match="pip install"):
