@@ -181,7 +181,7 @@ class DenseOperator(AbstractOperator):
     """A stored dense matrix."""
 
     def __init__(self, M: np.ndarray, symmetric: bool | None = None) -> None:
-        self.M = np.ascontiguousarray(M, dtype=np.float64)
+        self.M = np.ascontiguousarray(real_array(M, "M", "a matrix of floats", copy=False))
         self.shape = self.M.shape  # type: ignore[assignment]
         if symmetric is None:
             scale = np.abs(self.M).max(initial=0.0)
@@ -282,7 +282,9 @@ class SparseOperator(AbstractOperator):
     engine uses most)."""
 
     def __init__(self, M: Any, symmetric: bool | None = None) -> None:
-        self.M = sp.csc_matrix(M, dtype=np.float64)
+        M = sp.csc_matrix(M)
+        M.data = real_array(M.data, "M", "a matrix of floats", copy=False)
+        self.M = M.astype(np.float64)
         self.shape = self.M.shape  # type: ignore[assignment]
         if symmetric is None:
             diff = abs(self.M - self.M.T)

@@ -114,9 +114,15 @@ def test_dottest_takes_a_seed_and_refuses_bad_arguments():
         binlin.dottest(np.eye(4))
 
 
-def test_bordered_operator_refuses_complex_borders():
+def test_operators_refuse_complex_data():
     with pytest.raises(binlin.ProblemError, match="B: has complex entries"):
         BorderedOperator(DenseOperator(np.eye(3)), np.ones((3, 1)) * 1j)
+    with pytest.raises(binlin.ProblemError, match="M: has complex entries"):
+        DenseOperator(np.eye(3) * (1 + 1j))
+    with pytest.raises(binlin.ProblemError, match="M: has complex entries"):
+        SparseOperator(sp.eye(3, format="csc") * 1j)
+    # a complex dtype holding real numbers is taken
+    assert SparseOperator(sp.eye(3, dtype=complex)).M.dtype == np.float64
 
 
 def test_symmetry_detection():
