@@ -15,6 +15,7 @@ def test_one_case_per_family(family):
     assert row["active"] > 0 and row["ratio"] > 0.0
     assert row["err_vs_oracle"] < 1e-9
     assert row["certificate_rel"] < 1e-9
+    assert row["start_s"] > 0.0 and row["start_over_oracle"] > 0.0
     if row["err_vs_planted"] is not None:
         assert row["err_vs_planted"] < 1e-9
     split = row["time_split"]

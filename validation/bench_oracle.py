@@ -41,6 +41,10 @@ The load sweep: 100 load steps of the line contact at ``n = 1000`` with one
 :class:`binlin.engine.sequence.Sweep` (warm start and the factorisation kept
 between steps), per step against the oracle of that step.
 
+The first estimate: the default start (:func:`binlin.engine.initial.default_state`)
+timed alone, against the oracle; on the contact form with a dense ``W`` it
+is the paper's rule, which reads all of ``W``.
+
 Where the time goes: one solve per case under :mod:`cProfile`, its time
 split into factorisation, triangular solves, products with ``M``, block
 extraction and the rest (Python and small arrays).
@@ -71,6 +75,7 @@ from scipy.spatial.distance import cdist  # noqa: E402
 
 import binlin  # noqa: E402
 from binlin import testing  # noqa: E402
+from binlin.engine.initial import default_state  # noqa: E402
 from binlin.engine.kernel import ACTIVE  # noqa: E402
 from binlin.engine.sequence import Sweep  # noqa: E402
 from binlin.operators import BorderedOperator, DenseOperator  # noqa: E402
@@ -283,6 +288,10 @@ def run_case(
             max(sol.certificate.rel_complementarity, sol.certificate.rel_equality)
         ),
     }
+    # the default first estimate alone (the paper's rule on the contact form
+    # reads all of a dense W): a floor under the ratio that no iteration moves
+    t_start, _ = _min_time(lambda: default_state(build()), repeats)
+    row["start_s"], row["start_over_oracle"] = t_start, t_start / t_orc
     row["time_split"], row["peak_mb_binlin"] = where_time_goes(build)
     row["peak_mb_oracle"] = _peak_mb(lambda: oracle(problem, active))
     if n <= resolve_max:
@@ -393,15 +402,16 @@ def markdown(report: dict) -> str:
         ],
         "",
         "| family | n | fraction | active | its | binlin s | oracle s | ratio "
-        "| resolve/oracle | OSQP/oracle | "
+        "| first estimate/oracle | resolve/oracle | OSQP/oracle | "
         "peak MB binlin / oracle | err vs oracle | err vs planted |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         out.append(
             f"| {r['family']} | {r['n']} | {r['fraction']:g} | {r['active']} | {r['iterations']} | "
             f"{r['binlin_s']:.4g} "
             f"| {r['oracle_s']:.4g} | **{r['ratio']:.2f}** | "
+            f"{_fmt(r.get('start_over_oracle'), '.2f')} | "
             f"{_fmt(r.get('resolve_over_oracle'), '.0f')} "
             f"| {_fmt(r.get('osqp_over_oracle'), '.0f')} | "
             f"{r['peak_mb_binlin']:.0f} / {r['peak_mb_oracle']:.0f} | {r['err_vs_oracle']:.1e} | "
