@@ -324,6 +324,13 @@ def read_siconos_mlcp(path: PathLike, form: str = "auto") -> LCP:
     return LCP(M, q, free=free, name=tk.path.stem)
 
 
+def _check_problem(path: Any, problem: Any, writer: str) -> None:
+    if isinstance(problem, LCP):
+        return
+    hint = f"; the order is {writer}(path, problem)" if isinstance(path, LCP) else ""
+    raise ProblemError(f"problem: expected a binlin.LCP, got {type(problem).__name__}{hint}")
+
+
 def write_siconos_lcp(path: PathLike, problem: LCP, comment: str = "") -> None:
     """Write a plain LCP in the Siconos dense layout (column-major), the
     format :func:`read_siconos_lcp` reads.
@@ -334,6 +341,7 @@ def write_siconos_lcp(path: PathLike, problem: LCP, comment: str = "") -> None:
         If the problem has equality rows or bounds (the Siconos LCP format
         cannot express them; use :func:`save_npz`).
     """
+    _check_problem(path, problem, "write_siconos_lcp")
     if problem.free.any() or problem.is_box:
         raise ProblemError(
             "problem: the Siconos LCP format holds plain LCPs only; "
@@ -352,8 +360,7 @@ def write_siconos_lcp(path: PathLike, problem: LCP, comment: str = "") -> None:
 def save_npz(path: PathLike, problem: LCP) -> None:
     """Save a problem to ``.npz`` (keys in the module docstring); a sparse
     ``M`` stays sparse, any other operator is stored dense."""
-    if not isinstance(problem, LCP):
-        raise ProblemError(f"problem: expected a binlin.LCP, got {type(problem).__name__}")
+    _check_problem(path, problem, "save_npz")
     op = problem.operator
     arrays: dict[str, Any] = {
         "q": problem.q,

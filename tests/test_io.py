@@ -229,3 +229,14 @@ def test_examples_match_their_generator(tmp_path):
     for path in written:
         _same_problem(io.load(path), io.load(io.example_path(path.name)))
     _same_problem(io.load(tmp_path / "example_lcp.dat"), io.load(tmp_path / "example_lcp.npz"))
+
+
+@pytest.mark.parametrize("writer", [io.save_npz, io.write_siconos_lcp])
+def test_writers_check_the_problem_and_the_argument_order(writer, tmp_path):
+    p = binlin.LCP(np.eye(2), [1.0, -1.0])
+    with pytest.raises(
+        binlin.ProblemError, match=r"expected a binlin.LCP, got PosixPath; the order is"
+    ):
+        writer(p, tmp_path / "x")
+    with pytest.raises(binlin.ProblemError, match="expected a binlin.LCP, got list"):
+        writer(tmp_path / "x", [[1.0]])
