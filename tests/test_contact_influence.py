@@ -22,6 +22,7 @@ from binlin.contact import (
     simply_supported_beam,
     strip_kernel,
 )
+from binlin.contact.beam import flattening_compliance, second_moment
 
 E_STAR = 2.0e9
 
@@ -184,3 +185,28 @@ def test_toeplitz_bad_kernel():
         ToeplitzOperator([])
     with pytest.raises(ProblemError):
         ToeplitzOperator([1.0, np.nan])
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: flamant_line_force([0.1, np.nan], 1e9, 1.0), "x: contains NaN"),
+        (lambda: flamant_line_force([0.1], 1e9, 1.0, P="big"), "P: must be a number"),
+        (lambda: simply_supported_beam(np.nan, 0.5, 1.0, 1.0), "x: contains NaN"),
+        (lambda: simply_supported_beam(0.5, "mid", 1.0, 1.0), "s: cannot be read"),
+        (lambda: beam_matrix([0.1, 0.2j], 1.0, 1.0), "positions: has complex entries"),
+        (lambda: beam_matrix([0.1, 0.2], 1.0, 1.0, offset=np.inf), "offset: must be finite"),
+        (lambda: johnson_datum(1.0, 0.0, 1.0, 1.0), "ref_radius: must be positive"),
+        (lambda: johnson_datum(1.0, 1.0, None, 1.0), "p: must be a number"),
+        (lambda: combined_modulus(1e9, "0.3"), None),  # a numeric string is a number
+        (lambda: combined_modulus(1e9, [0.3, 0.2]), "nu1: must be a number"),
+        (lambda: second_moment(-0.1), "diameter: must be positive"),
+        (lambda: flattening_compliance(0.1, None, 1e9, 1e3), "R2: must be a positive number"),
+    ],
+)
+def test_influence_functions_check_their_arguments(call, match):
+    if match is None:
+        assert np.isfinite(call())
+        return
+    with pytest.raises(ProblemError, match=match):
+        call()

@@ -49,6 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ProblemError
+from .checks import positive
 from .influence import beam_matrix
 from .scene import ContactResult, influence_contact
 
@@ -57,7 +58,7 @@ __all__ = ["RollStack", "flattening_compliance", "second_moment"]
 
 def second_moment(diameter: float) -> float:
     """``I = pi D^4 / 64`` of a solid round barrel (m^4)."""
-    return float(np.pi * diameter**4 / 64)
+    return float(np.pi * positive(diameter, "diameter", "in m") ** 4 / 64)
 
 
 def flattening_compliance(R1: float, R2: float, E_star: float, q0: float) -> float:
@@ -71,9 +72,8 @@ def flattening_compliance(R1: float, R2: float, E_star: float, q0: float) -> flo
 
     in m per (N/m), from ``delta(q) = (2q/(pi E*)) (ln(16 R1 R2 / b^2) - 1)``.
     """
-    for v, name in ((R1, "R1"), (R2, "R2"), (E_star, "E_star"), (q0, "q0")):
-        if not (np.isfinite(v) and v > 0):
-            raise ProblemError(f"{name}: must be positive and finite, got {v!r}")
+    R1, R2 = positive(R1, "R1", "in m"), positive(R2, "R2", "in m")
+    E_star, q0 = positive(E_star, "E_star", "in Pa"), positive(q0, "q0", "in N/m")
     R = R1 * R2 / (R1 + R2)
     b2 = 4 * q0 * R / (np.pi * E_star)
     k = 2 / (np.pi * E_star) * (np.log(16 * R1 * R2 / b2) - 2)

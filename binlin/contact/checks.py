@@ -10,7 +10,7 @@ import numpy as np
 from ..arrays import real_array
 from ..errors import ProblemError
 
-__all__ = ["finite", "positive", "uniform_spacing", "UNIFORM_RTOL"]
+__all__ = ["finite", "finite_array", "positive", "uniform_spacing", "UNIFORM_RTOL"]
 
 #: largest relative deviation of the spacing for a grid to count as uniform
 UNIFORM_RTOL = 1e-6
@@ -26,6 +26,15 @@ def finite(value: Any, name: str, hint: str = "") -> float:
     if not np.isfinite(v):
         raise ProblemError(f"{name}: must be finite, got {value!r}{tail}")
     return v
+
+
+def finite_array(x: Any, name: str) -> np.ndarray:
+    """``x`` as a float array (a copy) of finite values."""
+    arr = real_array(x, name)
+    if not np.all(np.isfinite(arr)):
+        bad = np.flatnonzero(~np.isfinite(arr.ravel()))
+        raise ProblemError(f"{name}: contains NaN or infinite values (first at index {bad[0]})")
+    return arr
 
 
 def positive(value: Any, name: str, hint: str = "", allow_inf: bool = False) -> float:

@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ProblemError
-from .checks import positive
+from .checks import finite, finite_array, positive
 
 __all__ = [
     "combined_modulus",
@@ -99,9 +99,13 @@ def combined_modulus(E1: float, nu1: float, E2: float = np.inf, nu2: float = 0.0
     """
     E1 = positive(E1, "E1", allow_inf=True)
     E2 = positive(E2, "E2", allow_inf=True)
+    ratios = []
     for nu, name in ((nu1, "nu1"), (nu2, "nu2")):
-        if not (np.isfinite(nu) and -1.0 < nu <= 0.5):
+        v = finite(nu, name, "Poisson's ratio, in (-1, 0.5]")
+        if not -1.0 < v <= 0.5:
             raise ProblemError(f"{name}: Poisson's ratio must lie in (-1, 0.5], got {nu!r}")
+        ratios.append(v)
+    nu1, nu2 = ratios
     compliance = (1.0 - nu1**2) / E1 + (1.0 - nu2**2) / E2
     if compliance <= 0.0:
         raise ProblemError(
@@ -128,6 +132,8 @@ def johnson_datum(a: float, ref_radius: float, p: float, E_star: float) -> float
 
         k = \frac{4 a p}{\pi E^*}\left(1 + \ln\frac{R}{a}\right) .
     """
+    a, ref_radius = positive(a, "a", "in m"), positive(ref_radius, "ref_radius", "in m")
+    p, E_star = finite(p, "p", "the pressure in Pa"), positive(E_star, "E_star", "in Pa")
     return 4.0 * a * p / (np.pi * E_star) * (1.0 + np.log(ref_radius / a))
 
 
@@ -182,7 +188,7 @@ def johnson_strip(
         raise ProblemError("k, ref_radius: give the datum one way, not both")
     if ref_radius is not None:
         k = johnson_datum(a, positive(ref_radius, "ref_radius"), p, E_star)
-    x = np.asarray(x, dtype=np.float64)
+    x = finite_array(x, "x")
     return (0.0 if k is None else float(k)) - p / (np.pi * E_star) * _johnson_bracket(x, a)
 
 
@@ -199,7 +205,8 @@ def flamant_line_force(x: Any, E_star: float, ref_radius: float, P: float = 1.0)
     """
     E_star = positive(E_star, "E_star")
     R = positive(ref_radius, "ref_radius")
-    x = np.abs(np.asarray(x, dtype=np.float64))
+    P = finite(P, "P", "the line force in N/m")
+    x = np.abs(finite_array(x, "x"))
     with np.errstate(divide="ignore"):
         return 2.0 * P / (np.pi * E_star) * np.log(R / x)
 
@@ -313,8 +320,7 @@ def simply_supported_beam(
     """
     L = positive(length, "length")
     EI = positive(EI, "EI")
-    x = np.asarray(x, dtype=np.float64)
-    s = np.asarray(s, dtype=np.float64)
+    x, s = finite_array(x, "x"), finite_array(s, "s")
     if np.any((x < 0) | (x > L)) or np.any((s < 0) | (s > L)):
         raise ProblemError(f"x, s: positions must lie between the supports, in [0, {L}]")
     lo, hi = np.minimum(x, s), np.maximum(x, s)
@@ -331,5 +337,5 @@ def beam_matrix(
     """The dense, symmetric beam-bending ``W`` for loads and deflections at
     ``positions`` (m, measured in the same frame as ``offset``, the position
     of the left support); see :func:`simply_supported_beam`."""
-    p = np.asarray(positions, dtype=np.float64).ravel() - offset
+    p = finite_array(positions, "positions").ravel() - finite(offset, "offset", "in m")
     return simply_supported_beam(p[:, None], p[None, :], length, EI, kGA)

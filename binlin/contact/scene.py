@@ -65,7 +65,7 @@ from ..errors import ProblemError
 from ..operators import AbstractOperator, BorderedOperator, DenseOperator, as_operator
 from ..problem import LCP
 from ..solution import DEFAULT_TOL, IterationRecord, Solution, Status, certify
-from .checks import finite, positive, uniform_spacing
+from .checks import finite, finite_array, positive, uniform_spacing
 from .influence import flamant_kernel, strip_kernel
 from .toeplitz import ToeplitzOperator
 
@@ -186,10 +186,7 @@ def _finite_vector(v: Any, n: int, name: str) -> np.ndarray:
     arr = real_array(v, name)
     if arr.shape != (n,):
         raise ProblemError(f"{name}: expected shape ({n},) to match x, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        bad = np.flatnonzero(~np.isfinite(arr))
-        raise ProblemError(f"{name}: contains NaN or infinite values (first at index {bad[0]})")
-    return arr
+    return finite_array(arr, name)
 
 
 def _row_extremes(op: AbstractOperator) -> tuple[np.ndarray, np.ndarray]:
