@@ -75,3 +75,13 @@ def test_bad_stack_and_jack_force():
         RollStack(zones=1)
     with pytest.raises(ProblemError, match="jack_force"):
         RollStack().solve(6e6)
+    for kwargs, match in (
+        ({"barrel_length": "long"}, "barrel_length: must be a positive number"),
+        ({"bur_span": np.nan}, "bur_span: must be finite"),
+        ({"crown": np.inf}, "crown: must be finite"),
+        ({"nu": 0.7}, "nu: Poisson's ratio must lie in"),
+    ):
+        with pytest.raises(ProblemError, match=match):
+            RollStack(**kwargs)
+    with pytest.raises(ProblemError, match="jack_force: must be a number"):
+        RollStack().solve("strong")

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ProblemError
-from .checks import positive
+from .checks import finite, positive
 from .influence import beam_matrix
 from .scene import ContactResult, influence_contact
 
@@ -131,9 +131,12 @@ class RollStack:
             "strip_width",
             "rolling_force",
         ):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ProblemError(f"{name}: must be positive and finite, got {v!r}")
+            positive(getattr(self, name), name)
+        for name in ("wr_span", "bur_span", "crown"):
+            finite(getattr(self, name), name, "in m")
+        nu = finite(self.nu, "nu", "Poisson's ratio, in (-1, 0.5]")
+        if not -1.0 < nu <= 0.5:
+            raise ProblemError(f"nu: Poisson's ratio must lie in (-1, 0.5], got {self.nu!r}")
         if self.wr_span < self.barrel_length or self.bur_span < self.barrel_length:
             raise ProblemError("wr_span, bur_span: the supports must lie outside the barrel")
         if self.strip_width > self.barrel_length:
@@ -193,7 +196,7 @@ class RollStack:
         """Contact along the barrel for a jack force ``J`` per chock (N);
         the total contact force is ``S - 2J``. ``options`` go to
         :func:`~binlin.contact.influence_contact` (``method``, ``init``, ...)."""
-        F = self.rolling_force - 2 * float(jack_force)
+        F = self.rolling_force - 2 * finite(jack_force, "jack_force", "in N per chock")
         if not F > 0:
             raise ProblemError(
                 f"jack_force: 2J = {2 * jack_force:.4g} N must be less than the rolling force "
