@@ -284,7 +284,7 @@ class SparseOperator(AbstractOperator):
     def __init__(self, M: Any, symmetric: bool | None = None) -> None:
         M = sp.csc_matrix(M)
         M.data = real_array(M.data, "M", "a matrix of floats", copy=False)
-        self.M = M.astype(np.float64)
+        self.M = M.astype(np.float64, copy=False)
         self.shape = self.M.shape  # type: ignore[assignment]
         if symmetric is None:
             diff = abs(self.M - self.M.T)
