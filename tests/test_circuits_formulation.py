@@ -370,3 +370,11 @@ def test_random_network_with_every_node_pinned_or_none(ideal, n_vsources) -> Non
     # (the draw of two unpinned nodes failed with a numpy ValueError)
     c = lib.random_network(1, n_nodes=2, n_diodes=6, n_vsources=n_vsources, ideal=ideal)
     assert c.operating_point().success
+
+
+def test_operating_point_maps_fold_case_and_name_what_is_known() -> None:
+    op = lib.half_wave_rectifier().operating_point()
+    assert op.voltages["OUT"] == op.voltages["out"] and "Out" in op.voltages
+    with pytest.raises(KeyError, match=r"'nowhere' is not one of the names here \(0, in, out\)"):
+        op.voltages["nowhere"]
+    assert op.currents.get("nothing", 1.5) == 1.5

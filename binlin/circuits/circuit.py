@@ -54,7 +54,11 @@ class NameMap(dict):
         return key
 
     def __getitem__(self, key: Any) -> Any:
-        return dict.__getitem__(self, self._fold(key))
+        k = self._fold(key)
+        if not dict.__contains__(self, k):
+            known = ", ".join(map(str, list(self)[:12])) + (", ..." if len(self) > 12 else "")
+            raise KeyError(f"{key!r} is not one of the names here ({known})")
+        return dict.__getitem__(self, k)
 
     def __contains__(self, key: object) -> bool:
         return dict.__contains__(self, self._fold(key))
