@@ -279,7 +279,6 @@ def test_deformation_bound_is_attained_near_hertz():
         (dict(gap=np.full((4, 3), np.nan)), "NaN"),
         (dict(gap=np.zeros((3, 4))), "shape"),
         (dict(approach=1.0), "exactly one"),
-        (dict(load=None, approach=-1.0), "closes no zone"),
         (dict(init=np.ones((2, 2), dtype=bool)), "init"),
     ],
 )
@@ -355,3 +354,21 @@ def test_approach_that_closes_no_zone_of_the_coarse_grid(method):
     res = surface_contact(x, y, gap, 1e11, approach=1.5e-7, method=method)
     assert res.success
     assert res.in_contact.sum() == int(((gap - 1.5e-7) < 0).sum()) == 2
+
+
+@pytest.mark.parametrize("method", ["fft", "engine"])
+@pytest.mark.parametrize("below", [1e-6, 0.0])
+def test_an_approach_that_closes_no_zone_gives_no_contact(method, below):
+    """As for the line contact: an approach short of the least gap (or equal
+    to it) is an answer, no force anywhere, certified on the zone of least
+    gap (it raised a ProblemError before)."""
+    x, y = np.linspace(-1e-3, 1e-3, 16), np.linspace(-1e-3, 1e-3, 12)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    gap = (X**2 + Y**2) / 0.02 + 1e-6
+    res = surface_contact(x, y, gap, 1e11, approach=float(gap.min()) - below, method=method)
+    assert res.success and res.verification["ok"]
+    assert res.total_force == 0.0 and res.pressure.max() == 0.0
+    if below:  # (at the least gap exactly, that zone is touching: either branch holds)
+        assert not res.in_contact.any()
+        np.testing.assert_allclose(res.gap, gap - res.approach, rtol=1e-12)
+    assert res.gap.min() >= 0.0

@@ -632,7 +632,8 @@ def surface_contact(
     ProblemError
         For a non-uniform or too short grid, a gap of the wrong shape or
         with NaN, a non-positive modulus or load, both or neither of
-        ``load`` and ``approach``, or an approach that closes no zone.
+        ``load`` and ``approach``. (An approach that closes no zone gives
+        the contact-free answer.)
     ParameterError
         For an unknown method or a bad tolerance.
 
@@ -689,13 +690,13 @@ def surface_contact(
     else:
         assert D_pres is not None
         L = D_pres - g_min
-        if not L > 0:
-            raise ProblemError(
-                f"approach: {D_pres!r} m closes no zone (the least gap is {g_min!r} m); "
-                "give an approach larger than min(gap)"
-            )
-        delta_b = L
+        delta_b = max(L, 0.0)
         cand = g < D_pres
+        if not L > 0:
+            # no zone closes: no contact, which the reduced problem on the zone
+            # of least gap alone certifies; lengths on the scale of the gaps
+            L = float(g.max() - D_pres) or h
+            cand = g == g_min
         q_grid = (g - D_pres) / L
     P = E_star * L / h
     s = None if load is None else load / (P * dA)
