@@ -139,6 +139,17 @@ class AbstractOperator(ABC):
             value = self.__dict__["_norm_inf_value"] = float(self._norm_inf())
         return value
 
+    def known_norm_inf(self) -> float | None:
+        """:meth:`norm_inf` if it was computed already, else None (no work)."""
+        return self.__dict__.get("_norm_inf_value")
+
+    def norm_inf_cost(self) -> float:
+        """The work of :meth:`norm_inf`, in entries of ``M`` read (``n^2``
+        unless an operator knows better): the engine computes it only when
+        exact scales would have cost as much (see
+        :func:`binlin.engine.driver.mis_specified`)."""
+        return float(self.n) ** 2
+
     # -- private, to implement ---------------------------------------------
     @abstractmethod
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
@@ -313,6 +324,9 @@ class SparseOperator(AbstractOperator):
     def _norm_inf(self) -> float:
         return float(np.asarray(abs(self.M).sum(axis=1)).max(initial=0.0))
 
+    def norm_inf_cost(self) -> float:
+        return float(self.M.nnz)
+
 
 class BorderedOperator(AbstractOperator):
     r"""The bordered matrix of an LCP with equality rows,
@@ -381,6 +395,9 @@ class BorderedOperator(AbstractOperator):
 
     def _diagonal(self) -> np.ndarray:
         return np.concatenate([self.A.diagonal(), np.diag(self.D)])
+
+    def norm_inf_cost(self) -> float:
+        return self.A.norm_inf_cost() + 2.0 * self.m * self.k
 
     def _norm_inf(self) -> float:
         top = self.A.norm_inf() + np.abs(self.B).sum(axis=1).max(initial=0.0)

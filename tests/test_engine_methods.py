@@ -14,7 +14,7 @@ import pytest
 
 import binlin
 from binlin import testing as T
-from binlin.engine.driver import mis_specified
+from binlin.engine.driver import ScaleReads, mis_specified
 
 PIVOT_METHODS = ("resolve", "storage", "schur", "factor", "auto")
 METHODS = (*PIVOT_METHODS, "lemke")
@@ -246,5 +246,19 @@ def test_mis_specified_is_the_exact_componentwise_rule(support, negative, seed):
     neg = inact[rng.random(inact.size) < negative]
     w[neg] = -(10.0 ** rng.uniform(-1.0, 6.0, neg.size)) * tol * s[neg]
     w[act] = 0.0
+    expected = neg[w[neg] < -tol * s[neg]]
+    # a first call reads the support's rows only: less than the pass over M
+    # that ||M||_inf costs, which it leaves unpaid
+    reads = ScaleReads()
+    idx, _ = mis_specified(problem, state, z, w, tol, reads)
+    np.testing.assert_array_equal(idx, expected)
+    assert problem.operator.known_norm_inf() is None
+    assert 0 < reads.entries <= n * support
+    # once exact scales have read as much as that pass, the bound is bought
+    # (and kept by the operator); the decisions do not change
+    reads.entries = n * n
+    idx, _ = mis_specified(problem, state, z, w, tol, reads)
+    np.testing.assert_array_equal(idx, expected)
+    assert problem.operator.known_norm_inf() is not None
     idx, _ = mis_specified(problem, state, z, w, tol)
-    np.testing.assert_array_equal(idx, neg[w[neg] < -tol * s[neg]])
+    np.testing.assert_array_equal(idx, expected)

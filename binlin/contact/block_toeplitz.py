@@ -145,6 +145,10 @@ class BlockToeplitzOperator(AbstractOperator):
         out = sfft.irfft2(f_hat * self._abs_hat, s=self.fft_shape)[: self.nx, : self.ny]
         return out.ravel()[self.zones]
 
+    def norm_inf_cost(self) -> float:
+        m = 4.0 * self.kernel.size  # one FFT of the doubled grid
+        return m * max(1.0, np.log2(m))
+
     def _norm_inf(self) -> float:
         # exact: the row sums of |K| over the columns in `zones`
         return float(self._abs_matvec(np.ones(self.n)).max(initial=0.0))

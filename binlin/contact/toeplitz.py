@@ -121,6 +121,9 @@ class ToeplitzOperator(AbstractOperator):
         idx = np.arange(self.n)
         return self.kernel[np.abs(idx[:, None] - idx[None, :])]
 
+    def norm_inf_cost(self) -> float:
+        return float(self.n)  # cumulative sums of |c|
+
     def _norm_inf(self) -> float:
         # row i sums |c_0| + sum_{k=1..i} |c_k| + sum_{k=1..n-1-i} |c_k|
         a = np.abs(self.kernel)
@@ -182,6 +185,9 @@ class RestrictedToeplitzOperator(AbstractOperator):
 
     def _diagonal(self) -> np.ndarray:
         return np.full(self.n, self.kernel[0])
+
+    def norm_inf_cost(self) -> float:
+        return 4.0 * self.span * max(1.0, np.log2(self.span))  # one FFT of the span
 
     def _norm_inf(self) -> float:
         # |W[K,K]| row sums are bounded by those of the span's Toeplitz; the

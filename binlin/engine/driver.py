@@ -60,8 +60,23 @@ def _default_max_iter(n: int) -> int:
     return max(200, 20 * n)
 
 
+class ScaleReads:
+    """Entries of ``M`` read for exact tolerance scales during one run of
+    the pivot loop (see :func:`mis_specified`)."""
+
+    __slots__ = ("entries",)
+
+    def __init__(self) -> None:
+        self.entries = 0
+
+
 def mis_specified(
-    problem: LCP, state: np.ndarray, z: np.ndarray, w: np.ndarray, tol: float
+    problem: LCP,
+    state: np.ndarray,
+    z: np.ndarray,
+    w: np.ndarray,
+    tol: float,
+    reads: ScaleReads | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Rows whose branch is wrong beyond the tolerance, and the state each
     should move to (the negative entries of the paper's test vector, eq. 6).
@@ -71,13 +86,23 @@ def mis_specified(
     (:mod:`binlin.scale`), computed only for the rows whose sign is wrong.
     Those exact scales cost ``(rows) x (support of z)`` entries of ``M``
     (one product ``|M||z|`` for all rows when the rows are more than a
-    quarter of them); when that exceeds an eighth of ``n^2``, the bound
-    ``s_i <= |q_i| + ||M||_inf max|z|`` first decides every row that is wrong
-    whatever its exact scale (``||M||_inf`` is computed once per operator),
-    and only the others get exact scales. So a dense ``M`` with a small
-    active set is never read beyond the columns of the active zones.
-    Degenerate zones (``z_i`` at a bound and ``w_i = 0`` to within the
-    tolerance) are not mis-specified, so they cannot toggle endlessly."""
+    quarter of them). The bound ``s_i <= |q_i| + ||M||_inf max|z|`` decides
+    every row that is wrong whatever its exact scale without reading ``M``
+    (only the others then get exact scales), once ``||M||_inf`` is known;
+    computing it costs one pass over a stored ``M``
+    (:meth:`~binlin.AbstractOperator.norm_inf_cost`, much less for a lazy
+    Toeplitz operator), kept by the operator. So the bound is used when
+    ``||M||_inf`` is known already, or when the exact scales of this run
+    (``reads``, shared by its calls) and of this call together would read
+    as many entries as that pass: the pass is paid only once exact scales
+    have cost as much (the rule of renting before buying, never more than
+    twice the better choice in hindsight). So a dense ``M`` with a small
+    active set is never read beyond the columns of the active zones, and a
+    solve of a few iterations does not read all of ``M`` for its scales.
+    The decisions are the same either way. Degenerate zones
+    (``z_i`` at a bound and ``w_i = 0`` to within the tolerance) are not
+    mis-specified, so they cannot toggle endlessly."""
+    reads = ScaleReads() if reads is None else reads
     tz = tol * zone_scale(problem, z)
     act = (state == ACTIVE) & ~problem.free
     below = act & (z < problem.lower - tz)
@@ -86,19 +111,20 @@ def mis_specified(
     leave = np.zeros(problem.n, dtype=bool)
     if cand.size:
         n, support = problem.n, int(np.count_nonzero(z))
-        rows = n if 4 * cand.size > n else cand.size  # rows of M the exact scales read
-        if 8 * rows * support > n * n:
-            bound = np.abs(problem.q[cand]) + problem.operator.norm_inf() * float(
-                np.abs(z).max(initial=0.0)
-            )
+        exact = (n if 4 * cand.size > n else cand.size) * support  # entries of M read
+        op = problem.operator
+        if op.known_norm_inf() is not None or reads.entries + exact >= op.norm_inf_cost():
+            bound = np.abs(problem.q[cand]) + op.norm_inf() * float(np.abs(z).max(initial=0.0))
             wrong = np.abs(w[cand]) > tol * bound
             leave[cand[wrong]] = True
             cand = cand[~wrong]
         if cand.size:
             if 4 * cand.size > n:
                 s = row_scales(problem, z)[cand]
+                reads.entries += n * support
             else:
                 s = row_scales(problem, z, cand)
+                reads.entries += cand.size * support
             leave[cand] = np.abs(w[cand]) > tol * s
     target = np.zeros(problem.n, dtype=np.int8)
     target[below] = LOWER
@@ -143,6 +169,7 @@ class _PivotRun:
         self.policy = policy
         self.trace: list[IterationRecord] = []
         self.iterations = 0
+        self.reads = ScaleReads()
 
     def run(
         self, kernel: AbstractKernel, state: np.ndarray, rule0: str
@@ -154,7 +181,7 @@ class _PivotRun:
         toggled = (
             np.flatnonzero(kernel.state == ACTIVE) if rule0 == "init" else np.empty(0, np.int64)
         )
-        idx, target = mis_specified(p, kernel.state, z, w, self.tol)
+        idx, target = mis_specified(p, kernel.state, z, w, self.tol, self.reads)
         self.trace.append(
             _record(
                 p,
@@ -195,7 +222,7 @@ class _PivotRun:
                 chosen, new, z, w = self._retreat(kernel, previous, idx, target)
                 rule = "single"
             self.iterations += 1
-            idx, target = mis_specified(p, kernel.state, z, w, self.tol)
+            idx, target = mis_specified(p, kernel.state, z, w, self.tol, self.reads)
             self.trace.append(
                 _record(
                     p,
@@ -279,7 +306,7 @@ def _pivot_solve(
             # re-solve the final choice from the original data, with refinement
             # (a factor kernel's factorisation of that very block is reused)
             z, w = solve_active_set(problem, state, refine_steps=1, kernel=kernel, residual=True)
-            idx, _ = mis_specified(problem, state, z, w, tol)
+            idx, _ = mis_specified(problem, state, z, w, tol, run.reads)
             if idx.size == 0:
                 return status, z, w, state, run.trace, run.iterations
             # the kernel's rounding hid a mis-specified zone: resume from here
