@@ -1,4 +1,5 @@
-"""User data to real float arrays, with binlin's own errors.
+"""User data to real float arrays (and a random generator), with binlin's
+own errors.
 
 Every model binlin solves is real. ``np.array(x, dtype=float)`` would drop
 the imaginary part of complex data with only a warning and solve another
@@ -13,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ProblemError
+from .errors import ParameterError, ProblemError
 
-__all__ = ["real_array"]
+__all__ = ["real_array", "generator"]
 
 
 def real_array(
@@ -45,3 +46,16 @@ def real_array(
         if isinstance(exc, error):
             raise
         raise error(f"{name}: cannot be read as {what} ({exc})") from None
+
+
+def generator(rng: Any) -> np.random.Generator:
+    """``rng`` itself, checked to be a :class:`numpy.random.Generator`.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``rng`` and how to make one.
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError("rng: pass a numpy.random.Generator, e.g. np.random.default_rng(0)")
+    return rng

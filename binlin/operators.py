@@ -418,10 +418,10 @@ def as_operator(M: Any, symmetric: bool | None = None) -> AbstractOperator:
     elif sp.issparse(M):
         if M.ndim != 2 or M.shape[0] != M.shape[1]:
             raise ProblemError(f"M: must be a square matrix, got shape {M.shape}")
-        data = real_array(sp.csc_matrix(M).data, "M", "a matrix of floats", copy=False)
-        if not np.all(np.isfinite(data)):
+        S = sp.csc_matrix(M)  # once: SparseOperator takes it as it is
+        if not np.all(np.isfinite(real_array(S.data, "M", "a matrix of floats", copy=False))):
             raise ProblemError("M: contains NaN or infinite entries; every entry must be finite")
-        op = SparseOperator(M, symmetric=symmetric)
+        op = SparseOperator(S, symmetric=symmetric)
     else:
         arr = real_array(M, "M", "a matrix of floats", copy=False)
         if arr.ndim != 2 or arr.shape[0] != arr.shape[1]:

@@ -44,6 +44,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .arrays import generator
 from .errors import ParameterError
 from .operators import BorderedOperator, DenseOperator, as_operator
 from .problem import LCP
@@ -75,12 +76,6 @@ def _check_n(n: int, minimum: int = 1) -> int:
     if not isinstance(n, (int, np.integer)) or n < minimum:
         raise ParameterError(f"n: must be an integer >= {minimum}, got {n!r}")
     return int(n)
-
-
-def _check_rng(rng: np.random.Generator) -> np.random.Generator:
-    if not isinstance(rng, np.random.Generator):
-        raise ParameterError("rng: pass a numpy.random.Generator, e.g. np.random.default_rng(0)")
-    return rng
 
 
 class Planted(NamedTuple):
@@ -126,7 +121,7 @@ def planted(
     name : str
         The problem's name.
     """
-    _check_rng(rng)
+    generator(rng)
     op = as_operator(M)
     probe = LCP(op, np.zeros(op.n), free=free)
     n = probe.n
@@ -159,7 +154,7 @@ def spd_matrix(n: int, rng: np.random.Generator, cond: float = 1e3) -> np.ndarra
     """Symmetric positive definite ``Q diag(lambda) Q'`` with a random
     orthogonal ``Q`` and eigenvalues spread log-uniformly over ``[1, cond]``
     (so the condition number is ``cond``)."""
-    n, rng = _check_n(n), _check_rng(rng)
+    n, rng = _check_n(n), generator(rng)
     Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
     lam = np.logspace(0.0, np.log10(cond), n) if n > 1 else np.ones(1)
     M = (Q * lam) @ Q.T
@@ -170,7 +165,7 @@ def pd_nonsym_matrix(n: int, rng: np.random.Generator, skew: float = 2.0) -> np.
     """``B B'/n + I + S`` with ``S`` skew-symmetric of size ``skew``: the
     symmetric part is positive definite, so every principal minor is positive
     (a P-matrix), but ``M`` is far from symmetric."""
-    n, rng = _check_n(n), _check_rng(rng)
+    n, rng = _check_n(n), generator(rng)
     B = rng.standard_normal((n, n))
     K = rng.standard_normal((n, n))
     return B @ B.T / n + np.eye(n) + skew * (K - K.T) / np.sqrt(n)
@@ -187,7 +182,7 @@ def triangular_p_matrix(
     condition number moderate (random triangular matrices with entries of
     fixed size are exponentially ill-conditioned, Viswanath and Trefethen
     1998, which would test the rounding, not the pivoting)."""
-    n, rng = _check_n(n), _check_rng(rng)
+    n, rng = _check_n(n), generator(rng)
     T = rng.uniform(-spread, spread, (n, n)) / np.sqrt(n)
     T = np.tril(T, -1) if lower else np.triu(T, 1)
     return T + np.diag(rng.uniform(1.0, 2.0, n))
@@ -211,7 +206,7 @@ def hidden_minkowski_matrix(n: int, rng: np.random.Generator, density: float = 0
     Z-matrix with ``R_a 1 > 0``, hence a non-singular M-matrix with positive
     determinant. So ``M`` is hidden Minkowski (hidden K), though ``M`` itself
     is neither a Z-matrix nor symmetric."""
-    n, rng = _check_n(n), _check_rng(rng)
+    n, rng = _check_n(n), generator(rng)
     X = _dominant_z_matrix(n, rng, density)
     Y = _dominant_z_matrix(n, rng, density)
     return np.linalg.solve(X.T, Y.T).T
@@ -293,7 +288,7 @@ def bordered_contact_planted(
         Store ``M`` as one dense array instead of a
         :class:`~binlin.BorderedOperator`.
     """
-    n, rng = _check_n(n, 2), _check_rng(rng)
+    n, rng = _check_n(n, 2), generator(rng)
     if not 0.0 < fraction <= 1.0:
         raise ParameterError(f"fraction: must lie in (0, 1], got {fraction!r}")
     W = contact_kernel(n, length)
@@ -400,7 +395,7 @@ def degenerate(n: int, rng: np.random.Generator, n_degenerate: int | None = None
     ``n // 4``, at least one) with ``z_i = w_i = 0``: either branch is
     correct there, so a solver that toggles on the sign of a zero would loop.
     """
-    n, rng = _check_n(n, 2), _check_rng(rng)
+    n, rng = _check_n(n, 2), generator(rng)
     M = spd_matrix(n, rng, 1e2)
     act = np.zeros(n, dtype=bool)
     act[rng.permutation(n)[: n // 2]] = True

@@ -28,9 +28,9 @@ def finite(value: Any, name: str, hint: str = "") -> float:
     return v
 
 
-def finite_array(x: Any, name: str) -> np.ndarray:
-    """``x`` as a float array (a copy) of finite values."""
-    arr = real_array(x, name)
+def finite_array(x: Any, name: str, copy: bool = True) -> np.ndarray:
+    """``x`` as a float array (a copy unless ``copy=False``) of finite values."""
+    arr = real_array(x, name, copy=copy)
     if not np.all(np.isfinite(arr)):
         bad = np.flatnonzero(~np.isfinite(arr.ravel()))
         raise ProblemError(f"{name}: contains NaN or infinite values (first at index {bad[0]})")

@@ -186,7 +186,7 @@ def _finite_vector(v: Any, n: int, name: str) -> np.ndarray:
     arr = real_array(v, name)
     if arr.shape != (n,):
         raise ProblemError(f"{name}: expected shape ({n},) to match x, got {arr.shape}")
-    return finite_array(arr, name)
+    return finite_array(arr, name, copy=False)
 
 
 def _row_extremes(op: AbstractOperator) -> tuple[np.ndarray, np.ndarray]:

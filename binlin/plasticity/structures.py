@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..arrays import generator
 from ..errors import ParameterError
 from .truss import Truss
 
@@ -85,10 +86,7 @@ def wire_net(
         0.0 <= area_spread < 1.0
     ):
         raise ParameterError(f"area_spread: must lie in [0, 1), got {area_spread!r}")
-    if rng is None:
-        rng = np.random.default_rng(0)
-    elif not isinstance(rng, np.random.Generator):
-        raise ParameterError("rng: pass a numpy.random.Generator, e.g. np.random.default_rng(0)")
+    rng = np.random.default_rng(0) if rng is None else generator(rng)
     xs, ys = np.linspace(0.0, 1.0, nx + 1), np.linspace(0.0, 1.0, ny + 1)
 
     def idx(i: int, j: int) -> int:

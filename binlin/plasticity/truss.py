@@ -478,13 +478,19 @@ class Truss:
         )
 
     @staticmethod
-    def _factor(factor: Any) -> float:
+    def _factor(factor: Any, name: str = "factor", allow_inf: bool = False) -> float:
+        """A load factor: a non-negative number, finite unless ``allow_inf``."""
         if (
             not isinstance(factor, (int, float, np.integer, np.floating))
-            or not np.isfinite(factor)
-            or factor < 0
+            or not factor >= 0
+            or (not allow_inf and not np.isfinite(factor))
         ):
-            raise ParameterError(f"factor: must be a finite non-negative number, got {factor!r}")
+            what = (
+                "a non-negative number (inf: to collapse)"
+                if allow_inf
+                else ("a finite non-negative number")
+            )
+            raise ParameterError(f"{name}: must be {what}, got {factor!r}")
         return float(factor)
 
     def solve(
@@ -650,12 +656,7 @@ class Truss:
         and certified by :func:`binlin.solve`, warm-started with the path's
         branch choice (0 iterations when the path is right).
         """
-        if not isinstance(factor_max, (int, float, np.integer, np.floating)) or not (
-            factor_max >= 0
-        ):
-            raise ParameterError(
-                f"factor_max: must be a non-negative number (inf: to collapse), got {factor_max!r}"
-            )
+        factor_max = self._factor(factor_max, "factor_max", allow_inf=True)
         P = self.load_vector(loads)
         path = self._continuation(P, stop=factor_max)
         points = []
