@@ -690,13 +690,12 @@ def surface_contact(
     else:
         assert D_pres is not None
         L = D_pres - g_min
-        delta_b = max(L, 0.0)
-        cand = g < D_pres
-        if not L > 0:
+        if L > 0:
+            delta_b, cand = L, g < D_pres
+        else:
             # no zone closes: no contact, which the reduced problem on the zone
             # of least gap alone certifies; lengths on the scale of the gaps
-            L = float(g.max() - D_pres) or h
-            cand = g == g_min
+            delta_b, L, cand = 0.0, float(g.max() - D_pres) or h, g == g_min
         q_grid = (g - D_pres) / L
     P = E_star * L / h
     s = None if load is None else load / (P * dA)
