@@ -32,7 +32,7 @@ __all__ = [
 
 #: relative tolerance used to detect symmetry of stored matrices
 SYMMETRY_RTOL = 1e-12
-#: blocks of fewer entries are gathered in one np.ix_ pass (cheaper to set up)
+#: blocks of fewer entries are gathered in one fancy-indexing pass (cheaper to set up)
 _GATHER_SMALL = 4096
 #: rows of a dense matrix for a product are gathered at once up to this many
 #: entries, and beyond it in slabs of _SLAB entries
@@ -203,15 +203,15 @@ class DenseOperator(AbstractOperator):
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         if rows.size * cols.size < _GATHER_SMALL:
-            return self.M[np.ix_(rows, cols)]
+            return self.M[rows[:, None], cols]
         # whole rows of the smaller index set first (contiguous copies), then
         # the other set from those: on a large matrix, where every entry of
-        # one np.ix_ gather is a cache miss, 3 to 5 times faster (n = 5000).
+        # one fancy-indexing gather is a cache miss, 3 to 5 times faster (n = 5000).
         # A symmetric M can give either set as rows, M[r, c] = M[c, r]'
         if self.symmetric and cols.size < rows.size:
             return np.ascontiguousarray(np.take(np.take(self.M, cols, axis=0), rows, axis=1).T)
         if not self.symmetric and 8 * cols.size < self.n:
-            return self.M[np.ix_(rows, cols)]  # whole rows would read far more than the block
+            return self.M[rows[:, None], cols]  # whole rows would read far more than the block
         return np.take(np.take(self.M, rows, axis=0), cols, axis=1)
 
     def _columns(self, cols: np.ndarray) -> np.ndarray:
@@ -370,9 +370,9 @@ class BorderedOperator(AbstractOperator):
         if ra[:i].all() and ca[:j].all():  # sorted indices: the border rows/columns come last
             out = np.empty((rows.size, cols.size))
             out[:i, :j] = self.A._block(rows[:i], cols[:j])
-            out[:i, j:] = self.B[np.ix_(rows[:i], cols[j:] - m)]
-            out[i:, :j] = self.C[np.ix_(rows[i:] - m, cols[:j])]
-            out[i:, j:] = self.D[np.ix_(rows[i:] - m, cols[j:] - m)]
+            out[:i, j:] = self.B[rows[:i, None], cols[j:] - m]
+            out[i:, :j] = self.C[rows[i:, None] - m, cols[:j]]
+            out[i:, j:] = self.D[rows[i:, None] - m, cols[j:] - m]
             return out
         out = np.empty((rows.size, cols.size))
         if ra.any() and ca.any():

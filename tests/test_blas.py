@@ -66,6 +66,12 @@ def test_block_routines_match_dense(k, m, off, spare, seed):
     assert np.array_equal(np.tril(C, -1), np.tril(C0, -1))
 
     anorm = float(np.abs(S).sum(axis=0).max())
+    # the 1-norm of a symmetric matrix from its upper triangle, the rest garbage
+    sym = buf[off + k : off + k + m, off + k : off + k + m]
+    sym[...] = np.triu(C0) + np.triu(C0, 1).T
+    sym[np.tril_indices(m, -1)] = np.nan
+    full = np.triu(C0) + np.triu(C0, 1).T
+    assert blas.lansy(sym) == pytest.approx(np.abs(full).sum(axis=0).max(), rel=1e-14)
     assert blas.pocon(blk, anorm) == pytest.approx(lapack.dpocon(U, anorm)[0], rel=1e-12)
 
 
@@ -81,6 +87,7 @@ def test_empty_arguments_are_no_ops():
     blas.syrk(np.zeros((0, 0), order="F"), np.zeros((4, 0), order="F"))
     assert blas.potrf(U) == 0
     assert blas.pocon(U, 1.0) == 1.0
+    assert blas.lansy(U) == 0.0
 
 
 @pytest.mark.parametrize(

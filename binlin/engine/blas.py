@@ -26,22 +26,22 @@ import ctypes
 import numpy as np
 from scipy.linalg import cython_blas, cython_lapack
 
-__all__ = ["potrf", "pocon", "syrk", "trsm", "trsv"]
+__all__ = ["lansy", "potrf", "pocon", "syrk", "trsm", "trsv"]
 
 _ptr = ctypes.c_void_p
 
 
-def _routine(module, name: str, nargs: int):
+def _routine(module, name: str, nargs: int, restype=None):
     """The routine ``name`` of a scipy Cython module as a ctypes function of
     ``nargs`` pointer arguments (Fortran convention: everything by
-    reference)."""
+    reference) returning ``restype``."""
     capsule = module.__pyx_capi__[name]
     get_name = ctypes.pythonapi.PyCapsule_GetName
     get_name.restype, get_name.argtypes = ctypes.c_char_p, [ctypes.py_object]
     get_pointer = ctypes.pythonapi.PyCapsule_GetPointer
     get_pointer.restype, get_pointer.argtypes = ctypes.c_void_p, [ctypes.py_object, ctypes.c_char_p]
     address = get_pointer(capsule, get_name(capsule))
-    return ctypes.CFUNCTYPE(None, *([_ptr] * nargs))(address)
+    return ctypes.CFUNCTYPE(restype, *([_ptr] * nargs))(address)
 
 
 _dtrsm = _routine(cython_blas, "dtrsm", 11)
@@ -49,10 +49,11 @@ _dtrsv = _routine(cython_blas, "dtrsv", 8)
 _dsyrk = _routine(cython_blas, "dsyrk", 10)
 _dpotrf = _routine(cython_lapack, "dpotrf", 5)
 _dpocon = _routine(cython_lapack, "dpocon", 9)
+_dlansy = _routine(cython_lapack, "dlansy", 6, ctypes.c_double)
 
 _ref = ctypes.byref  # a reference that lives as long as the call's arguments
 #: the constant arguments, made once (a reference may be passed to any number of calls)
-_C = {c: _ref(ctypes.c_char(c.encode())) for c in "LNTU"}
+_C = {c: _ref(ctypes.c_char(c.encode())) for c in "1LNTU"}
 _ONE, _MINUS_ONE = _ref(ctypes.c_double(1.0)), _ref(ctypes.c_double(-1.0))
 _INT_ONE = _ref(ctypes.c_int(1))
 
@@ -130,6 +131,19 @@ def potrf(C: np.ndarray) -> int:
     info = ctypes.c_int(0)
     _dpotrf(_C["U"], _int(m), c, ldc, _ref(info))
     return info.value
+
+
+def lansy(C: np.ndarray) -> float:
+    """1-norm of the symmetric matrix whose upper triangle ``C`` holds (the
+    lower triangle is not read: it may hold anything), without the
+    temporaries of ``np.abs``."""
+    m = C.shape[0]
+    _order(C, m)
+    if m == 0:
+        return 0.0
+    c, ldc = _matrix(C)
+    work = np.empty(m)
+    return float(_dlansy(_C["1"], _C["U"], _int(m), c, ldc, work.ctypes.data))
 
 
 def pocon(U: np.ndarray, anorm: float) -> float:

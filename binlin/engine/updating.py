@@ -78,12 +78,6 @@ def _cholesky_in_place(C: np.ndarray, anorm: float) -> bool:
     return bool(blas.pocon(C, anorm) >= RCOND_MIN)
 
 
-def _upper_norm1(C: np.ndarray) -> float:
-    """1-norm of the symmetric matrix whose upper triangle ``C`` holds."""
-    a = np.abs(np.triu(C))
-    return float((a.sum(axis=0) + a.sum(axis=1) - a.diagonal()).max(initial=0.0))
-
-
 class ActiveSetFactor:
     """Solves ``M(A, A) x = r`` for a changing active set ``A``.
 
@@ -241,10 +235,7 @@ class ActiveSetFactor:
         C[...] = self._sym_block(E, E)
         if k0:
             blas.syrk(C, X)  # the Schur complement M_EE - X'X, upper triangle
-            anorm = _upper_norm1(C)
-        else:
-            anorm = float(np.abs(C).sum(axis=0).max(initial=0.0))
-        if not _cholesky_in_place(C, anorm):
+        if not _cholesky_in_place(C, blas.lansy(C)):
             return False
         chg, G = self._chg, self._G
         if chg.size:
@@ -407,7 +398,8 @@ class ActiveSetFactor:
         ent = ~self._in_base[chg]
         S = np.zeros((chg.size, chg.size))
         if ent.any():
-            S[np.ix_(ent, ent)] = self.op.block(chg[ent], chg[ent])
+            e = np.flatnonzero(ent)
+            S[e[:, None], e] = self.op.block(chg[e], chg[e])
         if self._base.size:
             S -= self._G.T @ self._G if self._kind == "cholesky" else self._V @ self._G
         anorm = float(np.abs(S).sum(axis=0).max())
