@@ -124,6 +124,10 @@ def test_updated_factor_matches_fresh_solve(family, seed, max_change, rhs):
         assert x.shape == r.shape
         ref = np.linalg.solve(M[np.ix_(A, A)], r)
         assert np.abs(x - ref).max() <= 1e-8 * max(1.0, np.abs(ref).max())
+        # a block of the inverse without its other columns (the removal chain's)
+        R = np.sort(rng.choice(A.size, size=min(A.size, 4), replace=False))
+        G = np.linalg.inv(M[np.ix_(A, A)])[np.ix_(R, R)]
+        assert np.abs(f.inverse_block(R) - G).max() <= 1e-8 * max(1.0, np.abs(G).max())
     assert f.updates > 0  # the updates were exercised, not only refactorisations
     if family != "nonsymmetric":
         assert ("cholesky", False) in kinds

@@ -198,14 +198,12 @@ class FactorKernel(AbstractKernel):
         self._last = None
 
     #: a removal chain is followed only from steps releasing at most this
-    #: many zones (each zone's column of ``M(A, A)^{-1}`` is a solve with the
-    #: factor), and it adds at most ``CHAIN_MAX`` zones
+    #: many zones, and it adds at most ``CHAIN_MAX`` zones
     CHAIN_FROM = 8
     CHAIN_MAX = 64
-    #: columns of ``G`` solved ahead for the zones nearest their bounds (a
-    #: solve with a few more right-hand sides costs about the same: it reads
-    #: the factor once)
-    CHAIN_PREFETCH = 8
+    #: zones nearest their bounds whose ``z'`` the chain predicts from the
+    #: block of ``G`` alone, before one solve checks every zone
+    CHAIN_NEAR = 16
 
     def removal_chain(
         self, leave: np.ndarray, new_state: np.ndarray, z: np.ndarray, tz: float
@@ -219,15 +217,21 @@ class FactorKernel(AbstractKernel):
             z'_{A \setminus R} = z_{A \setminus R} - G_{A \setminus R, R}
             G_{RR}^{-1} (z_R - b_R),
 
-        exactly the iterate the kernel would compute next (the columns of
-        ``G`` for the zones of ``R``, solved with the factor together, and
-        no product with ``M``). Zones that ``z'`` puts beyond a bound join
-        ``R``, and so on, up to ``CHAIN_MAX`` zones: a tail of steps that
-        each release the next zone at the edge of a contact band becomes
-        one step. Followed only from steps that release at most
+        exactly the iterate the kernel would compute next, with no product
+        with ``M``. Zones that ``z'`` puts beyond a bound join ``R``, and so
+        on, up to ``CHAIN_MAX`` zones: a tail of steps that each release the
+        next zone at the edge of a contact band becomes one step.
+
+        The block of ``G`` on ``R`` and the ``CHAIN_NEAR`` zones ``N``
+        nearest their bounds (the next to be pushed off) comes from the
+        factor without the rest of its columns
+        (:meth:`~binlin.engine.updating.ActiveSetFactor.inverse_block`), and
+        the chain is followed through ``N`` with it alone; then one solve
+        with the single right-hand side ``P_R' G_RR^{-1} (z_R - b_R)`` gives
+        ``z'`` everywhere, and any other zone it puts beyond a bound starts
+        the next round. Followed only from steps that release at most
         ``CHAIN_FROM`` zones: the tail, not the large releases after an
-        overshoot, where the columns of ``G`` would cost more than the step
-        they save."""
+        overshoot."""
         p = self.problem
         A = np.flatnonzero(self.state == ACTIVE)
         if leave.size > self.CHAIN_FROM or A.size <= leave.size + 1:
@@ -238,39 +242,51 @@ class FactorKernel(AbstractKernel):
         zA = z[A]
         lo, up = p.lower[A], p.upper[A]
         free = p.free[A]
-        G = np.zeros((A.size, 0))  # columns of M(A, A)^{-1} computed so far
-        col = np.full(A.size, -1, dtype=np.int64)  # where each zone's column is in G
+        limit = leave.size + self.CHAIN_MAX
+
+        def beyond(zn: np.ndarray, cand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            """The zones of ``cand`` that ``zn`` (their ``z'``) puts beyond
+            a bound, and the bound each goes to."""
+            below, above = zn < lo[cand] - tz, zn > up[cand] + tz
+            hit = below | above
+            return np.flatnonzero(hit), np.where(below[hit], LOWER, UPPER).astype(np.int8)
+
         zn = zA
         while True:
-            miss = R[col[R] < 0]
-            if miss.size:
-                # with the columns R needs, those of the zones nearest their
-                # bounds, which the release pushes off next: one solve for all
-                margin = np.minimum(zn - lo, up - zn)
-                margin[free | (col >= 0)] = np.inf
-                margin[R] = np.inf
-                near = np.argsort(margin)[: self.CHAIN_PREFETCH]
-                new = np.concatenate([miss, near[np.isfinite(margin[near])]])
-                e = np.zeros((A.size, new.size))
-                e[new, np.arange(new.size)] = 1.0
-                col[new] = G.shape[1] + np.arange(new.size)
-                G = np.hstack([G, self.factor.solve(e)])
-            GR = G[:, col[R]]
-            b = np.where(target == LOWER, lo[R], up[R])
+            margin = np.minimum(zn - lo, up - zn)
+            margin[free] = np.inf
+            margin[R] = np.inf
+            near = np.argsort(margin)[: self.CHAIN_NEAR]
+            C = np.concatenate([R, near[np.isfinite(margin[near])]])
+            in_R = np.arange(C.size) < R.size  # over C: released
+            to = np.zeros(C.size, dtype=np.int8)
+            to[: R.size] = target
             try:
-                x = np.linalg.solve(GR[R], zA[R] - b)
+                G = self.factor.inverse_block(C)
+                while True:  # through the zones near their bounds with G(C, C) alone
+                    r, o = np.flatnonzero(in_R), np.flatnonzero(~in_R)
+                    b = np.where(to[r] == LOWER, lo[C[r]], up[C[r]])
+                    x = np.linalg.solve(G[r[:, None], r], zA[C[r]] - b)
+                    hit, bound = beyond(zA[C[o]] - G[o[:, None], r] @ x, C[o])
+                    if hit.size == 0 or r.size + hit.size > limit:
+                        break
+                    in_R[o[hit]] = True
+                    to[o[hit]] = bound
             except np.linalg.LinAlgError:
                 break
-            zn = zA - GR @ x
-            out = ~free
-            out[R] = False
-            below = out & (zn < lo - tz)
-            above = out & (zn > up + tz)
-            add = np.flatnonzero(below | above)
-            if add.size == 0 or R.size + add.size > leave.size + self.CHAIN_MAX:
+            R, target = C[in_R], to[in_R]
+            e = np.zeros((A.size, 1))
+            e[R, 0] = x
+            # a right-hand side as a column: the solve starts at its first
+            # non-zero row and leaves the kernel's cached forward solve alone
+            zn = zA - self.factor.solve(e)[:, 0]
+            out = np.flatnonzero(~free)
+            out = out[~np.isin(out, R)]
+            hit, bound = beyond(zn[out], out)
+            if hit.size == 0 or R.size + hit.size > limit:
                 break
-            R = np.concatenate([R, add])
-            target = np.concatenate([target, np.where(below[add], LOWER, UPPER).astype(np.int8)])
+            R = np.concatenate([R, out[hit]])
+            target = np.concatenate([target, bound])
         order = np.argsort(A[R])
         return A[R][order], target[order]
 

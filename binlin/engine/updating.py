@@ -480,6 +480,39 @@ class ActiveSetFactor:
             full[chg[ent]] = x[ent]
         return full[A]
 
+    def inverse_block(self, R: np.ndarray) -> np.ndarray:
+        r"""``M(A, A)^{-1}`` on the rows and columns ``R`` (positions in the
+        active set, in the order of :meth:`solve`), without the rest of its
+        columns.
+
+        For a Cholesky base holding the zones of ``R``, with
+        ``H = U^{-T} P_R'`` (forward substitution from the first of them
+        only: the base's order puts the zones that change last) and the
+        capacitance system of :meth:`solve`,
+
+        .. math::
+
+            M(A, A)^{-1}_{RR} = H' H + H' G\, S^{-1} G' H ,
+
+        the ``(R, R)`` block of the inverse of the augmented system, whose
+        restriction to ``A`` is ``M(A, A)^{-1}``; no backward substitution
+        is needed. Otherwise the columns are solved for."""
+        zones = np.flatnonzero(self.active)[R]
+        if self._kind != "cholesky" or not np.all(self._in_base[zones]):
+            e = np.zeros((int(self.active.sum()), R.size))
+            e[R, np.arange(R.size)] = 1.0
+            return self.solve(e)[R]
+        k0, pos = self._base.size, self._pos[zones]
+        p0 = int(pos.min(initial=k0))
+        H = np.zeros((k0 - p0, R.size), order="F")
+        H[pos - p0, np.arange(R.size)] = 1.0
+        blas.trsm(self._U[p0:k0, p0:k0], H, trans=True)
+        out = H.T @ H
+        if self._chg.size:
+            GH = self._G[p0:].T @ H
+            out += GH.T @ self._S_solve(GH)
+        return out
+
     def _forward(self, rB: np.ndarray) -> np.ndarray:
         """``h = U^{-T} r_B``, reusing the previous solve's leading entries
         where ``r_B`` starts as it did: forward substitution of a leading
