@@ -125,9 +125,12 @@ def test_updated_factor_matches_fresh_solve(family, seed, max_change, rhs):
         ref = np.linalg.solve(M[np.ix_(A, A)], r)
         assert np.abs(x - ref).max() <= 1e-8 * max(1.0, np.abs(ref).max())
         # a block of the inverse without its other columns (the removal chain's)
-        R = np.sort(rng.choice(A.size, size=min(A.size, 4), replace=False))
-        G = np.linalg.inv(M[np.ix_(A, A)])[np.ix_(R, R)]
-        assert np.abs(f.inverse_block(R) - G).max() <= 1e-8 * max(1.0, np.abs(G).max())
+        # (twice: the second set reuses the first's columns, in another order)
+        inv = np.linalg.inv(M[np.ix_(A, A)])
+        for size in (4, 9):
+            R = rng.choice(A.size, size=min(A.size, size), replace=False)
+            G = inv[np.ix_(R, R)]
+            assert np.abs(f.inverse_block(R) - G).max() <= 1e-8 * max(1.0, np.abs(G).max())
     assert f.updates > 0  # the updates were exercised, not only refactorisations
     if family != "nonsymmetric":
         assert ("cholesky", False) in kinds
@@ -393,6 +396,7 @@ def test_removal_chain_predicts_the_next_iterate(fraction, seed):
     state = bound_state(p)
     state[max(0, lo - 25) : min(n, hi + 26)] = ACTIVE  # the band and 25 zones each side
     kernel = FactorKernel(p)
+    kernel.CHAIN_SOLVES = np.inf  # no budget: the chain runs to its end
     kernel.start(state)
     z, _ = kernel.evaluate()
     tz = 1e-9 * zone_scale(p, z)
@@ -408,6 +412,31 @@ def test_removal_chain_predicts_the_next_iterate(fraction, seed):
         assert z2[act].min() >= -tz  # nothing left to release
     # the chain only removes: every zone of R was active, the rest stays
     assert np.all(state[R] == ACTIVE)
+
+
+def test_removal_chain_stops_at_its_budget():
+    # a chain whose columns of G would cost more than its budget of solves
+    # is not followed: the release is returned as it came
+    from binlin.engine.initial import bound_state
+
+    pl = T.bordered_contact_planted(300, np.random.default_rng(0), fraction=0.4)
+    p = pl.problem
+    lo, hi = np.flatnonzero(pl.active[:300])[[0, -1]]
+    state = bound_state(p)
+    state[max(0, lo - 25) : min(300, hi + 26)] = ACTIVE
+    chains = []
+    for budget in (np.inf, 0):
+        kernel = FactorKernel(p)
+        kernel.CHAIN_SOLVES = budget
+        kernel.start(state)
+        z, _ = kernel.evaluate()
+        leave = np.flatnonzero((kernel.state == ACTIVE) & ~p.free & (z < 0))[:4]
+        new = np.full(leave.size, -1, np.int8)
+        chains.append(kernel.removal_chain(leave, new, z, 0.0))
+    assert chains[0][0].size > leave.size
+    R, target = chains[1]
+    np.testing.assert_array_equal(R, leave)
+    np.testing.assert_array_equal(target, new)
 
 
 def test_removal_chains_shorten_the_tail_of_single_releases():

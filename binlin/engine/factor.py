@@ -199,8 +199,12 @@ class FactorKernel(AbstractKernel):
 
     #: a removal chain is followed only from steps releasing at most this
     #: many zones, and it adds at most ``CHAIN_MAX`` zones
-    CHAIN_FROM = 8
+    CHAIN_FROM = 128
     CHAIN_MAX = 64
+    #: ... and while its block of ``G`` costs at most this many solves with
+    #: the factor (a release deep inside the base, where the zones that
+    #: change are scattered, would cost more than the steps it saves)
+    CHAIN_SOLVES = 8
     #: zones nearest their bounds whose ``z'`` the chain predicts from the
     #: block of ``G`` alone, before one solve checks every zone
     CHAIN_NEAR = 16
@@ -230,8 +234,12 @@ class FactorKernel(AbstractKernel):
         with the single right-hand side ``P_R' G_RR^{-1} (z_R - b_R)`` gives
         ``z'`` everywhere, and any other zone it puts beyond a bound starts
         the next round. Followed only from steps that release at most
-        ``CHAIN_FROM`` zones: the tail, not the large releases after an
-        overshoot."""
+        ``CHAIN_FROM`` zones (the tail, not the large releases after an
+        overshoot), and only while its columns of ``G`` and its solves have
+        cost at most ``CHAIN_SOLVES`` solves with the factor in all
+        (:meth:`~binlin.engine.updating.ActiveSetFactor.inverse_block_cost`):
+        zones released from the end of the base, where its order puts the
+        edges of a contact band, cost a fraction of one."""
         p = self.problem
         A = np.flatnonzero(self.state == ACTIVE)
         if leave.size > self.CHAIN_FROM or A.size <= leave.size + 1:
@@ -243,6 +251,7 @@ class FactorKernel(AbstractKernel):
         lo, up = p.lower[A], p.upper[A]
         free = p.free[A]
         limit = leave.size + self.CHAIN_MAX
+        spent, budget = 0.0, self.CHAIN_SOLVES * float(A.size) ** 2
 
         def beyond(zn: np.ndarray, cand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             """The zones of ``cand`` that ``zn`` (their ``z'``) puts beyond
@@ -258,6 +267,9 @@ class FactorKernel(AbstractKernel):
             margin[R] = np.inf
             near = np.argsort(margin)[: self.CHAIN_NEAR]
             C = np.concatenate([R, near[np.isfinite(margin[near])]])
+            spent += self.factor.inverse_block_cost(C)
+            if spent > budget:
+                break
             in_R = np.arange(C.size) < R.size  # over C: released
             to = np.zeros(C.size, dtype=np.int8)
             to[: R.size] = target
@@ -280,6 +292,7 @@ class FactorKernel(AbstractKernel):
             # a right-hand side as a column: the solve starts at its first
             # non-zero row and leaves the kernel's cached forward solve alone
             zn = zA - self.factor.solve(e)[:, 0]
+            spent += float(A.size) ** 2  # a forward and a backward substitution
             out = np.flatnonzero(~free)
             out = out[~np.isin(out, R)]
             hit, bound = beyond(zn[out], out)

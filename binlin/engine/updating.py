@@ -113,6 +113,10 @@ class ActiveSetFactor:
         #: which are the ones that change, come last
         self.priority: np.ndarray | None = None
         self._diag: np.ndarray | None = None
+        #: columns of ``U^{-T} P'`` for single zones, kept for
+        #: :meth:`inverse_block` until the active set changes: (column of
+        #: each zone or -1, first row held, the rows from there)
+        self._unit: tuple[np.ndarray, int, np.ndarray] | None = None
         self._in_base = np.zeros(self.n, dtype=bool)
         self._pos = np.full(self.n, -1, dtype=np.int64)
         #: the Cholesky factor is the leading ``k x k`` block of this
@@ -177,6 +181,7 @@ class ActiveSetFactor:
             :func:`~binlin.engine.linalg.factorize` of the block would.
         """
         self.active = np.array(active, dtype=bool)
+        self._unit = None
         self.refactorizations += 1
         self._valid = False
         if self.symmetric:
@@ -322,6 +327,7 @@ class ActiveSetFactor:
         base by :meth:`_update_cholesky`; with an LU base by capacitance
         updates, or a refactorisation when that is predicted to be cheaper."""
         active = np.asarray(active, dtype=bool)
+        self._unit = None
         if not self._valid:
             self.reset(active)
             return
@@ -480,15 +486,27 @@ class ActiveSetFactor:
             full[chg[ent]] = x[ent]
         return full[A]
 
+    def inverse_block_cost(self, R: np.ndarray) -> float:
+        """Multiply-adds that :meth:`inverse_block` would spend on ``R``
+        (positions in the active set) now: forward substitution for the
+        zones whose columns it does not hold yet, from the first of them in
+        the base, or, where the columns are solved for, two triangular
+        solves each."""
+        zones = np.flatnonzero(self.active)[R]
+        k0 = self._base.size
+        if self._kind != "cholesky" or not np.all(self._in_base[zones]):
+            return 2.0 * R.size * float(k0) ** 2
+        if self._unit is not None:
+            zones = zones[self._unit[0][zones] < 0]
+        return float(k0 - int(self._pos[zones].min(initial=k0))) ** 2 * zones.size
+
     def inverse_block(self, R: np.ndarray) -> np.ndarray:
         r"""``M(A, A)^{-1}`` on the rows and columns ``R`` (positions in the
         active set, in the order of :meth:`solve`), without the rest of its
         columns.
 
         For a Cholesky base holding the zones of ``R``, with
-        ``H = U^{-T} P_R'`` (forward substitution from the first of them
-        only: the base's order puts the zones that change last) and the
-        capacitance system of :meth:`solve`,
+        ``H = U^{-T} P_R'`` and the capacitance system of :meth:`solve`,
 
         .. math::
 
@@ -496,20 +514,38 @@ class ActiveSetFactor:
 
         the ``(R, R)`` block of the inverse of the augmented system, whose
         restriction to ``A`` is ``M(A, A)^{-1}``; no backward substitution
-        is needed. Otherwise the columns are solved for."""
+        is needed, and forward substitution starts at the first zone of
+        ``R`` (the base's order puts the zones that change last). The
+        columns of ``H`` are kept until the active set changes, so a caller
+        that grows ``R`` (the removal chain) pays only for the new zones.
+        Otherwise the columns of the inverse are solved for."""
         zones = np.flatnonzero(self.active)[R]
         if self._kind != "cholesky" or not np.all(self._in_base[zones]):
             e = np.zeros((int(self.active.sum()), R.size))
             e[R, np.arange(R.size)] = 1.0
             return self.solve(e)[R]
-        k0, pos = self._base.size, self._pos[zones]
-        p0 = int(pos.min(initial=k0))
-        H = np.zeros((k0 - p0, R.size), order="F")
-        H[pos - p0, np.arange(R.size)] = 1.0
-        blas.trsm(self._U[p0:k0, p0:k0], H, trans=True)
-        out = H.T @ H
+        k0 = self._base.size
+        if self._unit is None:
+            self._unit = (np.full(self.n, -1, dtype=np.int64), k0, np.zeros((0, 0), order="F"))
+        col, p0, H = self._unit
+        new = np.unique(zones[col[zones] < 0])
+        if new.size:
+            pos = self._pos[new]
+            p1 = int(pos.min())
+            Hn = np.zeros((k0 - p1, new.size), order="F")
+            Hn[pos - p1, np.arange(new.size)] = 1.0
+            blas.trsm(self._U[p1:k0, p1:k0], Hn, trans=True)
+            top = min(p0, p1)  # both blocks are zero above their first zone
+            Hall = np.zeros((k0 - top, H.shape[1] + new.size), order="F")
+            Hall[p0 - top :, : H.shape[1]] = H
+            Hall[p1 - top :, H.shape[1] :] = Hn
+            col[new] = H.shape[1] + np.arange(new.size)
+            self._unit = (col, top, Hall)
+            p0, H = top, Hall
+        HR = H[:, col[zones]]
+        out = HR.T @ HR
         if self._chg.size:
-            GH = self._G[p0:].T @ H
+            GH = self._G[p0:].T @ HR
             out += GH.T @ self._S_solve(GH)
         return out
 
