@@ -90,6 +90,9 @@ def trsm(U: np.ndarray, B: np.ndarray, trans: bool) -> None:
         return
     a, lda = _matrix(U)
     b, ldb = _matrix(B)
+    if m == 1:  # OpenBLAS's dtrsm takes 2-3 times dtrsv's time on one column
+        _dtrsv(_C["U"], _C["T" if trans else "N"], _C["N"], _int(k), a, lda, b, _INT_ONE)
+        return
     _dtrsm(_C["L"], _C["U"], _C["T" if trans else "N"], _C["N"], _int(k), _int(m),
            _ONE, a, lda, b, ldb)  # fmt: skip
 
