@@ -43,7 +43,10 @@ def row_scales(problem, z: np.ndarray, rows: np.ndarray | None = None) -> np.nda
         s = np.abs(q[rows])
         if support.size and rows.size:
             za = np.abs(z[support])
-            step = max(1, (1 << 22) // support.size)  # bounded memory for lazy operators
+            # pieces of about a megabyte: bounded memory for lazy operators, and
+            # temporaries that the allocator recycles (fresh pages cost more
+            # than reading the same memory)
+            step = max(1, (1 << 17) // support.size)
             for i in range(0, rows.size, step):
                 r = rows[i : i + step]
                 s[i : i + step] += np.abs(op.block(r, support)) @ za

@@ -61,6 +61,8 @@ __all__ = ["ActiveSetFactor"]
 #: refactorise when the predicted work of an update exceeds this fraction of
 #: a fresh factorisation's (a larger change set also slows every later solve)
 REFACTOR_FRACTION = 0.5
+#: entries of ``M`` gathered at a time into the factor's buffer (1 MB)
+_GATHER_PIECE = 1 << 17
 #: a Cholesky base is refactorised when the capacitance system (zones that
 #: left from deep inside the base) grows beyond this share of the base
 CAPACITANCE_SHARE = 0.25
@@ -232,12 +234,12 @@ class ActiveSetFactor:
         self._cut = None
         if todo is None:
             if k0:
-                X[...] = self._sym_block(B, E)
+                self._put_block(X, B, E)
                 blas.trsm(U[:k0, :k0], X, trans=True)
         elif todo.any():
             X[:, todo] = self._trs(self._sym_block(B, E[todo]), trans=1)
         C = U[k0:k, k0:k]
-        C[...] = self._sym_block(E, E)
+        self._put_block(C, E, E)
         if k0:
             blas.syrk(C, X)  # the Schur complement M_EE - X'X, upper triangle
         if not _cholesky_in_place(C, blas.lansy(C)):
@@ -281,6 +283,17 @@ class ActiveSetFactor:
         gathered as ``M(cols, rows)'``: copied into the factor's column-major
         storage contiguously (the operators return C-ordered blocks)."""
         return self.op.block(cols, rows).T
+
+    def _put_block(self, dest: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> None:
+        """``dest[...] = M(rows, cols)`` for a symmetric ``M``, gathered as
+        :meth:`_sym_block` does, a piece of about ``_GATHER_PIECE`` entries
+        of ``M``'s rows at a time: a block gathered whole goes through
+        temporaries as large as itself, in fresh pages, which cost several
+        times a read of the same memory; pieces of one size are recycled by
+        the allocator."""
+        step = max(1, _GATHER_PIECE // max(self.n, 1))
+        for s in range(0, cols.size, step):
+            dest[:, s : s + step] = self._sym_block(rows, cols[s : s + step])
 
     def _ordered(self, zones: np.ndarray) -> np.ndarray:
         if self.priority is None or zones.size < 2:
