@@ -32,3 +32,17 @@ def test_main_writes_the_report(tmp_path):
     report = json.loads((tmp_path / "bench_oracle.json").read_text())
     assert len(report["cases"]) == 1 and report["sweep"]["steps"] == 5
     assert "Median ratio" in (tmp_path / "bench_oracle.md").read_text()
+
+
+def test_timed_pair_alternates_and_takes_more_rounds_when_cheap(monkeypatch):
+    calls = []
+    a = lambda: calls.append("a") or "A"  # noqa: E731
+    b = lambda: calls.append("b") or "B"  # noqa: E731
+    (ta, wa, ra), (tb, wb, rb) = bench_oracle._timed_pair(a, b, repeats=2)
+    assert (ra, rb) == ("A", "B") and min(ta, wa, tb, wb) >= 0.0
+    assert calls[:4] == ["a", "b", "a", "b"]
+    assert len(calls) == 2 * bench_oracle.PAIR_MAX_ROUNDS  # cheap calls: every round
+    calls.clear()
+    monkeypatch.setattr(bench_oracle, "PAIR_BUDGET_S", 0.0)
+    bench_oracle._timed_pair(a, b, repeats=3)
+    assert calls == ["a", "b"] * 3  # no budget: the rounds asked for

@@ -16,8 +16,11 @@ does, and uses the same product ``op.matvec``; it is given the answer's
 active set for free. binlin's time is the whole ``binlin.solve(problem)``
 call (``method="auto"``: first estimate, iterations, final re-solve with
 refinement, certificate) on a freshly built operator, so nothing cached on
-the operator helps it. Both times are the minimum over ``repeats`` runs
-(the machine is shared), with ``OPENBLAS_NUM_THREADS=1`` unless set.
+the operator helps it. Both times are the minimum over ``repeats`` rounds
+in which the two calls alternate, and more rounds while they took less than
+``PAIR_BUDGET_S`` in all (the machine is shared: a busy spell then falls on
+both sides of the ratio, and the cases of a few milliseconds get up to
+``PAIR_MAX_ROUNDS``), with ``OPENBLAS_NUM_THREADS=1`` unless set.
 
 Families (every case's solution is verified, and compared with the planted
 one where there is one):
@@ -177,6 +180,27 @@ def _timed(fn, repeats: int) -> tuple[float, float, Any]:
     return cpu, wall, out
 
 
+#: extra rounds of a pair of timings, while both together took less than this
+PAIR_BUDGET_S, PAIR_MAX_ROUNDS = 0.3, 15
+
+
+def _timed_pair(fa, fb, repeats: int) -> tuple[tuple[float, float, Any], tuple[float, float, Any]]:
+    """:func:`_timed` of ``fa`` and of ``fb``, their calls alternated, so a
+    busy spell of the shared machine falls on both rather than on one side
+    of the ratio; at least ``repeats`` rounds, and more while the rounds so
+    far took less than ``PAIR_BUDGET_S`` (up to ``PAIR_MAX_ROUNDS``): the
+    cases of a few milliseconds, whose minimum is the noisiest, get the most."""
+    best = [[np.inf, np.inf, None], [np.inf, np.inf, None]]
+    spent, rounds = 0.0, 0
+    while rounds < repeats or (spent < PAIR_BUDGET_S and rounds < PAIR_MAX_ROUNDS):
+        for side, fn in enumerate((fa, fb)):
+            cpu, wall, out = _timed(fn, 1)
+            spent += wall
+            best[side] = [min(best[side][0], cpu), min(best[side][1], wall), out]
+        rounds += 1
+    return tuple(best[0]), tuple(best[1])  # type: ignore[return-value]
+
+
 def _min_time(fn, repeats: int) -> tuple[float, Any]:
     cpu, _, out = _timed(fn, repeats)
     return cpu, out
@@ -260,12 +284,14 @@ def run_case(
     family: str, n: int, fraction: float, repeats: int, resolve_max: int, osqp_max: int, seed: int
 ) -> dict:
     build, z_planted = FAMILIES[family](n, fraction, seed)
-    t_bin, wall_bin, sol = _timed(lambda: binlin.solve(build()), repeats)
+    sol = binlin.solve(build())  # the answer's active set, which the oracle is given
     if not sol.success:
         raise RuntimeError(f"{family} n={n} fraction={fraction}: binlin failed: {sol.status}")
     problem = build()
     active = sol.state == ACTIVE
-    t_orc, wall_orc, z_orc = _timed(lambda: oracle(problem, active), repeats)
+    (t_bin, wall_bin, sol), (t_orc, wall_orc, z_orc) = _timed_pair(
+        lambda: binlin.solve(build()), lambda: oracle(problem, active), repeats
+    )
     z_orc = z_orc[1]
     scale = max(1.0, float(np.abs(sol.z).max()))
     row: dict[str, Any] = {
@@ -383,7 +409,9 @@ def markdown(report: dict) -> str:
         "# binlin default vs the one-factorisation oracle (issue 7)",
         "",
         f"Machine: {report['machine']}; load average at the start {report['load']}. "
-        f"Times: CPU time of the process (minimum of {report['repeats']} runs; wall-clock ratios "
+        f"Times: CPU time of the process (minimum of {report['repeats']} rounds, binlin and "
+        f"oracle alternated, and more rounds up to {PAIR_MAX_ROUNDS} while a case took less "
+        f"than {PAIR_BUDGET_S} s; wall-clock ratios "
         "are in the JSON, inflated by the other processes on the machine), "
         f"OPENBLAS_NUM_THREADS={report['threads']}. binlin = the whole `binlin.solve(problem)` "
         "on a freshly built operator. "
