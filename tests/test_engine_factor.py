@@ -116,6 +116,8 @@ def test_updated_factor_matches_fresh_solve(family, seed, max_change, rhs):
     for active in _random_walk(rng, n, free, steps=80, max_change=max_change):
         f.update(active)
         kinds.add((f._kind, f.fresh))
+        if f._kind == "cholesky":  # the Gram matrix of G, kept by updates
+            np.testing.assert_allclose(f._GtG, f._G.T @ f._G, rtol=1e-10, atol=1e-12)
         spare |= f._kind == "cholesky" and f._U.shape[0] > f._base.size
         A = np.flatnonzero(active)
         shape = (A.size, 3) if rhs == "matrix" else A.size
@@ -164,6 +166,14 @@ def test_block_append_is_used_and_exact():
     A = np.flatnonzero(active)
     r = rng.standard_normal(A.size)
     assert np.allclose(f.solve(r), np.linalg.solve(M[np.ix_(A, A)], r), rtol=1e-10, atol=1e-12)
+    # most of the base leaves at once (zone 5, in the part kept, is active
+    # again): after the cut the buffer's memory is given back
+    active = np.zeros(n, bool)
+    active[:10] = True
+    f.update(active)
+    assert f._base.size == 10 and f._U.shape[0] <= 2 * 10 + 64
+    r = rng.standard_normal(10)
+    assert np.allclose(f.solve(r), np.linalg.solve(M[:10, :10], r), rtol=1e-10, atol=1e-12)
 
 
 @settings(max_examples=25, deadline=None)

@@ -168,6 +168,9 @@ class ActiveSetFactor:
         self._cut: tuple[np.ndarray, np.ndarray] | None = None  # (survivors of a cut, their X)
         self._fw_rhs = self._fw = np.empty(0)
         self._G = np.zeros((base.size, 0), order="F")
+        #: ``G'G`` of a Cholesky base, kept up to date as ``G`` gains rows
+        #: and columns (rebuilding it costs ``c^2 k`` at every update)
+        self._GtG = np.zeros((0, 0))
         self._V = np.zeros((0, base.size))
         self._S_lu: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -253,6 +256,7 @@ class ActiveSetFactor:
             GE = np.asfortranarray(YE - X.T @ G)
             blas.trsm(C, GE, trans=True)
             G = np.vstack([G, GE])
+            self._GtG = self._GtG + GE.T @ GE
         self._base = np.concatenate([B, E])
         self._in_base[E] = True
         self._pos[E] = k0 + np.arange(E.size)
@@ -264,15 +268,15 @@ class ActiveSetFactor:
         """Keep the leading ``p`` zones of a Cholesky base: the leading block
         of ``U`` is the factor of the leading block of ``M``, so this costs
         nothing but keeping the cut columns of the survivors (the active
-        zones cut off are appended again by the caller)."""
+        zones cut off are appended again by the caller, which then gives
+        back the buffer's memory if the base is much smaller than it)."""
         cut = self._base[p:]
         self._drop(self._pos[self._chg] >= p)  # zones that left are no longer in the base
         U = self._U
         survivors = self.active[cut]
         self._cut = (cut[survivors], U[:p, p + np.flatnonzero(survivors)].copy(order="F"))
-        if U.shape[0] > 2 * p + 64:  # mostly unused: give the memory back
-            self._U = self._resized(p, p)
         self._G = np.asfortranarray(self._G[:p])
+        self._GtG = self._G.T @ self._G  # rows removed: rebuilt, not downdated
         self._fw_valid = min(self._fw_valid, p)
         self._base = self._base[:p]
         self._in_base[cut] = False
@@ -331,6 +335,9 @@ class ActiveSetFactor:
         E = self._ordered(np.flatnonzero(active & ~self._in_base & ~self.free))
         if E.size and not self._extend(E):
             return False
+        k = self._base.size
+        if self._U.shape[0] > 2 * k + 64:  # mostly unused after a cut: give the memory back
+            self._U = self._resized(k, k)
         ok = self._sync()
         return ok and self.change_size <= max(16, CAPACITANCE_SHARE * self._base.size)
 
@@ -369,6 +376,9 @@ class ActiveSetFactor:
             self._G = np.asfortranarray(self._G[:, keep])
             if self._kind == "lu":
                 self._V = self._V[keep]
+            else:
+                k = np.flatnonzero(keep)
+                self._GtG = self._GtG[k[:, None], k]
 
     def _sync(self) -> bool:
         """Bring the capacitance system to the current active set: drop the
@@ -399,6 +409,8 @@ class ActiveSetFactor:
         Y[self._pos[add[left]], left] = self._alpha
         if self._kind == "cholesky":
             Y = self._trs(Y, trans=1) if k0 else Y
+            cross = self._G.T @ Y
+            self._GtG = np.block([[self._GtG, cross], [cross.T, Y.T @ Y]])
         else:
             V = np.zeros((add.size, k0))
             if k0 and entered.any():
@@ -420,7 +432,7 @@ class ActiveSetFactor:
             e = np.flatnonzero(ent)
             S[e[:, None], e] = self.op.block(chg[e], chg[e])
         if self._base.size:
-            S -= self._G.T @ self._G if self._kind == "cholesky" else self._V @ self._G
+            S -= self._GtG if self._kind == "cholesky" else self._V @ self._G
         anorm = float(np.abs(S).sum(axis=0).max())
         if not (np.isfinite(anorm) and anorm > 0.0):
             return False
