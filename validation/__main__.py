@@ -6,13 +6,27 @@ one command; ``binlin validate`` dispatches here. See docs/validation.md.
 
 from __future__ import annotations
 
-import argparse
-import datetime
 import os
-import platform
 import sys
-import time
-from pathlib import Path
+
+#: the speed part compares binlin with peers that run on one thread (OSQP,
+#: DAQP, quadprog, Clarabel), so numpy's BLAS gets one thread too unless the
+#: caller sets these; on the shared 2-core machine its threads made a solve
+#: at n = 1000 three to ten times slower (8.4 ms on one thread, 24 to 150 ms
+#: on two). BLAS reads them when numpy is first imported: ``binlin
+#: validate`` has imported it already, so :func:`main` then runs the suite
+#: in a fresh interpreter.
+THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+_LATE = "numpy" in sys.modules and not all(v in os.environ for v in THREAD_VARS)
+for _var in THREAD_VARS:
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import datetime  # noqa: E402
+import platform  # noqa: E402
+import subprocess  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 DEFAULT_OUT = Path(__file__).resolve().parent / "out" / "report"
 PARTS = ("suite", "speed", "hard")
@@ -51,6 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     """Run the chosen parts and write the report; returns the exit code
     (0 when every binlin answer in the report is correct, 1 otherwise)."""
     args = _parser().parse_args(argv)
+    if _LATE:
+        return _fresh_interpreter(sys.argv[1:] if argv is None else list(argv))
     parts = [s.strip() for s in args.parts.split(",") if s.strip()]
     bad = [s for s in parts if s not in PARTS]
     if bad:
@@ -68,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
             "quick": args.quick,
             "command": "python -m validation "
             + " ".join(argv if argv is not None else sys.argv[1:]),
-            "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS", "default"),
+            "blas_threads": os.environ["OPENBLAS_NUM_THREADS"],
             "load_average_start": list(os.getloadavg()),
         }
     }
@@ -101,6 +117,15 @@ def main(argv: list[str] | None = None) -> int:
         f"in {results['meta']['seconds']:.0f} s"
     )
     return 0 if _all_correct(results) else 1
+
+
+def _fresh_interpreter(argv: list[str]) -> int:
+    """``python -m validation argv`` in a new process with the thread
+    settings of :data:`THREAD_VARS` (this package found where it is)."""
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+    return subprocess.call([sys.executable, "-m", "validation", *argv], env=env)
 
 
 def _all_correct(results: dict) -> bool:
