@@ -34,6 +34,11 @@ __all__ = [
 SYMMETRY_RTOL = 1e-12
 #: blocks of fewer entries are gathered in one fancy-indexing pass (cheaper to set up)
 _GATHER_SMALL = 4096
+#: entries of ``M`` (1 MB) that callers filling a large block or scale read
+#: at a time: a block gathered whole goes through temporaries as large as
+#: itself in fresh pages, which cost several times a read of the same memory,
+#: while pieces of one size are recycled by the allocator
+GATHER_PIECE = 1 << 17
 #: rows of a dense matrix for a product are gathered at once up to this many
 #: entries, and beyond it in slabs of _SLAB entries
 _ONE_GATHER = 1 << 21

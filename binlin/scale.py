@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .operators import GATHER_PIECE
+
 __all__ = ["row_scales", "zone_scale", "violation_size"]
 
 _TINY = np.finfo(float).tiny
@@ -43,10 +45,9 @@ def row_scales(problem, z: np.ndarray, rows: np.ndarray | None = None) -> np.nda
         s = np.abs(q[rows])
         if support.size and rows.size:
             za = np.abs(z[support])
-            # pieces of about a megabyte: bounded memory for lazy operators, and
-            # temporaries that the allocator recycles (fresh pages cost more
-            # than reading the same memory)
-            step = max(1, (1 << 17) // support.size)
+            # pieces of GATHER_PIECE entries: bounded memory for lazy
+            # operators, and temporaries that the allocator recycles
+            step = max(1, GATHER_PIECE // support.size)
             for i in range(0, rows.size, step):
                 r = rows[i : i + step]
                 s[i : i + step] += np.abs(op.block(r, support)) @ za

@@ -293,8 +293,9 @@ class FactorKernel(AbstractKernel):
             # non-zero row and leaves the kernel's cached forward solve alone
             zn = zA - self.factor.solve(e)[:, 0]
             spent += float(A.size) ** 2  # a forward and a backward substitution
-            out = np.flatnonzero(~free)
-            out = out[~np.isin(out, R)]
+            stay = ~free
+            stay[R] = False
+            out = np.flatnonzero(stay)
             hit, bound = beyond(zn[out], out)
             if hit.size == 0 or R.size + hit.size > limit:
                 break

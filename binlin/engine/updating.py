@@ -53,6 +53,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import lapack
 
+from ..operators import GATHER_PIECE
 from . import blas
 from .linalg import RCOND_MIN, factorize
 
@@ -61,8 +62,6 @@ __all__ = ["ActiveSetFactor"]
 #: refactorise when the predicted work of an update exceeds this fraction of
 #: a fresh factorisation's (a larger change set also slows every later solve)
 REFACTOR_FRACTION = 0.5
-#: entries of ``M`` gathered at a time into the factor's buffer (1 MB)
-_GATHER_PIECE = 1 << 17
 #: a Cholesky base is refactorised when the capacitance system (zones that
 #: left from deep inside the base) grows beyond this share of the base
 CAPACITANCE_SHARE = 0.25
@@ -290,12 +289,10 @@ class ActiveSetFactor:
 
     def _put_block(self, dest: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> None:
         """``dest[...] = M(rows, cols)`` for a symmetric ``M``, gathered as
-        :meth:`_sym_block` does, a piece of about ``_GATHER_PIECE`` entries
-        of ``M``'s rows at a time: a block gathered whole goes through
-        temporaries as large as itself, in fresh pages, which cost several
-        times a read of the same memory; pieces of one size are recycled by
-        the allocator."""
-        step = max(1, _GATHER_PIECE // max(self.n, 1))
+        :meth:`_sym_block` does, a piece of about
+        :data:`~binlin.operators.GATHER_PIECE` entries of ``M``'s rows at a
+        time (temporaries the allocator recycles)."""
+        step = max(1, GATHER_PIECE // max(self.n, 1))
         for s in range(0, cols.size, step):
             dest[:, s : s + step] = self._sym_block(rows, cols[s : s + step])
 
@@ -511,15 +508,24 @@ class ActiveSetFactor:
             full[chg[ent]] = x[ent]
         return full[A]
 
+    def _base_zones(self, R: np.ndarray) -> np.ndarray | None:
+        """The zones at positions ``R`` of the active set, if they all lie in
+        a Cholesky base (so :meth:`inverse_block` needs forward substitution
+        only); else None."""
+        zones = np.flatnonzero(self.active)[R]
+        if self._kind != "cholesky" or not np.all(self._in_base[zones]):
+            return None
+        return zones
+
     def inverse_block_cost(self, R: np.ndarray) -> float:
         """Multiply-adds that :meth:`inverse_block` would spend on ``R``
         (positions in the active set) now: forward substitution for the
         zones whose columns it does not hold yet, from the first of them in
         the base, or, where the columns are solved for, two triangular
         solves each."""
-        zones = np.flatnonzero(self.active)[R]
+        zones = self._base_zones(R)
         k0 = self._base.size
-        if self._kind != "cholesky" or not np.all(self._in_base[zones]):
+        if zones is None:
             return 2.0 * R.size * float(k0) ** 2
         if self._unit is not None:
             zones = zones[self._unit[0][zones] < 0]
@@ -544,8 +550,8 @@ class ActiveSetFactor:
         columns of ``H`` are kept until the active set changes, so a caller
         that grows ``R`` (the removal chain) pays only for the new zones.
         Otherwise the columns of the inverse are solved for."""
-        zones = np.flatnonzero(self.active)[R]
-        if self._kind != "cholesky" or not np.all(self._in_base[zones]):
+        zones = self._base_zones(R)
+        if zones is None:
             e = np.zeros((int(self.active.sum()), R.size))
             e[R, np.arange(R.size)] = 1.0
             return self.solve(e)[R]
