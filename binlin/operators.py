@@ -39,8 +39,9 @@ _GATHER_SMALL = 4096
 #: itself in fresh pages, which cost several times a read of the same memory,
 #: while pieces of one size are recycled by the allocator
 GATHER_PIECE = 1 << 17
-#: rows of a dense matrix for a product are gathered at once up to this many
-#: entries, and beyond it in slabs of _SLAB entries
+#: a dense matrix of at most this many entries is read whole for a product
+#: with a vector supported on 40 % of the zones (larger ones from 50 %); rows
+#: are gathered in pieces of _SLAB entries
 _ONE_GATHER = 1 << 21
 _SLAB = 1 << 18
 
@@ -148,6 +149,34 @@ class AbstractOperator(ABC):
         """:meth:`norm_inf` if it was computed already, else None (no work)."""
         return self.__dict__.get("_norm_inf_value")
 
+    def column_abs_max(self, cols: Any) -> np.ndarray:
+        """``max_i |M_ij|`` for every column ``j`` of ``cols``.
+
+        With ``S`` the support of ``z``, ``sum_j c_j |z_j|`` over ``S``
+        bounds every row's scale ``(|M||z|)_i`` from above at the cost of
+        ``|S|`` numbers, where the exact scales cost ``|S|`` entries per
+        row (:func:`binlin.engine.driver.mis_specified`). Each column is
+        read once per operator and kept (operators are not modified after
+        construction): a growing support pays only for its new columns."""
+        c = _as_index(cols, self.n, "cols")
+        known = self.__dict__.get("_colmax")
+        if known is None:
+            known = self.__dict__["_colmax"] = np.full(self.n, np.nan)
+        todo = c[np.isnan(known[c])]
+        if todo.size:
+            todo = np.unique(todo)
+            known[todo] = np.asarray(self._column_abs_max(todo), dtype=np.float64)
+        return known[c]
+
+    def column_abs_max_cost(self, cols: Any) -> float:
+        """Entries of ``M`` that :meth:`column_abs_max` would read for
+        ``cols`` now (``n`` per column not yet known, unless an operator
+        knows better)."""
+        known = self.__dict__.get("_colmax")
+        c = _as_index(cols, self.n, "cols")
+        todo = c.size if known is None else int(np.count_nonzero(np.isnan(known[c])))
+        return float(self._column_abs_max_cost(todo))
+
     def norm_inf_cost(self) -> float:
         """The work of :meth:`norm_inf`, in entries of ``M`` read (``n^2``
         unless an operator knows better): the engine computes it only when
@@ -168,6 +197,16 @@ class AbstractOperator(ABC):
         if nz.size == 0:
             return np.zeros(self.n)
         return self._columns(nz) @ x[nz]
+
+    def _column_abs_max(self, cols: np.ndarray) -> np.ndarray:
+        step = max(1, GATHER_PIECE // max(self.n, 1))
+        return np.concatenate(
+            [np.abs(self._columns(cols[i : i + step])).max(axis=0, initial=0.0)
+             for i in range(0, cols.size, step)]
+        )  # fmt: skip
+
+    def _column_abs_max_cost(self, todo: int) -> float:
+        return float(self.n) * todo
 
     def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
         # columns of the support in slabs, so memory stays bounded for lazy operators
@@ -236,10 +275,12 @@ class DenseOperator(AbstractOperator):
             else:
                 runs = [self.M[:, a:b] @ x[a:b] for a, b in zip(starts, ends, strict=True)]
             return np.sum(runs, axis=0) if len(runs) > 1 else runs[0]
-        if self.symmetric and 5 * nz.size < 2 * self.n:
+        if self.symmetric and 10 * nz.size < (4 if self.n**2 <= _ONE_GATHER else 5) * self.n:
             # M x = x' M from the rows of the support (gathering rows is
             # contiguous, columns strided): |supp x| n entries read once,
-            # where the full product reads n^2
+            # where the full product reads n^2; the full product is cheaper
+            # (M not in cache: measured between factor updates) from 40 % of
+            # the rows for n^2 <= _ONE_GATHER, from 50 % for larger M
             out = np.zeros(self.n)
             for rows, slab in self._row_slabs(nz):
                 out += x[rows] @ slab
@@ -249,32 +290,49 @@ class DenseOperator(AbstractOperator):
         return self.M @ x
 
     def _row_slabs(self, rows: np.ndarray):
-        """Yield ``(rows, M[rows])`` as new arrays the caller may overwrite:
-        in one gather up to ``_ONE_GATHER`` numbers, beyond that in slabs of
-        ``_SLAB`` numbers through one reused buffer (which stays in cache)."""
-        if rows.size * self.n <= _ONE_GATHER:
-            if rows.size:
-                yield rows, self.M[rows]
-            return
+        """Yield ``(rows, M[rows])`` in pieces of about ``_SLAB`` entries, as
+        new arrays the caller may overwrite: pieces of one size, which the
+        allocator recycles, where one gather of all the rows writes fresh
+        pages (on this machine twice the time of the product at n = 5000,
+        and ``np.take(..., out=)`` into one buffer is slower still)."""
         step = max(1, _SLAB // self.n)
-        buf = np.empty((step, self.n))
         for i in range(0, rows.size, step):
             r = rows[i : i + step]
-            k = r.size
-            if r[-1] - r[0] == k - 1:
-                buf[:k] = self.M[r[0] : r[-1] + 1]
-            else:
-                np.take(self.M, r, axis=0, out=buf[:k])
-            yield r, buf[:k]
+            yield r, self.M[r]
 
     def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
         if not self.symmetric:
             return super()._abs_matvec(x)
         # |M| |x| = |x|' |M| from the rows of the support (contiguous in C
         # order, where columns are strided)
+        nz = np.flatnonzero(x)
         out = np.zeros(self.n)
-        for rows, slab in self._row_slabs(np.flatnonzero(x)):
+        if nz.size and np.count_nonzero(np.diff(nz) != 1) < 16:
+            # a few runs (a contact band): |slices| through one buffer that
+            # stays in cache, instead of a gathered copy in fresh pages
+            step = max(1, _SLAB // self.n)
+            buf = np.empty((min(step, nz.size), self.n))
+            for i in range(0, nz.size, step):
+                r = nz[i : i + step]
+                if r[-1] - r[0] == r.size - 1:
+                    out += x[r] @ np.abs(self.M[r[0] : r[-1] + 1], out=buf[: r.size])
+                else:  # a piece across the gap between two runs
+                    piece = self.M[r]
+                    out += x[r] @ np.abs(piece, out=piece)
+            return out
+        for rows, slab in self._row_slabs(nz):
             out += x[rows] @ np.abs(slab, out=slab)
+        return out
+
+    def _column_abs_max(self, cols: np.ndarray) -> np.ndarray:
+        if not self.symmetric:
+            return super()._column_abs_max(cols)
+        # columns of a symmetric M are its rows: contiguous in C order
+        out = np.empty(cols.size)
+        step = max(1, GATHER_PIECE // max(self.n, 1))
+        for i in range(0, cols.size, step):
+            rows = self.M[cols[i : i + step]]
+            out[i : i + step] = np.maximum(rows.max(axis=1), -rows.min(axis=1))
         return out
 
     def _diagonal(self) -> np.ndarray:
@@ -319,6 +377,12 @@ class SparseOperator(AbstractOperator):
 
     def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
         return abs(self.M) @ x
+
+    def _column_abs_max(self, cols: np.ndarray) -> np.ndarray:
+        return abs(self.M[:, cols]).max(axis=0).toarray().ravel()
+
+    def _column_abs_max_cost(self, todo: int) -> float:
+        return float(self.M.nnz) * todo / max(self.n, 1)
 
     def _diagonal(self) -> np.ndarray:
         return self.M.diagonal()
@@ -400,6 +464,23 @@ class BorderedOperator(AbstractOperator):
 
     def _diagonal(self) -> np.ndarray:
         return np.concatenate([self.A.diagonal(), np.diag(self.D)])
+
+    def _column_abs_max(self, cols: np.ndarray) -> np.ndarray:
+        m = self.m
+        ca, cb = cols[cols < m], cols[cols >= m] - m
+        out = np.empty(cols.size)
+        if ca.size:
+            below = np.abs(self.C[:, ca]).max(axis=0, initial=0.0)
+            out[cols < m] = np.maximum(self.A.column_abs_max(ca), below)
+        if cb.size:
+            out[cols >= m] = np.maximum(
+                np.abs(self.B[:, cb]).max(axis=0, initial=0.0),
+                np.abs(self.D[:, cb]).max(axis=0, initial=0.0),
+            )
+        return out
+
+    def _column_abs_max_cost(self, todo: int) -> float:
+        return self.A._column_abs_max_cost(todo) + float(self.k) * todo
 
     def norm_inf_cost(self) -> float:
         return self.A.norm_inf_cost() + 2.0 * self.m * self.k

@@ -27,7 +27,7 @@ import numpy as np
 
 from .operators import GATHER_PIECE
 
-__all__ = ["row_scales", "zone_scale", "violation_size"]
+__all__ = ["row_scales", "row_scale_bound", "zone_scale", "violation_size"]
 
 _TINY = np.finfo(float).tiny
 _EPS = np.finfo(float).eps
@@ -56,6 +56,21 @@ def row_scales(problem, z: np.ndarray, rows: np.ndarray | None = None) -> np.nda
     # rounding level instead of its own noise
     floor = _EPS * max(float(np.abs(q).max(initial=0.0)), float(s.max(initial=0.0)))
     return np.maximum(s, max(floor, _TINY))
+
+
+def row_scale_bound(problem, z: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """An upper bound of :func:`row_scales` on ``rows`` that reads only the
+    column maxima of the support ``S`` of ``z``
+    (:meth:`~binlin.AbstractOperator.column_abs_max`, kept by the operator):
+    ``s_i <= |q_i| + B`` with ``B = sum_{j in S} max_k |M_kj| |z_j|``, and
+    the floor of :func:`row_scales` is at most ``eps (max|q| + B)``. A test
+    ``|w_i| > tol * bound_i`` therefore marks only rows that the exact
+    scales would mark too."""
+    op, q = problem.operator, problem.q
+    S = np.flatnonzero(z)
+    B = float(op.column_abs_max(S) @ np.abs(z[S])) if S.size else 0.0
+    floor = max(_EPS * (float(np.abs(q).max(initial=0.0)) + B), _TINY)
+    return np.maximum(np.abs(q[rows]) + B, floor)
 
 
 def zone_scale(problem, z: np.ndarray) -> float:

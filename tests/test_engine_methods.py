@@ -221,14 +221,20 @@ def test_solve_lcp_shortcut_matches_solve():
 @pytest.mark.parametrize("support", [5, 60, 120])
 @pytest.mark.parametrize("negative", [0.1, 1.0])
 @pytest.mark.parametrize("seed", range(2))
-def test_mis_specified_is_the_exact_componentwise_rule(support, negative, seed):
+@pytest.mark.parametrize("bound_from", [0, None])
+def test_mis_specified_is_the_exact_componentwise_rule(
+    support, negative, seed, bound_from, monkeypatch
+):
     # whichever way the scales are obtained (rows of the support, one product
-    # |M||z| for all rows, or the ||M||_inf bound first when those would read
-    # much of M), a zone at a bound is mis-specified exactly when
-    # w_i < -tol s_i
+    # |M||z| for all rows, the bound from the support's column maxima, or the
+    # ||M||_inf bound first when those would read much of M), a zone at a
+    # bound is mis-specified exactly when w_i < -tol s_i
+    from binlin.engine import driver
     from binlin.engine.kernel import ACTIVE, LOWER
     from binlin.scale import row_scales
 
+    if bound_from is not None:  # the column-maximum bound at this small size too
+        monkeypatch.setattr(driver, "SCALE_BOUND_FROM", bound_from)
     rng = np.random.default_rng(seed)
     n, tol = 200, 1e-9
     M = T.spd_matrix(n, rng)
@@ -247,13 +253,15 @@ def test_mis_specified_is_the_exact_componentwise_rule(support, negative, seed):
     w[neg] = -(10.0 ** rng.uniform(-1.0, 6.0, neg.size)) * tol * s[neg]
     w[act] = 0.0
     expected = neg[w[neg] < -tol * s[neg]]
-    # a first call reads the support's rows only: less than the pass over M
-    # that ||M||_inf costs, which it leaves unpaid
+    # a first call reads the support's columns only (their maxima, kept by the
+    # operator, where exact scales of the rows would read as much; then exact
+    # scales for the rows those leave undecided): less
+    # than the pass over M that ||M||_inf costs, which it leaves unpaid
     reads = ScaleReads()
     idx, _ = mis_specified(problem, state, z, w, tol, reads)
     np.testing.assert_array_equal(idx, expected)
     assert problem.operator.known_norm_inf() is None
-    assert 0 < reads.entries <= n * support
+    assert 0 < reads.entries <= 2 * n * support
     # once exact scales have read as much as that pass, the bound is bought
     # (and kept by the operator); the decisions do not change
     reads.entries = n * n

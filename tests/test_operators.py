@@ -61,9 +61,11 @@ def test_dottest_and_pieces_match_the_dense_matrix(kind, seed):
 
 
 @pytest.mark.parametrize("symmetric", [True, False])
-@pytest.mark.parametrize("support", ["run", "runs", "few", "scattered", "all", "none"])
+@pytest.mark.parametrize(
+    "support", ["run", "three_runs", "runs", "few", "scattered", "all", "none"]
+)
 def test_dense_products_and_blocks_on_every_path(symmetric, support):
-    # supports of one contiguous run (slices), many runs, a few scattered
+    # supports of one contiguous run (slices), three runs, many runs, a few scattered
     # zones (gathered rows or columns), a third of the zones (slabs of rows
     # at n = 2600), the whole vector, and none; blocks both below and above
     # the size where the gather changes method
@@ -75,6 +77,8 @@ def test_dense_products_and_blocks_on_every_path(symmetric, support):
     x = np.zeros(n)
     idx = {
         "run": np.arange(300, 1900),
+        # pieces of rows that cross the gaps between runs
+        "three_runs": np.concatenate([np.arange(100, 180), np.arange(230, 700), [2599]]),
         "runs": np.concatenate([np.arange(k, k + 20) for k in range(0, n, 60)]),
         "few": np.sort(rng.choice(n, 30, replace=False)),
         "scattered": np.sort(rng.choice(n, 900, replace=False)),
@@ -223,3 +227,53 @@ def test_diagonal_is_computed_once_and_handed_out_as_a_copy():
     d[0] = -1.0  # the caller's copy: the operator's value is unchanged
     np.testing.assert_array_equal(op.diagonal(), [2.0, 3.0])
     assert len(calls) == 1
+
+
+def _lazy_operators(rng):
+    from binlin.contact import ToeplitzOperator
+    from binlin.contact.block_toeplitz import BlockToeplitzOperator
+
+    c = rng.standard_normal(11)
+    a, b = np.meshgrid(np.arange(-3, 4), np.arange(-2, 3), indexing="ij")
+    K = rng.standard_normal(a.shape)
+    return {
+        "toeplitz": ToeplitzOperator(c),
+        "block_toeplitz": BlockToeplitzOperator(K, zones=[0, 2, 3, 5, 7, 11]),
+        "dense_symmetric": DenseOperator(T.spd_matrix(9, rng) - 0.5, symmetric=True),
+    }
+
+
+@pytest.mark.parametrize(
+    "kind",
+    ["dense", "sparse", "bordered", "bordered_general", "toeplitz", "block_toeplitz",
+     "dense_symmetric"],
+)  # fmt: skip
+def test_column_abs_max_is_kept_and_matches_the_dense_matrix(kind):
+    rng = np.random.default_rng(3)
+    ops = {**{k: v[0] for k, v in operators(rng).items()}, **_lazy_operators(rng)}
+    op = ops[kind]
+    D = op.to_dense()
+    cols = np.array([op.n - 1, 0, 2, 2])
+    assert op.column_abs_max_cost(cols) > 0
+    np.testing.assert_array_equal(op.column_abs_max(cols), np.abs(D[:, cols]).max(axis=0))
+    # kept by the operator: asking again reads nothing, and gives the same
+    assert op.column_abs_max_cost(cols) == 0.0
+    every = np.arange(op.n)
+    np.testing.assert_array_equal(op.column_abs_max(every), np.abs(D).max(axis=0))
+    with pytest.raises(binlin.ProblemError, match="cols: indices must lie in"):
+        op.column_abs_max([op.n])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_row_scale_bound_bounds_the_exact_scales(seed):
+    from binlin.scale import row_scale_bound, row_scales
+
+    rng = np.random.default_rng(seed)
+    n = 40
+    A = rng.standard_normal((n, n)) * 10.0 ** rng.uniform(-3, 3, (n, 1))
+    q = rng.standard_normal(n) * 10.0 ** rng.uniform(-200, 2, n)  # rows that only the floor scales
+    problem = binlin.LCP(A, q)
+    z = np.where(rng.random(n) < 0.3, rng.standard_normal(n), 0.0)
+    rows = np.arange(n)
+    assert np.all(row_scale_bound(problem, z, rows) >= row_scales(problem, z))
+    assert np.all(row_scale_bound(problem, np.zeros(n), rows) >= row_scales(problem, np.zeros(n)))

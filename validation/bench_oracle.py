@@ -181,7 +181,7 @@ def _timed(fn, repeats: int) -> tuple[float, float, Any]:
 
 
 #: extra rounds of a pair of timings, while both together took less than this
-PAIR_BUDGET_S, PAIR_MAX_ROUNDS = 0.3, 15
+PAIR_BUDGET_S, PAIR_MAX_ROUNDS = 1.0, 15
 
 
 def _timed_pair(fa, fb, repeats: int) -> tuple[tuple[float, float, Any], tuple[float, float, Any]]:

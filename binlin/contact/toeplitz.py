@@ -124,6 +124,13 @@ class ToeplitzOperator(AbstractOperator):
     def norm_inf_cost(self) -> float:
         return float(self.n)  # cumulative sums of |c|
 
+    def _column_abs_max(self, cols: np.ndarray) -> np.ndarray:
+        # column j holds c[0 .. max(j, n-1-j)]
+        return np.maximum.accumulate(np.abs(self.kernel))[np.maximum(cols, self.n - 1 - cols)]
+
+    def _column_abs_max_cost(self, todo: int) -> float:
+        return float(self.n) if todo else 0.0
+
     def _norm_inf(self) -> float:
         # row i sums |c_0| + sum_{k=1..i} |c_k| + sum_{k=1..n-1-i} |c_k|
         a = np.abs(self.kernel)

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..errors import ParameterError, ProblemError, SolveError
 from ..problem import LCP
-from ..scale import row_scales, violation_size, zone_scale
+from ..scale import row_scale_bound, row_scales, violation_size, zone_scale
 from ..solution import DEFAULT_TOL, IterationRecord, Solution, Status
 from .factor import FactorKernel, solve_active_set
 from .initial import bound_state, default_state, regular_state, state_from_init
@@ -58,6 +58,12 @@ _POLISH_ROUNDS = 3
 
 def _default_max_iter(n: int) -> int:
     return max(200, 20 * n)
+
+
+#: exact scales that would read fewer entries of ``M`` than this are computed
+#: directly: below it the column-maximum bound of :func:`mis_specified` saves
+#: less than the work around it (measured: 3-5 % slower solves at n = 1000)
+SCALE_BOUND_FROM = 1 << 20
 
 
 class ScaleReads:
@@ -86,8 +92,14 @@ def mis_specified(
     (:mod:`binlin.scale`), computed only for the rows whose sign is wrong.
     Those exact scales cost ``(rows) x (support of z)`` entries of ``M``
     (one product ``|M||z|`` for all rows when the rows are more than a
-    quarter of them). The bound ``s_i <= |q_i| + ||M||_inf max|z|`` decides
-    every row that is wrong whatever its exact scale without reading ``M``
+    quarter of them). Where those would read at least ``SCALE_BOUND_FROM``
+    entries and at least as many as the support's column maxima not yet
+    known, the bound ``s_i <= |q_i| + sum_j max_k |M_kj| |z_j|``
+    (:func:`binlin.scale.row_scale_bound`; the maxima are kept by the
+    operator, so a growing support pays for its new columns only) decides
+    the clearly wrong rows first. The bound
+    ``s_i <= |q_i| + ||M||_inf max|z|`` decides every row that is wrong
+    whatever its exact scale without reading ``M``
     (only the others then get exact scales), once ``||M||_inf`` is known;
     computing it costs one pass over a stored ``M``
     (:meth:`~binlin.AbstractOperator.norm_inf_cost`, much less for a lazy
@@ -110,21 +122,37 @@ def mis_specified(
     cand = np.flatnonzero(((state == LOWER) & (w < 0)) | ((state == UPPER) & (w > 0)))
     leave = np.zeros(problem.n, dtype=bool)
     if cand.size:
-        n, support = problem.n, int(np.count_nonzero(z))
-        exact = (n if 4 * cand.size > n else cand.size) * support  # entries of M read
-        op = problem.operator
-        if op.known_norm_inf() is not None or reads.entries + exact >= op.norm_inf_cost():
-            bound = np.abs(problem.q[cand]) + op.norm_inf() * float(np.abs(z).max(initial=0.0))
+        n, op = problem.n, problem.operator
+        S = np.flatnonzero(z)
+
+        def decide(bound: np.ndarray) -> np.ndarray:
+            """Mark the candidates wrong on an upper ``bound`` of their
+            scales (exactly those the exact scales would mark, and maybe
+            not all of them); return the undecided ones."""
             wrong = np.abs(w[cand]) > tol * bound
             leave[cand[wrong]] = True
-            cand = cand[~wrong]
+            return cand[~wrong]
+
+        def exact() -> int:  # entries of M the exact scales of cand would read
+            return (n if 4 * cand.size > n else cand.size) * S.size
+
+        if S.size and exact() >= max(op.column_abs_max_cost(S), SCALE_BOUND_FROM):
+            # the columns of the support, each read once per operator, decide
+            # the clear cases
+            reads.entries += int(op.column_abs_max_cost(S))
+            cand = decide(row_scale_bound(problem, z, cand))
+        if cand.size and (
+            op.known_norm_inf() is not None or reads.entries + exact() >= op.norm_inf_cost()
+        ):
+            zmax = float(np.abs(z).max(initial=0.0))
+            cand = decide(np.abs(problem.q[cand]) + op.norm_inf() * zmax)
         if cand.size:
             if 4 * cand.size > n:
                 s = row_scales(problem, z)[cand]
-                reads.entries += n * support
+                reads.entries += n * S.size
             else:
                 s = row_scales(problem, z, cand)
-                reads.entries += cand.size * support
+                reads.entries += cand.size * S.size
             leave[cand] = np.abs(w[cand]) > tol * s
     target = np.zeros(problem.n, dtype=np.int8)
     target[below] = LOWER
