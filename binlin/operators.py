@@ -68,8 +68,9 @@ class AbstractOperator(ABC):
     """A square matrix ``M`` that hands out blocks and products on demand.
 
     Subclasses implement :meth:`_block` (a dense sub-matrix for given rows
-    and columns) and may override :meth:`_matvec`, :meth:`_diagonal` and
-    :meth:`_to_dense` where they can do better than the generic versions.
+    and columns) and may override :meth:`_matvec`, :meth:`_abs_matvec`,
+    :meth:`_diagonal`, :meth:`_column_abs_max` and :meth:`_to_dense` where
+    they can do better than the generic versions.
 
     Attributes
     ----------
@@ -327,12 +328,17 @@ class DenseOperator(AbstractOperator):
     def _column_abs_max(self, cols: np.ndarray) -> np.ndarray:
         if not self.symmetric:
             return super()._column_abs_max(cols)
-        # columns of a symmetric M are its rows: contiguous in C order
+        # columns of a symmetric M are its rows, contiguous in C order: |rows|
+        # through one buffer that stays in cache (a run of rows is read in
+        # place), so M is read once
         out = np.empty(cols.size)
         step = max(1, GATHER_PIECE // max(self.n, 1))
+        buf = np.empty((min(step, cols.size), self.n))
         for i in range(0, cols.size, step):
-            rows = self.M[cols[i : i + step]]
-            out[i : i + step] = np.maximum(rows.max(axis=1), -rows.min(axis=1))
+            r = cols[i : i + step]
+            run = r.size > 1 and bool(np.all(np.diff(r) == 1))
+            piece = self.M[r[0] : r[-1] + 1] if run else self.M[r]
+            out[i : i + step] = np.abs(piece, out=buf[: r.size]).max(axis=1)
         return out
 
     def _diagonal(self) -> np.ndarray:

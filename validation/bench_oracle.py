@@ -544,7 +544,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument(
-        "--large", type=int, default=5000, help="from this n on, one timed run per case"
+        "--large", type=int, default=10000, help="from this n on, one timed run per case"
     )
     ap.add_argument("--resolve-max", type=int, default=2000)
     ap.add_argument("--osqp-max", type=int, default=1000)
