@@ -147,11 +147,11 @@ def test_block_append_is_used_and_exact():
     M = spd_matrix(rng, n)
     f = ActiveSetFactor(DenseOperator(M), True, np.zeros(n, bool))
     active = np.zeros(n, bool)
-    active[:40] = True
+    active[:80] = True
     f.update(active)
     active = active.copy()
-    active[40:120] = True  # many entering zones: a block Cholesky append
-    active[5] = False  # one leaving zone: a capacitance column
+    active[80:120] = True  # many entering zones: a block Cholesky append
+    active[5] = False  # one leaving zone near the start: a capacitance column
     f.update(active)
     # the reset is one append onto an empty base; the update a second one
     assert f.appends == 2 and f.refactorizations == 1 and f.change_size == 1

@@ -307,23 +307,36 @@ class ActiveSetFactor:
         (:meth:`_truncate`, the survivors appended again: the cost of the
         trailing part of a factorisation) or kept in the base with a
         capacitance column (one triangular solve each), whichever is
-        predicted to cost less. False if a refactorisation is needed."""
+        predicted to cost less: the update's whole work for each choice
+        (the entering zones' ``X``, the Schur complement of the appended
+        block and its factor, the new rows that every append adds to the
+        capacitance columns kept, the new columns). False if a
+        refactorisation is needed."""
         k0, inb = self._base.size, self._in_base
         left = np.flatnonzero(inb & ~active)
         p_left = np.sort(self._pos[left])
         if p_left.size:
+            p_col = np.sort(self._pos[self._chg[inb[self._chg]]])  # zones with a column
             has_col = np.zeros(k0, dtype=bool)
-            has_col[self._pos[self._chg[inb[self._chg]]]] = True
+            has_col[p_col] = True
             new_before = np.concatenate(
                 [[0], np.cumsum(~has_col[p_left])]
             )  # columns needed below p_j
             j = np.arange(p_left.size)
             tail = (k0 - p_left) - (p_left.size - j)  # active zones cut off at p_j, appended again
-            cost = np.append(
-                tail.astype(float) ** 2 * p_left
-                + tail.astype(float) ** 3 / 3.0
-                + new_before[:-1] * p_left**2.0,
-                new_before[-1] * float(k0) ** 2,  # no cut: a column for every zone that left
+            enter = float(np.count_nonzero(active & ~inb & ~self.free))
+            # the update's work for a base of b zones kept, m appended (the
+            # entering zones, and after a cut its survivors, whose X is
+            # known), c columns kept and `new` columns added
+            b = np.append(p_left, k0).astype(float)
+            m = enter + np.append(tail, 0).astype(float)
+            c = np.append(np.searchsorted(p_col, p_left), p_col.size).astype(float)
+            cost = (
+                enter * b**2  # X of the entering zones
+                + m**2 * b  # Schur complement
+                + m**3 / 3.0
+                + m * c * b  # the kept columns' new rows: Y_E - X'G
+                + new_before * (b + m) ** 2  # a column for each zone that left above the cut
             )
             best = int(np.argmin(cost))
             if best < p_left.size:
