@@ -85,6 +85,7 @@ def test_report_builder_writes_everything(tmp_path):
     for c in cases:
         assert c.name in md
     assert "not available: ImportError: not here" in md
+    assert "1 source not available" in md  # and said in the headline
     data = json.loads(paths["json"].read_text())
     assert [c["name"] for c in data["suite"]["cases"]] == [c.name for c in cases]
     pytest.importorskip("matplotlib")
@@ -153,3 +154,15 @@ def test_speed_error_quick_run(monkeypatch):
     assert {r["config"] for r in timed} >= {"binlin default", "binlin storage"}
     assert all(r["err_z"] < 1e-10 for r in timed if r["kind"] == "binlin")
     assert out["headline"]["available"] and out["headline"]["binlin_error_ok"]
+
+
+def test_missing_shared_data_is_reported_not_skipped(monkeypatch, tmp_path):
+    # a clone without ../shared/data beside it: the Siconos sources are
+    # listed as unavailable (with the folder looked for), not silently empty
+    pytest.importorskip("binlin.io")
+    monkeypatch.setattr(problems, "DATA_DIR", tmp_path / "nowhere")
+    cases = problems._siconos_cases(quick=True)
+    missing = [c for c in cases if isinstance(c, problems.Unavailable)]
+    assert {c.family for c in missing} == {"Siconos LCP", "Siconos MLCP"}
+    assert all("no data folder" in c.reason and "nowhere" in c.reason for c in missing)
+    assert not any(isinstance(c, problems.Case) for c in cases)

@@ -288,6 +288,9 @@ def _siconos_cases(quick: bool) -> list[Case]:
         ("siconos-lcp", "Siconos LCP", io.read_siconos_lcp),
         ("siconos-mlcp", "Siconos MLCP", io.read_siconos_mlcp),
     ):
+        if not (DATA_DIR / folder).is_dir():  # said in the report, not silently skipped
+            out.append(Unavailable(folder, family, f"no data folder {DATA_DIR / folder}"))
+            continue
         for path in sorted((DATA_DIR / folder).glob("*.dat")):
             try:
                 p = read(path)

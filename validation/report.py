@@ -128,6 +128,13 @@ def _headline_md(results: dict[str, Any]) -> list[str]:
             "theorem "
             f"covers {len(covered)}, violated in {len(viol)}"
             + (f" ({', '.join(viol)})" if viol else "")
+            + (
+                f"; {len(suite['unavailable'])} "
+                f"source{'s' if len(suite['unavailable']) != 1 else ''} not available "
+                "(see the cross-checks)"
+                if suite["unavailable"]
+                else ""
+            )
         )
     hard = results.get("hard")
     if hard:
