@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.linalg.blas import dsymv as _dsymv
 
 from .arrays import real_array
 from .errors import ParameterError, ProblemError
@@ -39,10 +40,7 @@ _GATHER_SMALL = 4096
 #: itself in fresh pages, which cost several times a read of the same memory,
 #: while pieces of one size are recycled by the allocator
 GATHER_PIECE = 1 << 17
-#: a dense matrix of at most this many entries is read whole for a product
-#: with a vector supported on 40 % of the zones (larger ones from 50 %); rows
-#: are gathered in pieces of _SLAB entries
-_ONE_GATHER = 1 << 21
+#: rows of a dense matrix are gathered in pieces of this many entries
 _SLAB = 1 << 18
 
 
@@ -264,28 +262,31 @@ class DenseOperator(AbstractOperator):
 
     def _matvec(self, x: np.ndarray) -> np.ndarray:
         # only the part of M that meets the support of x is read (an active
-        # set of a few contiguous runs, as a contact band is, costs k n)
+        # set of a few contiguous runs, as a contact band is, costs k n), and
+        # of a symmetric M one triangle (dsymv: half the memory traffic of
+        # the full product). The switches are measured with M out of cache,
+        # as it is between factor updates (n = 1000 to 5000)
         nz = np.flatnonzero(x)
         if nz.size == 0:
             return np.zeros(self.n)
         cut = np.flatnonzero(np.diff(nz) != 1)
-        if cut.size < 16 and nz.size < self.n:
+        if cut.size < 16 and (5 * nz.size < 3 * self.n if self.symmetric else nz.size < self.n):
             starts, ends = np.r_[nz[0], nz[cut + 1]], np.r_[nz[cut] + 1, nz[-1] + 1]
             if self.symmetric:  # M x = M' x: slices of whole rows, no copies
                 runs = [x[a:b] @ self.M[a:b] for a, b in zip(starts, ends, strict=True)]
             else:
                 runs = [self.M[:, a:b] @ x[a:b] for a, b in zip(starts, ends, strict=True)]
             return np.sum(runs, axis=0) if len(runs) > 1 else runs[0]
-        if self.symmetric and 10 * nz.size < (4 if self.n**2 <= _ONE_GATHER else 5) * self.n:
-            # M x = x' M from the rows of the support (gathering rows is
-            # contiguous, columns strided): |supp x| n entries read once,
-            # where the full product reads n^2; the full product is cheaper
-            # (M not in cache: measured between factor updates) from 40 % of
-            # the rows for n^2 <= _ONE_GATHER, from 50 % for larger M
-            out = np.zeros(self.n)
-            for rows, slab in self._row_slabs(nz):
-                out += x[rows] @ slab
-            return out
+        if self.symmetric:
+            if 10 * nz.size < 3 * self.n:
+                # M x = x' M from the rows of the support (gathering rows is
+                # contiguous, columns strided): |supp x| n entries read once
+                out = np.zeros(self.n)
+                for rows, slab in self._row_slabs(nz):
+                    out += x[rows] @ slab
+                return out
+            # M' is Fortran-ordered: no copy; its lower triangle is M's upper
+            return _dsymv(1.0, self.M.T, x, lower=1)
         if 64 * nz.size < self.n:
             return self.M[:, nz] @ x[nz]
         return self.M @ x
