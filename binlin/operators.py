@@ -40,7 +40,10 @@ _GATHER_SMALL = 4096
 #: itself in fresh pages, which cost several times a read of the same memory,
 #: while pieces of one size are recycled by the allocator
 GATHER_PIECE = 1 << 17
-#: rows of a dense matrix are gathered in pieces of this many entries
+#: a dense matrix of at most this many entries is read whole for a product
+#: with a vector supported on 40 % of the zones (larger ones from 50 %); rows
+#: are gathered in pieces of _SLAB entries
+_ONE_GATHER = 1 << 21
 _SLAB = 1 << 18
 
 
@@ -66,9 +69,9 @@ class AbstractOperator(ABC):
     """A square matrix ``M`` that hands out blocks and products on demand.
 
     Subclasses implement :meth:`_block` (a dense sub-matrix for given rows
-    and columns) and may override :meth:`_matvec`, :meth:`_abs_matvec`,
-    :meth:`_diagonal`, :meth:`_column_abs_max` and :meth:`_to_dense` where
-    they can do better than the generic versions.
+    and columns) and may override :meth:`_matvec`, :meth:`_fast_matvec`,
+    :meth:`_abs_matvec`, :meth:`_diagonal`, :meth:`_column_abs_max` and
+    :meth:`_to_dense` where they can do better than the generic versions.
 
     Attributes
     ----------
@@ -107,6 +110,19 @@ class AbstractOperator(ABC):
         if x.shape != (self.n,):
             raise ProblemError(f"x: expected a vector of length {self.n}, got shape {x.shape}")
         return np.asarray(self._matvec(x), dtype=np.float64)
+
+    def fast_matvec(self, x: Any) -> np.ndarray:
+        """``M @ x`` by the cheapest route, for estimates that only steer the
+        iteration (the paper's first estimate, ``W 1``): a symmetric dense
+        ``M`` uses one triangle (half the memory traffic), whose rounding
+        differs from :meth:`matvec`'s. binlin never uses it for ``w``, a
+        residual or a certificate: with it there, the final refinement of
+        the SPD benchmark family at n = 5000, 90 % ended 5 times less
+        accurate (2.1e-11 against 4.0e-12)."""
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape != (self.n,):
+            raise ProblemError(f"x: expected a vector of length {self.n}, got shape {x.shape}")
+        return np.asarray(self._fast_matvec(x), dtype=np.float64)
 
     def abs_matvec(self, x: Any) -> np.ndarray:
         """``|M| @ |x|`` (entrywise absolute values): the scale of the terms
@@ -207,6 +223,9 @@ class AbstractOperator(ABC):
     def _column_abs_max_cost(self, todo: int) -> float:
         return float(self.n) * todo
 
+    def _fast_matvec(self, x: np.ndarray) -> np.ndarray:
+        return self._matvec(x)
+
     def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
         # columns of the support in slabs, so memory stays bounded for lazy operators
         nz = np.flatnonzero(x)
@@ -262,34 +281,39 @@ class DenseOperator(AbstractOperator):
 
     def _matvec(self, x: np.ndarray) -> np.ndarray:
         # only the part of M that meets the support of x is read (an active
-        # set of a few contiguous runs, as a contact band is, costs k n), and
-        # of a symmetric M one triangle (dsymv: half the memory traffic of
-        # the full product). The switches are measured with M out of cache,
-        # as it is between factor updates (n = 1000 to 5000)
+        # set of a few contiguous runs, as a contact band is, costs k n)
         nz = np.flatnonzero(x)
         if nz.size == 0:
             return np.zeros(self.n)
         cut = np.flatnonzero(np.diff(nz) != 1)
-        if cut.size < 16 and (5 * nz.size < 3 * self.n if self.symmetric else nz.size < self.n):
+        if cut.size < 16 and nz.size < self.n:
             starts, ends = np.r_[nz[0], nz[cut + 1]], np.r_[nz[cut] + 1, nz[-1] + 1]
             if self.symmetric:  # M x = M' x: slices of whole rows, no copies
                 runs = [x[a:b] @ self.M[a:b] for a, b in zip(starts, ends, strict=True)]
             else:
                 runs = [self.M[:, a:b] @ x[a:b] for a, b in zip(starts, ends, strict=True)]
             return np.sum(runs, axis=0) if len(runs) > 1 else runs[0]
-        if self.symmetric:
-            if 10 * nz.size < 3 * self.n:
-                # M x = x' M from the rows of the support (gathering rows is
-                # contiguous, columns strided): |supp x| n entries read once
-                out = np.zeros(self.n)
-                for rows, slab in self._row_slabs(nz):
-                    out += x[rows] @ slab
-                return out
-            # M' is Fortran-ordered: no copy; its lower triangle is M's upper
-            return _dsymv(1.0, self.M.T, x, lower=1)
+        if self.symmetric and 10 * nz.size < (4 if self.n**2 <= _ONE_GATHER else 5) * self.n:
+            # M x = x' M from the rows of the support (gathering rows is
+            # contiguous, columns strided): |supp x| n entries read once,
+            # where the full product reads n^2; the full product is cheaper
+            # (M not in cache: measured between factor updates) from 40 % of
+            # the rows for n^2 <= _ONE_GATHER, from 50 % for larger M
+            out = np.zeros(self.n)
+            for rows, slab in self._row_slabs(nz):
+                out += x[rows] @ slab
+            return out
         if 64 * nz.size < self.n:
             return self.M[:, nz] @ x[nz]
         return self.M @ x
+
+    def _fast_matvec(self, x: np.ndarray) -> np.ndarray:
+        if not self.symmetric or 10 * np.count_nonzero(x) < 3 * self.n:
+            return self._matvec(x)
+        # one triangle: half the memory traffic of the full product (with M
+        # out of cache, 4.6 against 9.0 ms at n = 5000); M' is Fortran-ordered,
+        # no copy, and its lower triangle is M's upper
+        return _dsymv(1.0, self.M.T, x, lower=1)
 
     def _row_slabs(self, rows: np.ndarray):
         """Yield ``(rows, M[rows])`` in pieces of about ``_SLAB`` entries, as
@@ -462,6 +486,11 @@ class BorderedOperator(AbstractOperator):
         m = self.m
         xa, xb = x[:m], x[m:]
         return np.concatenate([self.A.matvec(xa) + self.B @ xb, self.C @ xa + self.D @ xb])
+
+    def _fast_matvec(self, x: np.ndarray) -> np.ndarray:
+        m = self.m
+        xa, xb = x[:m], x[m:]
+        return np.concatenate([self.A.fast_matvec(xa) + self.B @ xb, self.C @ xa + self.D @ xb])
 
     def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
         m = self.m

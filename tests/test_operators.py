@@ -53,6 +53,9 @@ def test_dottest_and_pieces_match_the_dense_matrix(kind, seed):
     np.testing.assert_allclose(op.matvec(x), D @ x, atol=1e-13)
     x[rng.random(op.n) < 0.7] = 0.0  # the sparse-support path of the dense matvec
     np.testing.assert_allclose(op.matvec(x), D @ x, atol=1e-13)
+    np.testing.assert_allclose(op.fast_matvec(x), D @ x, atol=1e-13)
+    with pytest.raises(binlin.ProblemError, match="x: expected a vector of length"):
+        op.fast_matvec(x[:-1])
     np.testing.assert_allclose(op.diagonal(), np.diag(D), atol=1e-15)
     assert op.norm_inf() == pytest.approx(np.abs(D).sum(axis=1).max(), rel=1e-12)
     mask = np.zeros(op.n, dtype=bool)
@@ -89,6 +92,7 @@ def test_dense_products_and_blocks_on_every_path(symmetric, support):
     op = DenseOperator(A, symmetric=symmetric)
     np.testing.assert_allclose(op.abs_matvec(x), np.abs(A) @ np.abs(x), rtol=1e-13, atol=1e-300)
     np.testing.assert_allclose(op.matvec(x), A @ x, rtol=1e-12, atol=1e-12 * n)
+    np.testing.assert_allclose(op.fast_matvec(x), A @ x, rtol=1e-12, atol=1e-12 * n)
     pairs = [
         (idx[:5], idx[::-3]),
         (idx[::7], idx),

@@ -95,7 +95,7 @@ def _paper_rule(problem: LCP, state: np.ndarray, F: np.ndarray, C: np.ndarray) -
         t = -float(s @ q[F]) / ss
         e = np.zeros(problem.n)
         e[C] = t
-        u = op.matvec(e)[C]
+        u = op.fast_matvec(e)[C]  # a threshold only: the cheapest product
         if t > 0:
             state[C[(qC - qC.min()) < (u - u.min())]] = ACTIVE
     state[first] = ACTIVE
