@@ -106,10 +106,7 @@ class AbstractOperator(ABC):
 
     def matvec(self, x: Any) -> np.ndarray:
         """``M @ x`` for a vector of length ``n``."""
-        x = np.asarray(x, dtype=np.float64)
-        if x.shape != (self.n,):
-            raise ProblemError(f"x: expected a vector of length {self.n}, got shape {x.shape}")
-        return np.asarray(self._matvec(x), dtype=np.float64)
+        return np.asarray(self._matvec(self._vector(x)), dtype=np.float64)
 
     def fast_matvec(self, x: Any) -> np.ndarray:
         """``M @ x`` by the cheapest route, for estimates that only steer the
@@ -119,20 +116,21 @@ class AbstractOperator(ABC):
         residual or a certificate: with it there, the final refinement of
         the SPD benchmark family at n = 5000, 90 % ended 5 times less
         accurate (2.1e-11 against 4.0e-12)."""
-        x = np.asarray(x, dtype=np.float64)
-        if x.shape != (self.n,):
-            raise ProblemError(f"x: expected a vector of length {self.n}, got shape {x.shape}")
-        return np.asarray(self._fast_matvec(x), dtype=np.float64)
+        return np.asarray(self._fast_matvec(self._vector(x)), dtype=np.float64)
 
     def abs_matvec(self, x: Any) -> np.ndarray:
         """``|M| @ |x|`` (entrywise absolute values): the scale of the terms
         that make up each row of ``M x``, on which binlin measures residuals
         (componentwise, so rows in different units are each judged on their
         own scale)."""
+        return np.asarray(self._abs_matvec(np.abs(self._vector(x))), dtype=np.float64)
+
+    def _vector(self, x: Any) -> np.ndarray:
+        """``x`` as a float64 vector of length ``n`` (the products' argument)."""
         x = np.asarray(x, dtype=np.float64)
         if x.shape != (self.n,):
             raise ProblemError(f"x: expected a vector of length {self.n}, got shape {x.shape}")
-        return np.asarray(self._abs_matvec(np.abs(x)), dtype=np.float64)
+        return x
 
     def diagonal(self) -> np.ndarray:
         """The diagonal of ``M``, as a new array. Computed once per operator
@@ -326,44 +324,40 @@ class DenseOperator(AbstractOperator):
             r = rows[i : i + step]
             yield r, self.M[r]
 
+    def _abs_rows(self, rows: np.ndarray, step: int):
+        """Yield ``(r, |M[r]|)`` for sorted, distinct ``rows`` in pieces of
+        ``step`` rows: a run of rows is read in place into one buffer that
+        stays in cache (the caller reads each piece before the next), other
+        pieces are gathered and made absolute where they were gathered
+        (pieces of one size, which the allocator recycles)."""
+        buf = np.empty((min(step, rows.size), self.n))
+        for i in range(0, rows.size, step):
+            r = rows[i : i + step]
+            if r[-1] - r[0] == r.size - 1:
+                yield r, np.abs(self.M[r[0] : r[-1] + 1], out=buf[: r.size])
+            else:
+                piece = self.M[r]
+                yield r, np.abs(piece, out=piece)
+
     def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
         if not self.symmetric:
             return super()._abs_matvec(x)
         # |M| |x| = |x|' |M| from the rows of the support (contiguous in C
         # order, where columns are strided)
-        nz = np.flatnonzero(x)
         out = np.zeros(self.n)
-        if nz.size and np.count_nonzero(np.diff(nz) != 1) < 16:
-            # a few runs (a contact band): |slices| through one buffer that
-            # stays in cache, instead of a gathered copy in fresh pages
-            step = max(1, _SLAB // self.n)
-            buf = np.empty((min(step, nz.size), self.n))
-            for i in range(0, nz.size, step):
-                r = nz[i : i + step]
-                if r[-1] - r[0] == r.size - 1:
-                    out += x[r] @ np.abs(self.M[r[0] : r[-1] + 1], out=buf[: r.size])
-                else:  # a piece across the gap between two runs
-                    piece = self.M[r]
-                    out += x[r] @ np.abs(piece, out=piece)
-            return out
-        for rows, slab in self._row_slabs(nz):
-            out += x[rows] @ np.abs(slab, out=slab)
+        for r, a in self._abs_rows(np.flatnonzero(x), max(1, _SLAB // self.n)):
+            out += x[r] @ a
         return out
 
     def _column_abs_max(self, cols: np.ndarray) -> np.ndarray:
         if not self.symmetric:
             return super()._column_abs_max(cols)
-        # columns of a symmetric M are its rows, contiguous in C order: |rows|
-        # through one buffer that stays in cache (a run of rows is read in
-        # place), so M is read once
-        out = np.empty(cols.size)
-        step = max(1, GATHER_PIECE // max(self.n, 1))
-        buf = np.empty((min(step, cols.size), self.n))
-        for i in range(0, cols.size, step):
-            r = cols[i : i + step]
-            run = r.size > 1 and bool(np.all(np.diff(r) == 1))
-            piece = self.M[r[0] : r[-1] + 1] if run else self.M[r]
-            out[i : i + step] = np.abs(piece, out=buf[: r.size]).max(axis=1)
+        # columns of a symmetric M are its rows, contiguous in C order: M is
+        # read once (column_abs_max passes sorted, distinct columns)
+        out, i = np.empty(cols.size), 0
+        for r, a in self._abs_rows(cols, max(1, GATHER_PIECE // max(self.n, 1))):
+            out[i : i + r.size] = a.max(axis=1)
+            i += r.size
         return out
 
     def _diagonal(self) -> np.ndarray:

@@ -136,11 +136,13 @@ def mis_specified(
         def exact() -> int:  # entries of M the exact scales of cand would read
             return (n if 4 * cand.size > n else cand.size) * S.size
 
-        if S.size and exact() >= max(op.column_abs_max_cost(S), SCALE_BOUND_FROM):
-            # the columns of the support, each read once per operator, decide
-            # the clear cases
-            reads.entries += int(op.column_abs_max_cost(S))
-            cand = decide(row_scale_bound(problem, z, cand))
+        if S.size and exact() >= SCALE_BOUND_FROM:
+            colmax = op.column_abs_max_cost(S)
+            if exact() >= colmax:
+                # the columns of the support, each read once per operator,
+                # decide the clear cases
+                reads.entries += int(colmax)
+                cand = decide(row_scale_bound(problem, z, cand))
         if cand.size and (
             op.known_norm_inf() is not None or reads.entries + exact() >= op.norm_inf_cost()
         ):
