@@ -456,18 +456,26 @@ class BorderedOperator(AbstractOperator):
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         m = self.m
-        if (rows.size == 0 or rows.max() < m) and (cols.size == 0 or cols.max() < m):
+        ra, ca = rows < m, cols < m
+        i, j = int(np.count_nonzero(ra)), int(np.count_nonzero(ca))
+        if i == rows.size and j == cols.size:
             return self.A._block(rows, cols)  # inside A: the engine's usual request
-        ra, rb = rows < m, rows >= m
-        ca, cb = cols < m, cols >= m
-        i, j = int(ra.sum()), int(ca.sum())
-        if ra[:i].all() and ca[:j].all():  # sorted indices: the border rows/columns come last
+        if np.count_nonzero(ra[:i]) == i and np.count_nonzero(ca[:j]) == j:
+            # sorted indices, the border rows/columns last (the engine's
+            # requests): only the pieces that are there are gathered, since
+            # the engine asks for the border alone at every update
             out = np.empty((rows.size, cols.size))
-            out[:i, :j] = self.A._block(rows[:i], cols[:j])
-            out[:i, j:] = self.B[rows[:i, None], cols[j:] - m]
-            out[i:, :j] = self.C[rows[i:, None] - m, cols[:j]]
-            out[i:, j:] = self.D[rows[i:, None] - m, cols[j:] - m]
+            r0, r1, c0, c1 = rows[:i], rows[i:] - m, cols[:j], cols[j:] - m
+            if i and j:
+                out[:i, :j] = self.A._block(r0, c0)
+            if i and c1.size:
+                out[:i, j:] = self.B[r0[:, None], c1]
+            if r1.size and j:
+                out[i:, :j] = self.C[r1[:, None], c0]
+            if r1.size and c1.size:
+                out[i:, j:] = self.D[r1[:, None], c1]
             return out
+        rb, cb = ~ra, ~ca
         out = np.empty((rows.size, cols.size))
         if ra.any() and ca.any():
             out[np.ix_(ra, ca)] = self.A.block(rows[ra], cols[ca])

@@ -103,6 +103,31 @@ def test_dense_products_and_blocks_on_every_path(symmetric, support):
         np.testing.assert_array_equal(op.block(rows, cols), A[np.ix_(rows, cols)])
 
 
+@pytest.mark.parametrize("kind", ["bordered", "bordered_general"])
+def test_bordered_blocks_of_every_shape(kind):
+    # the border alone (the engine asks for it at every update), zones by
+    # border and border by zones, empty sets, and unsorted requests (the
+    # general path)
+    op, D = operators(np.random.default_rng(3))[kind]
+    m, n = op.m, op.n
+    border, zones, none = np.arange(m, n), np.array([1, 4, 6]), np.arange(0)
+    both = np.concatenate([zones, border])
+    cases = [
+        (border, border),
+        (zones, border),
+        (border, zones),
+        (both, both),
+        (both, zones),
+        (zones, both),
+        (none, border),
+        (border, none),
+        (both[::-1], both),
+        (both, both[::-1]),
+    ]
+    for rows, cols in cases:
+        np.testing.assert_array_equal(op.block(rows, cols), D[np.ix_(rows, cols)])
+
+
 def test_dottest_detects_an_inconsistent_operator():
     class Broken(DenseOperator):
         def _matvec(self, x):
