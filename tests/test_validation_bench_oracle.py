@@ -46,3 +46,17 @@ def test_timed_pair_alternates_and_takes_more_rounds_when_cheap(monkeypatch):
     monkeypatch.setattr(bench_oracle, "PAIR_BUDGET_S", 0.0)
     bench_oracle._timed_pair(a, b, repeats=3)
     assert calls == ["a", "b"] * 3  # no budget: the rounds asked for
+
+
+def test_summary_is_over_the_target_families():
+    rows = [
+        {"family": "spd", "n": 1000, "fraction": 0.3, "ratio": 2.0},
+        {"family": "contact", "n": 1000, "fraction": 0.3, "ratio": 4.0},
+        {"family": "pnonsym", "n": 1000, "fraction": 0.3, "ratio": 40.0},
+    ]
+    s = bench_oracle.summary(rows)
+    assert (s["cases"], s["median_ratio"], s["worst_ratio"]) == (2, 3.0, 4.0)
+    assert s["families"] == ["contact", "spd"]
+    assert s["by_family"]["pnonsym"]["worst_ratio"] == 40.0  # reported beside them
+    only = bench_oracle.summary(rows[2:])  # no target family ran: over what did
+    assert (only["cases"], only["worst_ratio"]) == (1, 40.0)

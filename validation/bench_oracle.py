@@ -33,7 +33,14 @@ one where there is one):
   the Hertz formula for the contact fraction;
 * ``spd``: :func:`binlin.testing.planted` on the exponential covariance of
   random points in the unit square (symmetric positive definite, dense,
-  scattered active set).
+  scattered active set);
+* ``pnonsym`` (not in the targets; ``--families pnonsym``): the same
+  covariance plus a skew-symmetric part, a non-symmetric P-matrix, for
+  which the default kernel keeps an LU factor and the oracle is one LU of
+  the final active block.
+
+The median and worst ratios are over the target families (issue 7: contact
+problems and symmetric positive definite ones) when any of them ran.
 
 Peers: the section 2 method (``method="resolve"``, ``n <= resolve_max``) and
 OSQP directly at ``eps_abs = eps_rel = 1e-9`` (``n <= osqp_max``); larger
@@ -133,15 +140,53 @@ def spd_case(n: int, fraction: float, seed: int) -> tuple[Any, Any]:
     return build, pl.z
 
 
-FAMILIES = {"contact": contact_case, "line": line_case, "spd": spd_case}
+#: size of the skew-symmetric part of the ``pnonsym`` family, against the
+#: covariance's unit diagonal (rows of the skew part have about this norm)
+NONSYM_SKEW = 0.2
+
+
+def pnonsym_case(n: int, fraction: float, seed: int) -> tuple[Any, Any]:
+    """Planted solution on a non-symmetric P-matrix: the covariance of
+    :func:`spd_case` plus a skew-symmetric part (the symmetric part stays
+    positive definite, so every principal minor is positive). The default
+    kernel then keeps an LU factor; not one of issue 7's target families."""
+    rng = np.random.default_rng(seed)
+    pts = rng.random((n, 2))
+    R = rng.standard_normal((n, n))
+    M = np.exp(-cdist(pts, pts) / 0.05) + NONSYM_SKEW * (R - R.T) / np.sqrt(n)
+    pl = testing.planted(DenseOperator(M, symmetric=False), rng, fraction=fraction, name="pnonsym")
+    q = pl.problem.q
+
+    def build() -> binlin.LCP:
+        return binlin.LCP(DenseOperator(M, symmetric=False), q)
+
+    return build, pl.z
+
+
+FAMILIES = {"contact": contact_case, "line": line_case, "spd": spd_case, "pnonsym": pnonsym_case}
+#: the families of issue 7's targets (contact problems and symmetric positive
+#: definite ones); the others are reported beside them
+TARGET_FAMILIES = ("contact", "line", "spd")
 
 
 # -- the oracle -------------------------------------------------------------------
 def oracle(problem: binlin.LCP, active: np.ndarray) -> tuple[float, np.ndarray]:
     """One Cholesky of the final active block (border eliminated), one
-    solve, one product for ``w``. Returns ``(seconds, z)``."""
+    solve, one product for ``w``; for a non-symmetric ``M``, one LU of the
+    active block with its equality rows. Returns ``(seconds, z)``."""
     op, q = problem.operator, problem.q
     t0 = time.perf_counter()
+    if not problem.symmetric:
+        A = np.flatnonzero(active | problem.free)
+        lu, piv, info = lapack.dgetrf(op.block(A, A), overwrite_a=True)
+        if info != 0:
+            raise RuntimeError("oracle: the final active block is singular")
+        z = np.zeros(problem.n)
+        z[A] = lapack.dgetrs(lu, piv, -q[A])[0]
+        w = op.matvec(z) + q
+        seconds = time.perf_counter() - t0
+        assert np.abs(w[A]).max(initial=0.0) < 1e-6 * max(1.0, np.abs(q).max())
+        return seconds, z
     A = np.flatnonzero(active & ~problem.free)
     F = np.flatnonzero(problem.free)
     B = op.block(A, A)
@@ -325,7 +370,7 @@ def run_case(
         row["resolve_s"], row["resolve_over_binlin"] = t_res, t_res / t_bin
         row["resolve_over_oracle"] = t_res / t_orc
         row["resolve_same_active"] = bool(np.array_equal(s_res.active, sol.active))
-    if n <= osqp_max:
+    if n <= osqp_max and problem.symmetric:  # a QP only for a symmetric M
         try:
             o = _osqp(build())
             row["osqp_s"], row["osqp_status"] = o["seconds"], o["status"]
@@ -381,10 +426,14 @@ def run_sweep(n: int, steps: int, family: str = "line") -> dict:
 
 # -- reports --------------------------------------------------------------------------
 def summary(rows: list[dict]) -> dict:
-    ratios = [r["ratio"] for r in rows]
-    worst = max(rows, key=lambda r: r["ratio"])
+    """Median and worst over the target families (over every row when none
+    of them ran), and per family."""
+    target = [r for r in rows if r["family"] in TARGET_FAMILIES] or rows
+    ratios = [r["ratio"] for r in target]
+    worst = max(target, key=lambda r: r["ratio"])
     return {
-        "cases": len(rows),
+        "cases": len(target),
+        "families": sorted({r["family"] for r in target}),
         "median_ratio": statistics.median(ratios),
         "worst_ratio": worst["ratio"],
         "worst_case": f"{worst['family']} n={worst['n']} fraction={worst['fraction']}",
@@ -416,8 +465,9 @@ def markdown(report: dict) -> str:
         f"OPENBLAS_NUM_THREADS={report['threads']}. binlin = the whole `binlin.solve(problem)` "
         "on a freshly built operator. "
         "oracle = Cholesky of the final active block (border eliminated) "
-        "+ one solve + one product for w.",
+        "+ one solve + one product for w (for a non-symmetric M: LU of the active block).",
         "",
+        f"Over the families {', '.join(s['families'])}: "
         f"**Median ratio binlin/oracle: {s['median_ratio']:.2f}** (target <= {TARGET_MEDIAN}); "
         f"**worst: {s['worst_ratio']:.2f}** ({s['worst_case']}; target <= {TARGET_WORST}); "
         f"cases above {TARGET_WORST}: {s['cases_over_worst_target']} of {s['cases']}.",
@@ -541,7 +591,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 2000, 5000, 10000])
     ap.add_argument("--fractions", type=float, nargs="+", default=[0.05, 0.3, 0.6, 0.9])
-    ap.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
+    ap.add_argument(
+        "--families",
+        nargs="+",
+        default=list(TARGET_FAMILIES),
+        choices=list(FAMILIES),
+        help="default: the target families (add pnonsym for the LU path)",
+    )
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument(
         "--large", type=int, default=10000, help="from this n on, one timed run per case"
