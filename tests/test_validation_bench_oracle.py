@@ -4,6 +4,7 @@ oracle agrees with binlin, and its profile accounts for the whole solve.
 
 import json
 
+import numpy as np
 import pytest
 
 from validation import bench_oracle
@@ -11,7 +12,7 @@ from validation import bench_oracle
 
 @pytest.mark.parametrize("family", list(bench_oracle.FAMILIES))
 def test_one_case_per_family(family):
-    row = bench_oracle.run_case(family, 300, 0.3, repeats=1, resolve_max=0, osqp_max=0, seed=1)
+    row = bench_oracle.run_case(family, 300, 0.3, repeats=1, resolve_max=0, qp_max=0, seed=1)
     assert row["active"] > 0 and row["ratio"] > 0.0
     assert row["err_vs_oracle"] < 1e-9
     assert row["certificate_rel"] < 1e-9
@@ -27,7 +28,7 @@ def test_one_case_per_family(family):
 
 def test_main_writes_the_report(tmp_path):
     argv = ["--sizes", "300", "--fractions", "0.3", "--families", "spd", "--repeats", "1"]
-    argv += ["--sweep-n", "200", "--sweep-steps", "5", "--osqp-max", "0", "--out", str(tmp_path)]
+    argv += ["--sweep-n", "200", "--sweep-steps", "5", "--qp-max", "0", "--out", str(tmp_path)]
     assert bench_oracle.main(argv) == 0
     report = json.loads((tmp_path / "bench_oracle.json").read_text())
     assert len(report["cases"]) == 1 and report["sweep"]["steps"] == 5
@@ -60,3 +61,21 @@ def test_summary_is_over_the_target_families():
     assert s["by_family"]["pnonsym"]["worst_ratio"] == 40.0  # reported beside them
     only = bench_oracle.summary(rows[2:])  # no target family ran: over what did
     assert (only["cases"], only["worst_ratio"]) == (1, 40.0)
+
+
+def test_qp_peers_and_the_fastest_accurate_one():
+    # every installed peer runs once; the fastest whose error against
+    # binlin's verified answer is within PEER_ACCURACY is the one reported
+    pytest.importorskip("osqp")
+    row = bench_oracle.run_case("spd", 60, 0.3, repeats=1, resolve_max=0, qp_max=60, seed=2)
+    peers = row["qp_peers"]
+    assert peers and all("peer" in p and "status" in p for p in peers)
+    accurate = [p for p in peers if p.get("err", np.inf) <= bench_oracle.PEER_ACCURACY]
+    if accurate:
+        best = min(accurate, key=lambda p: p["seconds"])
+        assert row["fastest_qp"] == best["peer"]
+        assert row["fastest_qp_over_oracle"] == pytest.approx(best["seconds"] / row["oracle_s"])
+    else:
+        assert "fastest_qp" not in row
+    nonsym = bench_oracle.run_case("pnonsym", 60, 0.3, repeats=1, resolve_max=0, qp_max=60, seed=2)
+    assert "qp_peers" not in nonsym  # no QP for a non-symmetric M

@@ -43,9 +43,14 @@ The median and worst ratios are over the target families (issue 7: contact
 problems and symmetric positive definite ones) when any of them ran.
 
 Peers: the section 2 method (``method="resolve"``, ``n <= resolve_max``) and
-OSQP directly at ``eps_abs = eps_rel = 1e-9`` (``n <= osqp_max``); larger
-sizes are skipped because they would take minutes to hours each on this
-machine (their cost grows as ``n^3`` per iteration).
+the QP peers of :data:`QP_PEERS` that are installed, each at its accurate
+setting, once per case (``n <= qp_max``, symmetric ``M`` only: the QP needs
+it), in a worker process killed after ``QP_BUDGET_S`` seconds; the row
+gives each peer's time, error against binlin's verified ``z`` and status,
+and the fastest peer whose error is at most ``PEER_ACCURACY`` (the
+validation's 1e-9), against the oracle and against binlin. Larger sizes are
+skipped because they would take minutes to hours each on this machine
+(their cost grows as ``n^3`` per iteration).
 
 The load sweep: 100 load steps of the line contact at ``n = 1000`` with one
 :class:`binlin.engine.sequence.Sweep` (warm start and the factorisation kept
@@ -303,30 +308,67 @@ def where_time_goes(build) -> tuple[dict[str, float], float]:
     return ({k: v / total for k, v in shares.items()} if total else shares), peak / 2**20
 
 
-def _osqp(problem: binlin.LCP) -> dict[str, Any]:
-    from binlin.qp import solve_qp, to_qp
+#: the QP peers (label, :func:`binlin.qp.solve_qp` solver, settings), each
+#: at the setting that reaches the validation's accuracy where it can
+QP_PEERS: tuple[tuple[str, str, tuple[tuple[str, Any], ...]], ...] = (
+    (
+        "OSQP eps=1e-9",
+        "osqp",
+        (("eps_abs", 1e-9), ("eps_rel", 1e-9), ("max_iter", 200_000), ("polishing", False)),
+    ),
+    ("DAQP", "qpsolvers-daqp", ()),
+    (
+        "Clarabel tol=1e-10",
+        "qpsolvers-clarabel",
+        (("tol_gap_abs", 1e-10), ("tol_gap_rel", 1e-10), ("tol_feas", 1e-10)),
+    ),
+    ("ProxQP", "qpsolvers-proxqp", ()),
+    ("quadprog", "qpsolvers-quadprog", ()),
+)
+#: a peer counts for the fastest-peer ratio if its error against binlin's
+#: verified answer is at most this (the validation's threshold)
+PEER_ACCURACY = 1e-9
+#: a peer's run is stopped after this many seconds (a stalled solver must
+#: not stop the benchmark)
+QP_BUDGET_S = 120.0
+#: peers already run once in the worker process
+_WARM: set[str] = set()
+
+
+def qp_peers(problem: binlin.LCP, z_ref: np.ndarray, scale: float) -> list[dict[str, Any]]:
+    """Every installed peer of :data:`QP_PEERS` on ``problem`` once: its
+    time, error against ``z_ref`` (max norm, relative to ``scale``), own
+    claim and status, or why it did not run."""
+    from binlin.qp import qp_solvers, to_qp
+
+    from .speed_error import Config, _timed_within
 
     form = to_qp(problem, check_convex=False)
-    r = solve_qp(
-        form,
-        "osqp",
-        eps_abs=1e-9,
-        eps_rel=1e-9,
-        max_iter=200_000,
-        polishing=False,
-        time_limit=300.0,
-    )
-    return {
-        "seconds": r.seconds,
-        "status": r.status,
-        "certificate_ok": bool(r.certificate.ok),
-        "z": r.z,
-    }
+    have = set(qp_solvers())
+    out: list[dict[str, Any]] = []
+    for label, solver, settings in QP_PEERS:
+        if solver not in have:
+            continue
+        rec: dict[str, Any] = {"peer": label}
+        cfg = Config(label, "qp", solver, settings)
+        try:
+            if label not in _WARM:  # imports and first-call set-up in the worker, untimed
+                tiny = binlin.LCP(np.array([[2.0, 1.0], [1.0, 2.0]]), np.array([-1.0, 1.0]))
+                _timed_within(cfg, tiny, to_qp(tiny), QP_BUDGET_S)
+                _WARM.add(label)
+            t, z, ok, status = _timed_within(cfg, problem, form, QP_BUDGET_S)
+        except Exception as exc:  # a peer's failure is a result, shown in the report
+            rec["status"] = f"{type(exc).__name__}: {exc}"
+        else:
+            err = float(np.abs(z - z_ref).max() / scale) if np.all(np.isfinite(z)) else np.inf
+            rec.update(seconds=t, err=err, claimed=bool(ok), status=status)
+        out.append(rec)
+    return out
 
 
 # -- one case -------------------------------------------------------------------
 def run_case(
-    family: str, n: int, fraction: float, repeats: int, resolve_max: int, osqp_max: int, seed: int
+    family: str, n: int, fraction: float, repeats: int, resolve_max: int, qp_max: int, seed: int
 ) -> dict:
     build, z_planted = FAMILIES[family](n, fraction, seed)
     sol = binlin.solve(build())  # the answer's active set, which the oracle is given
@@ -370,18 +412,18 @@ def run_case(
         row["resolve_s"], row["resolve_over_binlin"] = t_res, t_res / t_bin
         row["resolve_over_oracle"] = t_res / t_orc
         row["resolve_same_active"] = bool(np.array_equal(s_res.active, sol.active))
-    if n <= osqp_max and problem.symmetric:  # a QP only for a symmetric M
+    if n <= qp_max and problem.symmetric:  # a QP only for a symmetric M
         try:
-            o = _osqp(build())
-            row["osqp_s"], row["osqp_status"] = o["seconds"], o["status"]
-            row["osqp_over_oracle"], row["osqp_over_binlin"] = (
-                o["seconds"] / t_orc,
-                o["seconds"] / t_bin,
-            )
-            row["osqp_err"] = float(np.abs(o["z"] - sol.z).max() / scale)
-            row["osqp_certificate_ok"] = o["certificate_ok"]
+            row["qp_peers"] = peers = qp_peers(build(), sol.z, scale)
         except binlin.BinlinError as exc:  # missing package: say so
-            row["osqp_status"] = f"not run: {exc}"
+            row["qp_peers_status"] = f"not run: {exc}"
+        else:
+            accurate = [p for p in peers if p.get("err", np.inf) <= PEER_ACCURACY]
+            if accurate:
+                best = min(accurate, key=lambda p: p["seconds"])
+                row["fastest_qp"], row["fastest_qp_s"] = best["peer"], best["seconds"]
+                row["fastest_qp_over_oracle"] = best["seconds"] / t_orc
+                row["fastest_qp_over_binlin"] = best["seconds"] / t_bin
     return row
 
 
@@ -448,6 +490,13 @@ def summary(rows: list[dict]) -> dict:
     }
 
 
+def _qp_cell(row: dict) -> str:
+    """The fastest accurate QP peer against the oracle, with its name."""
+    if "fastest_qp" in row:
+        return f"{row['fastest_qp_over_oracle']:.0f} ({row['fastest_qp']})"
+    return "none accurate" if row.get("qp_peers") else "-"
+
+
 def _fmt(x: Any, spec: str = ".3g") -> str:
     return "-" if x is None else (format(x, spec) if isinstance(x, float) else str(x))
 
@@ -480,7 +529,7 @@ def markdown(report: dict) -> str:
         ],
         "",
         "| family | n | fraction | active | its | binlin s | oracle s | ratio "
-        "| first estimate/oracle | resolve/oracle | OSQP/oracle | "
+        "| first estimate/oracle | resolve/oracle | fastest QP peer/oracle | "
         "peak MB binlin / oracle | err vs oracle | err vs planted |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -491,7 +540,7 @@ def markdown(report: dict) -> str:
             f"| {r['oracle_s']:.4g} | **{r['ratio']:.2f}** | "
             f"{_fmt(r.get('start_over_oracle'), '.2f')} | "
             f"{_fmt(r.get('resolve_over_oracle'), '.0f')} "
-            f"| {_fmt(r.get('osqp_over_oracle'), '.0f')} | "
+            f"| {_qp_cell(r)} | "
             f"{r['peak_mb_binlin']:.0f} / {r['peak_mb_oracle']:.0f} | {r['err_vs_oracle']:.1e} | "
             f"{_fmt(r['err_vs_planted'], '.1e')} |"
         )
@@ -603,7 +652,7 @@ def main(argv: list[str] | None = None) -> int:
         "--large", type=int, default=10000, help="from this n on, one timed run per case"
     )
     ap.add_argument("--resolve-max", type=int, default=2000)
-    ap.add_argument("--osqp-max", type=int, default=1000)
+    ap.add_argument("--qp-max", type=int, default=1000, help="QP peers up to this n")
     ap.add_argument("--sweep-n", type=int, default=1000)
     ap.add_argument("--sweep-steps", type=int, default=100)
     ap.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
@@ -638,7 +687,7 @@ def main(argv: list[str] | None = None) -> int:
             "sweep": sweep,
             "skipped": (
                 f"the section 2 method above n = {args.resolve_max} "
-                f"and OSQP above n = {args.osqp_max} "
+                f"and the QP peers above n = {args.qp_max} "
                 "(n^3 work per iteration: minutes to hours per case on this shared machine)."
             ),
         }
@@ -652,7 +701,7 @@ def main(argv: list[str] | None = None) -> int:
                 t0 = time.perf_counter()
                 reps = args.repeats if n < args.large else 1
                 row = run_case(
-                    fam, n, frac, reps, args.resolve_max, args.osqp_max, seed=n + int(100 * frac)
+                    fam, n, frac, reps, args.resolve_max, args.qp_max, seed=n + int(100 * frac)
                 )
                 rows.append(row)
                 write()  # partial results survive an interrupted run

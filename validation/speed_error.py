@@ -191,13 +191,19 @@ class _Worker:
             cls.conn, child = ctx.Pipe()
             cls.proc = ctx.Process(target=_serve, args=(child,), daemon=True)
             cls.proc.start()
+            child.close()  # the worker's end: so that its death reads as end of file here
         cls.conn.send(task)
         if not cls.conn.poll(timeout):
             cls.proc.kill()
             cls.proc.join()
             cls.proc = None
             raise TimeoutError(f"no answer within the budget of {timeout:g} s")
-        return cls.conn.recv()
+        try:
+            return cls.conn.recv()
+        except EOFError:
+            cls.proc.join()
+            code, cls.proc = cls.proc.exitcode, None
+            raise RuntimeError(f"the worker process died (exit code {code})") from None
 
 
 def _timed_within(
