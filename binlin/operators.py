@@ -346,7 +346,7 @@ class DenseOperator(AbstractOperator):
             # whole rows, contiguous in C order, made absolute in one buffer
             # that stays in cache: a gather of columns strided by a row reads
             # a cache line for each entry, the whole of M once there are more
-            # of them than one in eight (at n = 5000, 30 %: 50 against 15 ms)
+            # of them than one in eight (at n = 5000, 30 %: 51 against 12 ms)
             return np.concatenate(
                 [a @ x for _, a in self._abs_rows(np.arange(self.n), max(1, _SLAB // self.n))]
             )
