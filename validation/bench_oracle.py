@@ -175,27 +175,23 @@ TARGET_FAMILIES = ("contact", "line", "spd")
 
 
 # -- the oracle -------------------------------------------------------------------
-def oracle(problem: binlin.LCP, active: np.ndarray) -> tuple[float, np.ndarray]:
-    """One Cholesky of the final active block (border eliminated), one
-    solve, one product for ``w``; for a non-symmetric ``M``, one LU of the
-    active block with its equality rows. Returns ``(seconds, z)``."""
+def _lu_solution(problem: binlin.LCP, A: np.ndarray) -> np.ndarray:
+    """``z`` from one LU of the block ``M(A, A)`` (``A`` with its equality rows)."""
     op, q = problem.operator, problem.q
-    t0 = time.perf_counter()
-    if not problem.symmetric:
-        A = np.flatnonzero(active | problem.free)
-        lu, piv, info = lapack.dgetrf(op.block(A, A), overwrite_a=True)
-        if info != 0:
-            raise RuntimeError("oracle: the final active block is singular")
-        z = np.zeros(problem.n)
-        z[A] = lapack.dgetrs(lu, piv, -q[A])[0]
-        w = op.matvec(z) + q
-        seconds = time.perf_counter() - t0
-        assert np.abs(w[A]).max(initial=0.0) < 1e-6 * max(1.0, np.abs(q).max())
-        return seconds, z
-    A = np.flatnonzero(active & ~problem.free)
+    lu, piv, info = lapack.dgetrf(op.block(A, A), overwrite_a=True)
+    if info != 0:
+        raise RuntimeError("oracle: the final active block is singular")
+    z = np.zeros(problem.n)
+    z[A] = lapack.dgetrs(lu, piv, -q[A])[0]
+    return z
+
+
+def _cholesky_solution(problem: binlin.LCP, A: np.ndarray) -> np.ndarray:
+    """``z`` from one Cholesky of ``M(A, A)`` (``A`` without the equality
+    rows, whose border is eliminated with the same factor)."""
+    op, q = problem.operator, problem.q
     F = np.flatnonzero(problem.free)
-    B = op.block(A, A)
-    U, info = lapack.dpotrf(B.T, lower=False, clean=False, overwrite_a=True)
+    U, info = lapack.dpotrf(op.block(A, A).T, lower=False, clean=False, overwrite_a=True)
     if info != 0:
         raise RuntimeError("oracle: the final active block is not positive definite")
     z = np.zeros(problem.n)
@@ -211,9 +207,23 @@ def oracle(problem: binlin.LCP, active: np.ndarray) -> tuple[float, np.ndarray]:
     else:
         X, _ = lapack.dpotrs(U, -q[A], lower=False)
         z[A] = X
-    w = op.matvec(z) + q
+    return z
+
+
+def oracle(problem: binlin.LCP, active: np.ndarray) -> tuple[float, np.ndarray]:
+    """One Cholesky of the final active block (border eliminated), one
+    solve, one product for ``w``; for a non-symmetric ``M``, one LU of the
+    active block with its equality rows. Returns ``(seconds, z)``."""
+    t0 = time.perf_counter()
+    if problem.symmetric:
+        A = np.flatnonzero(active & ~problem.free)
+        z = _cholesky_solution(problem, A)
+    else:
+        A = np.flatnonzero(active | problem.free)
+        z = _lu_solution(problem, A)
+    w = problem.operator.matvec(z) + problem.q
     seconds = time.perf_counter() - t0
-    assert np.abs(w[A]).max(initial=0.0) < 1e-6 * max(1.0, np.abs(q).max())
+    assert np.abs(w[A]).max(initial=0.0) < 1e-6 * max(1.0, np.abs(problem.q).max())
     return seconds, z
 
 
@@ -331,8 +341,9 @@ PEER_ACCURACY = 1e-9
 #: a peer's run is stopped after this many seconds (a stalled solver must
 #: not stop the benchmark)
 QP_BUDGET_S = 120.0
-#: peers already run once in the worker process
-_WARM: set[str] = set()
+#: (worker process id, peer) pairs already run once: a worker killed after
+#: a stalled peer is replaced by a cold one
+_WARM: set[tuple[int, str]] = set()
 
 
 def qp_peers(problem: binlin.LCP, z_ref: np.ndarray, scale: float) -> list[dict[str, Any]]:
@@ -341,7 +352,7 @@ def qp_peers(problem: binlin.LCP, z_ref: np.ndarray, scale: float) -> list[dict[
     claim and status, or why it did not run."""
     from binlin.qp import qp_solvers, to_qp
 
-    from .speed_error import Config, _timed_within
+    from .speed_error import Config, _timed_within, _Worker
 
     form = to_qp(problem, check_convex=False)
     have = set(qp_solvers())
@@ -352,10 +363,11 @@ def qp_peers(problem: binlin.LCP, z_ref: np.ndarray, scale: float) -> list[dict[
         rec: dict[str, Any] = {"peer": label}
         cfg = Config(label, "qp", solver, settings)
         try:
-            if label not in _WARM:  # imports and first-call set-up in the worker, untimed
+            if (getattr(_Worker.proc, "pid", None), label) not in _WARM:
+                # imports and first-call set-up in this worker, untimed
                 tiny = binlin.LCP(np.array([[2.0, 1.0], [1.0, 2.0]]), np.array([-1.0, 1.0]))
                 _timed_within(cfg, tiny, to_qp(tiny), QP_BUDGET_S)
-                _WARM.add(label)
+                _WARM.add((_Worker.proc.pid, label))
             t, z, ok, status = _timed_within(cfg, problem, form, QP_BUDGET_S)
         except Exception as exc:  # a peer's failure is a result, shown in the report
             rec["status"] = f"{type(exc).__name__}: {exc}"
