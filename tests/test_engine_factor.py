@@ -23,6 +23,7 @@ import binlin
 from binlin import testing as T
 from binlin.engine import driver
 from binlin.engine.factor import FactorKernel, solve_active_set
+from binlin.engine.fresh import FreshFactor
 from binlin.engine.kernel import ACTIVE, LOWER, SingularBlock
 from binlin.engine.policies import SafeguardedBlockPolicy
 from binlin.engine.sequence import Sweep
@@ -224,11 +225,50 @@ def test_singular_active_set_reported(method):
         assert sol.status is binlin.Status.SINGULAR
 
 
-def test_singular_bordered_block():
+@pytest.mark.parametrize("family", ["spd", "bordered", "bordered-SI", "nonsymmetric", "indefinite"])
+def test_fresh_factor_matches_dense_solve(family):
+    # the small block's factor (FreshFactor): solves and blocks of the inverse
+    # against a dense solve of M(A, A), on a random walk of active sets; the
+    # bordered form in SI units (W ~ 1e-11 m/Pa beside the border's ones) is
+    # the case an LU of the whole bordered block gets wrong
+    rng = np.random.default_rng(5)
+    n = 40
+    if family.startswith("bordered"):
+        p = contact_problem(n - 1, 0.5)
+        M, free = dense(p), p.free.copy()
+        if family == "bordered-SI":
+            M[: n - 1, : n - 1] *= 1e-11
+    elif family == "spd":
+        M, free = spd_matrix(rng, n), np.zeros(n, bool)
+    elif family == "indefinite":  # symmetric, not positive definite: LU
+        M, free = spd_matrix(rng, n) - 0.8 * np.eye(n), np.zeros(n, bool)
+    else:
+        M, free = pd_nonsymmetric(rng, n), np.zeros(n, bool)
+    op = DenseOperator(M)
+    f = FreshFactor(op, op.symmetric, free)
+    walks = 0
+    for active in _random_walk(rng, n, free, steps=30, max_change=4):
+        A = np.flatnonzero(active)
+        B = M[np.ix_(A, A)]
+        if np.linalg.cond(B) > 1e12:
+            continue
+        f.update(active)
+        walks += 1
+        for r in (rng.standard_normal(A.size), rng.standard_normal((A.size, 3))):
+            ref = np.linalg.solve(B, r)
+            np.testing.assert_allclose(f.solve(r), ref, rtol=1e-8, atol=1e-10 * np.abs(ref).max())
+        R = rng.choice(A.size, size=min(A.size, 5), replace=False)
+        G = np.linalg.inv(B)[np.ix_(R, R)]
+        np.testing.assert_allclose(f.inverse_block(R), G, rtol=1e-8, atol=1e-10 * np.abs(G).max())
+    assert walks > 10 and f.refactorizations == walks
+
+
+@pytest.mark.parametrize("factor_cls", [ActiveSetFactor, FreshFactor])
+def test_singular_bordered_block(factor_cls):
     # two identical zones in contact with the equality row: W(A, A) singular
     W = np.ones((2, 2))
     op = BorderedOperator(DenseOperator(W), np.ones((2, 1)))
-    f = ActiveSetFactor(op, True, np.array([False, False, True]))
+    f = factor_cls(op, True, np.array([False, False, True]))
     with pytest.raises(SingularBlock):
         f.update(np.array([True, True, True]))
 
@@ -275,6 +315,52 @@ def test_trace_identical_to_refactoring(name, problem):
     assert np.allclose(z1, z2, rtol=1e-9, atol=1e-12)
 
 
+class UpdatedOnly(FactorKernel):
+    FRESH_MAX = 0
+
+
+class FreshOnly(FactorKernel):
+    FRESH_MAX = 10**9
+
+
+class FreshBelow40(FactorKernel):
+    FRESH_MAX = 40
+
+
+@pytest.mark.parametrize("name,problem", list(_families()), ids=[n for n, _ in _families()])
+def test_fresh_and_updated_factors_take_the_same_steps(name, problem):
+    # the kernel factorises small blocks afresh and updates large ones: the
+    # steps and iterates are the same whichever it uses, and when the active
+    # block crosses FRESH_MAX it moves between the two
+    runs = {}
+    for cls in (UpdatedOnly, FreshOnly, FreshBelow40):
+        state = binlin.engine.initial.default_state(problem)
+        kernel = cls(problem)
+        used = set()
+        follow = kernel._follow
+
+        def spy(follow=follow, kernel=kernel, used=used):
+            follow()
+            used.add(type(kernel.factor).__name__)
+
+        kernel._follow = spy
+        runs[cls] = (
+            driver._pivot_solve(
+                problem, cls, state, 1e-9, 10_000, SafeguardedBlockPolicy(3), kernel=kernel
+            ),
+            used,
+        )
+    (ref, _), (fresh, used_f), (mixed, used_m) = runs.values()
+    assert runs[UpdatedOnly][1] == {"ActiveSetFactor"} and used_f == {"FreshFactor"}
+    sizes = [r.n_active for r in mixed[4]]
+    if min(sizes) <= 40 < max(sizes):
+        assert used_m == {"ActiveSetFactor", "FreshFactor"}
+    for out in (fresh, mixed):
+        assert out[0] is ref[0] is binlin.Status.SOLVED
+        assert [r.toggled.tolist() for r in out[4]] == [r.toggled.tolist() for r in ref[4]]
+        np.testing.assert_allclose(out[1], ref[1], rtol=1e-9, atol=1e-12)
+
+
 @pytest.mark.parametrize("policy", ["safeguarded", "damped"])
 @pytest.mark.parametrize("name,problem", list(_families()), ids=[n for n, _ in _families()])
 def test_kernels_agree(name, problem, policy):
@@ -310,6 +396,7 @@ def test_kernels_agree(name, problem, policy):
 def test_final_resolve_reuses_kernel_factor():
     problem = contact_problem(120, 0.6)
     kernel = FactorKernel(problem)
+    kernel.FRESH_MAX = 0  # the block-updated factor, even for this small block
     state = binlin.engine.initial.default_state(problem)
     kernel.start(state)
     act = np.flatnonzero((kernel.state == ACTIVE) & ~problem.free)
@@ -333,8 +420,9 @@ def test_final_resolve_reuses_kernel_factor():
 
 
 # -- sweeps -----------------------------------------------------------------
+@pytest.mark.parametrize("updated", [False, True])
 @pytest.mark.parametrize("family", ["contact", "spd"])
-def test_sweep_matches_cold_solves(family):
+def test_sweep_matches_cold_solves(family, updated):
     rng = np.random.default_rng(3)
     if family == "contact":
         p0 = contact_problem(200, 0.1)
@@ -347,14 +435,17 @@ def test_sweep_matches_cold_solves(family):
         d = rng.standard_normal(150)
         qs = [q0 + 0.03 * s * d for s in range(10)]  # a smooth sweep along d
     sweep = Sweep(p0)
+    if updated:  # every block updated, none factorised afresh
+        sweep.kernel.FRESH_MAX = 0
     for q in qs:
         warm = sweep.solve(q)
         cold = binlin.solve(p0.with_q(q))
         assert warm.success and cold.success
         assert np.array_equal(warm.active, cold.active)
         assert np.allclose(warm.z, cold.z, rtol=1e-9, atol=1e-12 * max(1.0, np.abs(cold.z).max()))
-    f = sweep.kernel.factor
-    assert f.refactorizations < len(qs)  # the factorisation was carried between steps
+    if updated:  # the factorisation was carried between steps
+        counts = sweep.kernel.factor_counts
+        assert counts["fresh"] == 0 and counts["refactorizations"] < len(qs)
 
 
 def test_sweep_rejects_another_operator():
@@ -438,6 +529,7 @@ def test_removal_chain_stops_at_its_budget():
     for budget in (np.inf, 0):
         kernel = FactorKernel(p)
         kernel.CHAIN_SOLVES = budget
+        kernel.CHAIN_FLOOR = 0
         kernel.start(state)
         z, _ = kernel.evaluate()
         leave = np.flatnonzero((kernel.state == ACTIVE) & ~p.free & (z < 0))[:4]

@@ -278,9 +278,12 @@ def _peak_mb(fn) -> float:
 
 CATEGORIES = (
     # binlin.engine.blas: potrf and syrk (the Schur complement of an append)
-    # build the factor, trsm and trsv solve with it (the appends' X included)
-    ("factorisation", ("potrf", "syrk", "dpotrf", "dgetrf", "factorize", "__init__ (linalg")),
-    ("triangular solves", ("trsm", "trsv", "dtrtrs", "dpotrs", "dgetrs", "_S_solve")),
+    # build the factor, trsm and trsv solve with it (the appends' X included);
+    # the LAPACK calls of scipy.linalg.lapack are not profiled apart from
+    # their callers: binlin.engine.linalg.Factor's (a small block's fresh
+    # factor, binlin.engine.fresh, and the paper's kernels) by "file:function"
+    ("factorisation", ("potrf", "syrk", "linalg.py:__init__")),
+    ("triangular solves", ("trsm", "trsv", "_S_solve", "linalg.py:solve")),
     ("products M z", ("matvec", "_matvec", "_row_slabs", "_convolver", "__call__")),
     ("block extraction", ("_block", "block", "columns", "<method 'take'")),
     # a growing factor moved to a larger buffer (fresh pages and a copy)
@@ -308,8 +311,9 @@ def where_time_goes(build) -> tuple[dict[str, float], float]:
         if func in ("row_scales", "abs_matvec") and path.endswith(("scale.py", "operators.py")):
             scales += cumtime  # the driver's componentwise tolerance scales, whatever they call
         total += tottime
+        where = f"{Path(path).name}:{func}"
         for name, keys in CATEGORIES:
-            if any(func == k or func.startswith(k) for k in keys):
+            if any(func == k or func.startswith(k) or where == k for k in keys):
                 shares[name] += tottime
                 break
         else:
@@ -459,7 +463,6 @@ def run_sweep(n: int, steps: int, family: str = "line") -> dict:
         t_orc.append(_min_time(lambda p=p, s=s: oracle(p, s.state == ACTIVE), 3)[0])
         t_cold.append(_min_time(lambda p=p: binlin.solve(p), 1)[0])
     ratios = np.array(t_steps) / np.array(t_orc)
-    f = sweep.kernel.factor
     return {
         "family": family,
         "n": n,
@@ -472,9 +475,7 @@ def run_sweep(n: int, steps: int, family: str = "line") -> dict:
         "ratio_worst_step": float(ratios.max()),
         "cold_ratio_total": float(sum(t_cold) / sum(t_orc)),
         "iterations_mean": float(np.mean(its)),
-        "refactorizations": f.refactorizations,
-        "appends": f.appends,
-        "updates": f.updates,
+        **sweep.kernel.factor_counts,
     }
 
 
@@ -580,6 +581,7 @@ def markdown(report: dict) -> str:
             f"worst step {w['ratio_worst_step']:.2f}; "
             f"cold solves would cost {w['cold_ratio_total']:.2f}. "
             f"Mean iterations {w['iterations_mean']:.2f}; "
+            f"fresh factorisations of small blocks {w['fresh']}, "
             f"refactorisations {w['refactorizations']}, "
             f"block appends {w['appends']}, capacitance updates {w['updates']}.",
         ]

@@ -8,7 +8,10 @@ For the active rows ``A`` and the others ``I`` (sitting at bounds ``b``),
     M(A, A)\, z(A) = -q(A) - M(A, I)\, b(I), \qquad
     w = M z + q \quad (w(A) = 0),
 
-the paper's eq. 5 restricted to the rows where it is not trivial. The block
+the paper's eq. 5 restricted to the rows where it is not trivial. A block
+of at most ``FactorKernel.FRESH_MAX`` rows is factorised afresh at every
+change (:class:`~binlin.engine.fresh.FreshFactor`: for so few rows the
+bookkeeping of an update costs more than the factorisation). A larger block
 ``M(A, A)`` is held by :class:`~binlin.engine.updating.ActiveSetFactor`: one
 Cholesky factor of a base block (symmetric ``M``; the paper's section 8 notes
 the symmetry of ``W`` was not exploited) or an LU factor, followed through
@@ -31,6 +34,7 @@ import numpy as np
 
 from ..errors import ProblemError
 from ..scale import row_scales
+from .fresh import FreshFactor
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, nonbasic_values
 from .updating import ActiveSetFactor
 
@@ -69,7 +73,7 @@ def _relative_residual(
 
 def _solve_with(
     problem,
-    factor: ActiveSetFactor,
+    factor: ActiveSetFactor | FreshFactor,
     state: np.ndarray,
     refine_steps: int,
     rtol: float | None,
@@ -178,10 +182,18 @@ class FactorKernel(AbstractKernel):
 
     name = "factor"
 
+    #: active blocks of at most this many rows are factorised afresh at every
+    #: change (:class:`~binlin.engine.fresh.FreshFactor`), larger ones are
+    #: followed by block updates (:class:`~binlin.engine.updating.ActiveSetFactor`)
+    FRESH_MAX = 128
+
     def __init__(self, problem) -> None:
         super().__init__(problem)
-        self.factor = ActiveSetFactor(problem.operator, problem.symmetric, problem.free)
-        self.factor.priority = problem.q  # zones with the smallest q first in the base
+        self._updated = ActiveSetFactor(problem.operator, problem.symmetric, problem.free)
+        self._updated.priority = problem.q  # zones with the smallest q first in the base
+        self._fresh = FreshFactor(problem.operator, problem.symmetric, problem.free)
+        #: the factor of the current active block: the fresh one or the updated one
+        self.factor: ActiveSetFactor | FreshFactor = self._updated
         self._last: tuple[np.ndarray, np.ndarray] | None = None
 
     def rebind(self, problem) -> None:
@@ -194,7 +206,7 @@ class FactorKernel(AbstractKernel):
                 "problem: a factor kernel can only be re-bound to a problem with the same operator"
             )
         self.problem = problem
-        self.factor.priority = problem.q
+        self._updated.priority = problem.q
         self._last = None
 
     #: a removal chain is followed only from steps releasing at most this
@@ -205,6 +217,9 @@ class FactorKernel(AbstractKernel):
     #: the factor (a release deep inside the base, where the zones that
     #: change are scattered, would cost more than the steps it saves)
     CHAIN_SOLVES = 8
+    #: ... or this many multiply-adds, if more: on a small block a step's
+    #: fixed cost (tens of numpy calls, about 0.1 ms) exceeds eight solves
+    CHAIN_FLOOR = 1 << 20
     #: zones nearest their bounds whose ``z'`` the chain predicts from the
     #: block of ``G`` alone, before one solve checks every zone
     CHAIN_NEAR = 16
@@ -251,7 +266,7 @@ class FactorKernel(AbstractKernel):
         lo, up = p.lower[A], p.upper[A]
         free = p.free[A]
         limit = leave.size + self.CHAIN_MAX
-        spent, budget = 0.0, self.CHAIN_SOLVES * float(A.size) ** 2
+        spent, budget = 0.0, max(self.CHAIN_SOLVES * float(A.size) ** 2, self.CHAIN_FLOOR)
 
         def beyond(zn: np.ndarray, cand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             """The zones of ``cand`` that ``zn`` (their ``z'``) puts beyond
@@ -305,18 +320,38 @@ class FactorKernel(AbstractKernel):
         return A[R][order], target[order]
 
     @property
+    def factor_counts(self) -> dict[str, int]:
+        """What the factors did so far: ``fresh`` factorisations of small
+        blocks, and the updated factor's ``refactorizations``, block
+        ``appends`` and capacitance ``updates``."""
+        u = self._updated
+        return {
+            "fresh": self._fresh.refactorizations,
+            "refactorizations": u.refactorizations,
+            "appends": u.appends,
+            "updates": u.updates,
+        }
+
+    @property
     def last(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The last iterate ``(z, M z + q)`` at the current state, ``w`` as
         computed (None if the state changed since)."""
         return self._last
 
     def _start(self) -> None:
-        self._last = None
-        self.factor.update(self.state == ACTIVE)
+        self._follow()
 
     def _flip(self, idx: np.ndarray, old: np.ndarray) -> None:
+        self._follow()
+
+    def _follow(self) -> None:
+        """Bring the factor to the current active block: the fresh one for a
+        block of at most ``FRESH_MAX`` rows, else the updated one (which
+        moves from wherever it was last, or refactorises)."""
         self._last = None
-        self.factor.update(self.state == ACTIVE)
+        active = self.state == ACTIVE
+        self.factor = self._fresh if np.count_nonzero(active) <= self.FRESH_MAX else self._updated
+        self.factor.update(active)
 
     def _evaluate(self) -> tuple[np.ndarray, np.ndarray]:
         z, w, rel = _solve_with(self.problem, self.factor, self.state, 1, ITERATE_RTOL)

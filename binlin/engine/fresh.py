@@ -1,0 +1,152 @@
+r"""A factorisation of a small active block, made afresh at every change.
+
+:class:`~binlin.engine.updating.ActiveSetFactor` follows a changing active
+set by block updates whose work scales with the zones that change. For a
+small block that saving is smaller than the fixed cost of an update: its
+bookkeeping (a base and its order, capacitance columns, caches of forward
+solves) takes tens of numpy calls, each of about a microsecond, where one
+factorisation of a block of ``k = 64`` zones takes ``k^3 / 3 = 9e4``
+multiply-adds, about 10 microseconds. :class:`FreshFactor` factorises
+``M(A, A)`` (equality rows included) again whenever ``A`` changes, with the
+plain kernel's factorisation and singularity test
+(:func:`~binlin.engine.linalg.factorize`): Cholesky when ``M`` is symmetric
+and no equality row is active, LU with partial pivoting otherwise (the
+bordered block of the contact form, eq. 9, is indefinite). It offers the
+part of :class:`~binlin.engine.updating.ActiveSetFactor`'s interface that
+:class:`~binlin.engine.factor.FactorKernel` uses, and the kernel moves
+between the two as the active block crosses
+:data:`~binlin.engine.factor.FactorKernel.FRESH_MAX` zones.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kernel import SingularBlock
+from .linalg import Factor, factorize
+
+__all__ = ["FreshFactor"]
+
+
+class FreshFactor:
+    """Solves ``M(A, A) x = r`` with a factorisation of that very block.
+
+    Parameters
+    ----------
+    operator : AbstractOperator
+        ``M``; only the active block is requested, once per change of ``A``.
+    symmetric : bool
+        Whether ``M`` is symmetric (the block is then tried by Cholesky when
+        no equality row is in it).
+    free : ndarray of bool
+        Equality rows (always active).
+
+    Notes
+    -----
+    ``refactorizations`` counts the factorisations made.
+    """
+
+    #: always the factor of the current active block
+    fresh = True
+
+    def __init__(self, operator, symmetric: bool, free: np.ndarray) -> None:
+        self.op = operator
+        self.symmetric = bool(symmetric)
+        self.free = np.asarray(free, dtype=bool)
+        self.active = np.zeros(operator.n, dtype=bool)
+        self.refactorizations = 0
+        self._A = np.empty(0, np.int64)
+        self._factor: Factor | None = None
+        #: the bordered factorisation of :meth:`_bordered`, when it is used
+        self._schur: tuple[np.ndarray, np.ndarray, Factor, np.ndarray, Factor] | None = None
+        self._diag: np.ndarray | None = None
+
+    @property
+    def diagonal(self) -> np.ndarray:
+        """The diagonal of ``M`` (asked of the operator once)."""
+        if self._diag is None:
+            self._diag = self.op.diagonal()
+        return self._diag
+
+    def reset(self, active: np.ndarray) -> None:
+        """Factorise ``M(A, A)`` for the bool mask ``active``.
+
+        Raises
+        ------
+        SingularBlock
+            If the block is (numerically) singular.
+        """
+        active = np.array(active, dtype=bool)
+        A = np.flatnonzero(active)
+        self._factor = self._schur = None  # a failed factorisation leaves no factor behind
+        self.refactorizations += 1
+        inF = self.free[A]
+        if self.symmetric and inF.any() and not inF.all():
+            if self._bordered(A, np.flatnonzero(~inF), np.flatnonzero(inF)):
+                self.active, self._A = active, A
+                return
+        self._factor = factorize(self.op.block(A, A), symmetric=self.symmetric and not inF.any())
+        self.active, self._A = active, A
+
+    def _bordered(self, A: np.ndarray, c: np.ndarray, f: np.ndarray) -> bool:
+        r"""Factorise a symmetric block with equality rows ``F`` (positions
+        ``f`` in ``A``) beside zones ``C`` (positions ``c``) as a Cholesky
+        factor of ``M(C, C)`` and the Schur complement of the equality rows,
+
+        .. math::
+
+            S = M_{FF} - M_{FC} M_{CC}^{-1} M_{CF},
+
+        the analytic elimination of the contact form's equilibrium row
+        (eq. 9) that :class:`~binlin.engine.updating.ActiveSetFactor` makes:
+        an LU of the whole bordered block would mix the scales of ``W`` and
+        of the border (Pa against micrometres: a reciprocal condition of
+        1e-16 for a well-posed problem). False if ``M(C, C)`` is not
+        positive definite or ``S`` is numerically singular: the caller then
+        factorises the whole block, whose test decides."""
+        C, F = A[c], A[f]
+        try:
+            cc = factorize(self.op.block(C, C), symmetric=True)
+        except SingularBlock:
+            return False
+        if cc.kind != "cholesky":
+            return False
+        MCF = self.op.block(C, F)
+        Y = cc.solve(MCF)  # M_CC^{-1} M_CF
+        try:
+            S = factorize(self.op.block(F, F) - MCF.T @ Y)
+        except SingularBlock:  # judged again on the whole block, as ActiveSetFactor does
+            return False
+        self._schur = (c, f, cc, Y, S)
+        return True
+
+    def update(self, active: np.ndarray) -> None:
+        """Move to ``active``: a new factorisation if the set changed."""
+        if (self._factor is None and self._schur is None) or not np.array_equal(
+            active, self.active
+        ):
+            self.reset(active)
+
+    def solve(self, r: np.ndarray) -> np.ndarray:
+        """``x = M(A, A)^{-1} r`` for ``r`` (a vector, or right-hand sides as
+        columns) on the active rows in increasing order."""
+        if self._schur is None:
+            assert self._factor is not None, "solve before a successful reset"
+            return self._factor.solve(r)
+        c, f, cc, Y, S = self._schur
+        x = np.empty(np.shape(r))
+        x[f] = S.solve(r[f] - Y.T @ r[c])
+        x[c] = cc.solve(r[c]) - Y @ x[f]
+        return x
+
+    def inverse_block_cost(self, R: np.ndarray) -> float:
+        """Multiply-adds of :meth:`inverse_block` on ``R``: two triangular
+        solves per column."""
+        return 2.0 * R.size * float(self._A.size) ** 2
+
+    def inverse_block(self, R: np.ndarray) -> np.ndarray:
+        """``M(A, A)^{-1}`` on the rows and columns ``R`` (positions in the
+        active set), from its columns ``R``."""
+        e = np.zeros((self._A.size, R.size))
+        e[R, np.arange(R.size)] = 1.0
+        return self.solve(e)[R]
