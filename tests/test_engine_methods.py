@@ -151,6 +151,43 @@ def test_infeasible_is_never_a_success(method):
         assert sol.status is binlin.Status.INFEASIBLE
 
 
+def _psd_without_solution(seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """A rank-deficient PSD ``M = B B'`` with a null vector ``d > 0`` and
+    ``q'd < 0``: no ``z >= 0`` has ``M z + q >= 0`` (``d'(M z + q) = q'd``)."""
+    rng = np.random.default_rng(seed)
+    n, rank = 41, 13
+    d = rng.uniform(0.5, 1.5, n)
+    G = rng.standard_normal((n, rank))
+    B = G - np.outer(d, d @ G) / (d @ d)
+    q = rng.standard_normal(n)
+    return B @ B.T, q - d * (max(q @ d, 0.0) + 1.0) / (d @ d)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_rank_deficient_psd_without_solution_is_never_a_success(method):
+    # nearby problems have solutions of size 1e13-1e16, whose residuals are
+    # small against their own terms: an updated factor of a singular active
+    # block once reported 8 of these 30 as solved
+    need(method)
+    for seed in range(30):
+        sol = binlin.solve_lcp(*_psd_without_solution(seed), method=method)
+        assert not sol.success, seed
+        if method in ("auto", "lemke"):
+            assert sol.status is binlin.Status.INFEASIBLE, seed
+
+
+def test_rank_deficient_psd_without_solution_with_the_updated_factor(monkeypatch):
+    # the same with every active block held by block updates: an appended
+    # zone whose pivot is at the rounding level of the block's diagonal
+    # makes the block singular, however well conditioned the pivot is alone
+    from binlin.engine.factor import FactorKernel
+
+    monkeypatch.setattr(FactorKernel, "FRESH_MAX", 0)
+    for seed in range(30):
+        sol = binlin.solve_lcp(*_psd_without_solution(seed))
+        assert not sol.success and sol.status is binlin.Status.INFEASIBLE, seed
+
+
 @pytest.mark.parametrize("method", METHODS)
 def test_throw_raises_solve_error_with_the_solution(method):
     need(method)
