@@ -188,6 +188,52 @@ def test_rank_deficient_psd_without_solution_with_the_updated_factor(monkeypatch
         assert not sol.success and sol.status is binlin.Status.INFEASIBLE, seed
 
 
+def _random_psd_mlcp(rng: np.random.Generator):
+    n = int(rng.integers(3, 40))
+    B = rng.standard_normal((n, int(rng.integers(1, n))))
+    M = B @ B.T * 10.0 ** rng.integers(-3, 3)
+    q = rng.standard_normal(n) * 10.0 ** rng.integers(-3, 3)
+    if rng.random() < 0.5:  # nudged towards feasible
+        q = q - M @ np.abs(rng.standard_normal(n)) * rng.random()
+    free = np.zeros(n, bool)
+    if rng.random() < 0.4:
+        free[rng.choice(n, int(rng.integers(1, max(2, n // 5))), replace=False)] = True
+    return M, q, free
+
+
+def _lp_feasible(M, q, free) -> bool:
+    """Is there ``z`` with ``z_C >= 0``, ``(M z + q)_C >= 0``, ``(M z + q)_F = 0``
+    (an independent check: scipy's HiGHS)?"""
+    from scipy.optimize import linprog
+
+    c = ~free
+    res = linprog(
+        np.zeros(q.size),
+        A_ub=-M[c],
+        b_ub=q[c],
+        A_eq=M[free] if free.any() else None,
+        b_eq=-q[free] if free.any() else None,
+        bounds=[(0, None) if ci else (None, None) for ci in c],
+        method="highs",
+    )
+    assert res.status in (0, 2), res.message
+    return res.status == 0
+
+
+def test_rank_deficient_psd_mlcps_succeed_exactly_when_feasible():
+    # for a PSD M, an MLCP has a solution exactly when it is feasible: binlin
+    # must solve every feasible one and claim none of the others (most of
+    # these are infeasible, with nearby problems solved by huge z)
+    rng = np.random.default_rng(2024)
+    outcomes = []
+    for _ in range(120):
+        M, q, free = _random_psd_mlcp(rng)
+        sol = binlin.solve_lcp(M, q, free=free)
+        outcomes.append((_lp_feasible(M, q, free), sol.success))
+    assert all(feasible == ok for feasible, ok in outcomes), outcomes
+    assert 10 <= sum(f for f, _ in outcomes) <= 110  # both kinds are tested
+
+
 @pytest.mark.parametrize("method", METHODS)
 def test_throw_raises_solve_error_with_the_solution(method):
     need(method)

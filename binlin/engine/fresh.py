@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from .kernel import SingularBlock
-from .linalg import Factor, factorize
+from .linalg import RCOND_MIN, Factor, factorize
 
 __all__ = ["FreshFactor"]
 
@@ -103,7 +103,16 @@ class FreshFactor:
         of the border (Pa against micrometres: a reciprocal condition of
         1e-16 for a well-posed problem). False if ``M(C, C)`` is not
         positive definite or ``S`` is numerically singular: the caller then
-        factorises the whole block, whose test decides."""
+        factorises the whole block, whose test decides.
+
+        Raises
+        ------
+        SingularBlock
+            If a diagonal entry of ``S`` is below ``RCOND_MIN`` times the
+            terms it is the difference of, ``|M_FF|_ii + (|M_FC| |Y|)_ii``
+            with ``Y = M_CC^{-1} M_CF``: the equality row is a combination
+            of the active zones' rows to rounding (scale-invariant, where
+            the condition of ``S`` is judged on its own norm)."""
         C, F = A[c], A[f]
         try:
             cc = factorize(self.op.block(C, C), symmetric=True)
@@ -113,11 +122,19 @@ class FreshFactor:
             return False
         MCF = self.op.block(C, F)
         Y = cc.solve(MCF)  # M_CC^{-1} M_CF
+        MFF = self.op.block(F, F)
+        S = MFF - MCF.T @ Y
+        # an equality row that the zones make dependent: S_ii cancels to the
+        # rounding level of its terms (S's own condition, judged by its own
+        # norm, cannot see that)
+        terms = np.abs(np.diagonal(MFF)) + np.einsum("ij,ij->j", np.abs(MCF), np.abs(Y))
+        if np.any(np.abs(np.diagonal(S)) < RCOND_MIN * terms):
+            raise SingularBlock("an equality row is dependent on the active zones")
         try:
-            S = factorize(self.op.block(F, F) - MCF.T @ Y)
+            Sf = factorize(S)
         except SingularBlock:  # judged again on the whole block, as ActiveSetFactor does
             return False
-        self._schur = (c, f, cc, Y, S)
+        self._schur = (c, f, cc, Y, Sf)
         return True
 
     def update(self, active: np.ndarray) -> None:

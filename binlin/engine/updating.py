@@ -67,25 +67,27 @@ REFACTOR_FRACTION = 0.5
 CAPACITANCE_SHARE = 0.25
 
 
-def _cholesky_in_place(C: np.ndarray, anorm: float, scale: float) -> bool:
+def _cholesky_in_place(C: np.ndarray, anorm: float, diag: np.ndarray) -> bool:
     r"""Cholesky factor of the symmetric block ``C`` (a view of the factor's
     buffer; upper triangle read and overwritten) with the plain kernel's
     conditioning test; ``anorm`` is the 1-norm of the block. False if it is
     not (numerically) positive definite.
 
-    ``C`` is the Schur complement of the rows appended to a base, so its own
+    ``C`` is the Schur complement of the zones appended to a base, so its own
     condition says nothing of the whole block's: one zone appended to a base
     that spans the range of a singular ``M`` gives a well-conditioned
-    ``1 x 1`` rounding error. A pivot bounds the whole block's least
-    eigenvalue, ``lambda_min(M_AA) <= u_jj^2`` (interlacing: ``u_jj^2`` is
-    at least the least eigenvalue of the leading block it closes), so a
-    pivot below ``RCOND_MIN`` times ``scale``, the largest diagonal entry of
-    the whole block, marks it singular."""
+    ``1 x 1`` rounding error. So each pivot is also compared with its zone's
+    diagonal entry of ``M`` (``diag``): with ``D`` the diagonal of the whole
+    block, the block ``D^{-1/2} M_AA D^{-1/2}`` (unit diagonal) has least
+    eigenvalue at most ``u_jj^2 / M_jj`` (interlacing: ``u_jj^2`` is at
+    least the least eigenvalue of the leading block it closes), so a ratio
+    below ``RCOND_MIN`` marks the block singular, whatever the units of
+    the rows."""
     if not (np.isfinite(anorm) and anorm > 0.0):
         return False
     if blas.potrf(C) != 0:
         return False
-    if float(np.diagonal(C).min(initial=np.inf)) ** 2 < RCOND_MIN * scale:
+    if np.any(np.diagonal(C) ** 2 < RCOND_MIN * diag):
         return False
     return bool(blas.pocon(C, anorm) >= RCOND_MIN)
 
@@ -255,8 +257,7 @@ class ActiveSetFactor:
         self._put_block(C, E, E)
         if k0:
             blas.syrk(C, X)  # the Schur complement M_EE - X'X, upper triangle
-        scale = max(self.diagonal[E].max(initial=0.0), self.diagonal[B].max(initial=0.0))
-        if not _cholesky_in_place(C, blas.lansy(C), scale):
+        if not _cholesky_in_place(C, blas.lansy(C), self.diagonal[E]):
             return False
         chg, G = self._chg, self._G
         if chg.size:
