@@ -8,10 +8,14 @@ solves) takes tens of numpy calls, each of about a microsecond, where one
 factorisation of a block of ``k = 64`` zones takes ``k^3 / 3 = 9e4``
 multiply-adds, about 10 microseconds. :class:`FreshFactor` factorises
 ``M(A, A)`` (equality rows included) again whenever ``A`` changes, with the
-plain kernel's factorisation and singularity test
-(:func:`~binlin.engine.linalg.factorize`): Cholesky when ``M`` is symmetric
-and no equality row is active, LU with partial pivoting otherwise (the
-bordered block of the contact form, eq. 9, is indefinite). It offers the
+plain kernel's factorisations and singularity tests
+(:func:`~binlin.engine.linalg.factorize`): for a symmetric ``M``, a
+Cholesky factor of the zones' block with the equality rows eliminated
+through their Schur complement (the bordered block of the contact form,
+eq. 9, is indefinite, and its rows are in other units than the zones'),
+or of the whole block when it has no equality row; LU with partial
+pivoting where ``M`` is not symmetric or the zones' block not positive
+definite. It offers the
 part of :class:`~binlin.engine.updating.ActiveSetFactor`'s interface that
 :class:`~binlin.engine.factor.FactorKernel` uses, and the kernel moves
 between the two as the active block crosses
