@@ -234,6 +234,31 @@ def test_rank_deficient_psd_mlcps_succeed_exactly_when_feasible():
     assert 10 <= sum(f for f, _ in outcomes) <= 110  # both kinds are tested
 
 
+@pytest.mark.parametrize("spread", [2.0, 4.0, 6.0])
+def test_rows_in_units_far_apart_give_the_planted_answer(spread):
+    # M = D A D with A well conditioned and D spanning 10^(+-spread): the
+    # answer must be the planted one in every zone's own units. A zone's z
+    # is judged against max|z| (normwise), so a kernel that accepted these
+    # blocks as regular once reported a z of -0.2 in its zone's units as
+    # solved (spread 5): the factor kernel refuses them (its block's
+    # condition is unscaled) and auto solves them by Lemke's equilibrated
+    # tableau
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+        n = int(rng.integers(10, 80))
+        A = rng.standard_normal((n, n))
+        A = A @ A.T / n + 0.5 * np.eye(n)
+        d = 10.0 ** rng.uniform(-spread, spread, n)
+        active = rng.random(n) < 0.5
+        z0 = np.where(active, rng.uniform(0.5, 1.5, n) / d, 0.0)
+        w0 = np.where(active, 0.0, rng.uniform(0.1, 1.0, n) * d)
+        M = d[:, None] * A * d[None, :]
+        sol = binlin.solve_lcp(M, w0 - M @ z0)
+        assert sol.success, seed
+        np.testing.assert_array_equal(sol.active, active)
+        assert np.abs((sol.z - z0) * d).max() <= 1e-9, seed
+
+
 @pytest.mark.parametrize("method", METHODS)
 def test_throw_raises_solve_error_with_the_solution(method):
     need(method)
