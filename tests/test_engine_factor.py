@@ -273,6 +273,29 @@ def test_singular_bordered_block(factor_cls):
         f.update(np.array([True, True, True]))
 
 
+@pytest.mark.parametrize("factor_cls", [ActiveSetFactor, FreshFactor])
+@pytest.mark.parametrize("unit", [1.0, 1e6])
+def test_dependent_equality_row_is_singular(factor_cls, unit):
+    # an equality row that is a combination of the active zones' rows: its
+    # Schur complement cancels to a rounding error, which is well
+    # conditioned as a 1 x 1 matrix and was once accepted (the row in other
+    # units, ``unit``, must not matter)
+    rng = np.random.default_rng(4)
+    k = 12
+    A = spd_matrix(rng, k)
+    c = rng.standard_normal(k)
+    a = A @ c  # the equality row's coupling: the row is c' times the zones' rows
+    M = np.zeros((k + 1, k + 1))
+    M[:k, :k], M[:k, k], M[k, :k], M[k, k] = A, a, a, c @ a
+    M[k] *= unit
+    M[:, k] *= unit
+    free = np.zeros(k + 1, bool)
+    free[k] = True
+    f = factor_cls(DenseOperator(M, symmetric=True), True, free)
+    with pytest.raises(SingularBlock):
+        f.update(np.ones(k + 1, bool))
+
+
 # -- traces identical to refactorising ------------------------------------------
 class RefactorKernel(FactorKernel):
     """Reference: the same kernel, refactorised from scratch at every step."""

@@ -226,12 +226,12 @@ def test_rank_deficient_psd_mlcps_succeed_exactly_when_feasible():
     # these are infeasible, with nearby problems solved by huge z)
     rng = np.random.default_rng(2024)
     outcomes = []
-    for _ in range(120):
+    for _ in range(240):
         M, q, free = _random_psd_mlcp(rng)
         sol = binlin.solve_lcp(M, q, free=free)
         outcomes.append((_lp_feasible(M, q, free), sol.success))
     assert all(feasible == ok for feasible, ok in outcomes), outcomes
-    assert 10 <= sum(f for f, _ in outcomes) <= 110  # both kinds are tested
+    assert 20 <= sum(f for f, _ in outcomes) <= 220  # both kinds are tested
 
 
 @pytest.mark.parametrize("spread", [2.0, 4.0, 6.0])

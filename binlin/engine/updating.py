@@ -445,17 +445,34 @@ class ActiveSetFactor:
         self._chg = np.concatenate([self._chg, add])
 
     def _factor_S(self) -> bool:
+        """Factorise the capacitance matrix ``S``; False if it is
+        numerically singular.
+
+        Besides ``S``'s own condition, the diagonal entry of each zone or
+        equality row that entered is compared with the terms it is the
+        difference of, ``|M_ii| + (|V| |G|)_ii`` (``(G'G)_ii`` for a
+        Cholesky base): a row that the base makes dependent cancels to
+        their rounding level, which a condition judged on ``S``'s own norm
+        cannot see (a ``1 x 1`` rounding error is well conditioned)."""
         chg = self._chg
         if chg.size == 0:
             self._S_lu = None
             return True
         ent = ~self._in_base[chg]
         S = np.zeros((chg.size, chg.size))
-        if ent.any():
-            e = np.flatnonzero(ent)
+        e = np.flatnonzero(ent)
+        if e.size:
             S[e[:, None], e] = self.op.block(chg[e], chg[e])
+        terms = np.abs(np.diagonal(S)[e])
         if self._base.size:
-            S -= self._GtG if self._kind == "cholesky" else self._V @ self._G
+            if self._kind == "cholesky":
+                S -= self._GtG
+                terms += np.diagonal(self._GtG)[e]
+            else:
+                S -= self._V @ self._G
+                terms += np.einsum("ij,ji->i", np.abs(self._V[e]), np.abs(self._G[:, e]))
+        if np.any(np.abs(np.diagonal(S)[e]) < RCOND_MIN * terms):
+            return False
         anorm = float(np.abs(S).sum(axis=0).max())
         if not (np.isfinite(anorm) and anorm > 0.0):
             return False
