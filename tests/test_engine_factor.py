@@ -25,6 +25,7 @@ from binlin.engine import driver
 from binlin.engine.factor import FactorKernel, solve_active_set
 from binlin.engine.fresh import FreshFactor
 from binlin.engine.kernel import ACTIVE, LOWER, SingularBlock
+from binlin.engine.linalg import cancels
 from binlin.engine.policies import SafeguardedBlockPolicy
 from binlin.engine.sequence import Sweep
 from binlin.engine.updating import ActiveSetFactor
@@ -271,6 +272,17 @@ def test_singular_bordered_block(factor_cls):
     f = factor_cls(op, True, np.array([False, False, True]))
     with pytest.raises(SingularBlock):
         f.update(np.array([True, True, True]))
+
+
+@pytest.mark.parametrize("unit", [1e-9, 1.0, 1e9])
+def test_cancels_is_relative_to_the_terms(unit):
+    # a diagonal entry far below its terms has cancelled; the same entry
+    # beside terms of its own size has not, in any units
+    big, small = np.array([1.0, 1.0]) * unit, np.array([1.0, 1e-14]) * unit
+    assert cancels(small, big)
+    assert not cancels(small, small)
+    assert not cancels(-big, big)  # the sign does not matter (a bordered S < 0)
+    assert not cancels(np.empty(0), np.empty(0))
 
 
 @pytest.mark.parametrize("factor_cls", [ActiveSetFactor, FreshFactor])

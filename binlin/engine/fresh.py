@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from .kernel import SingularBlock
-from .linalg import RCOND_MIN, Factor, factorize
+from .linalg import Factor, cancels, factorize
 
 __all__ = ["FreshFactor"]
 
@@ -128,11 +128,9 @@ class FreshFactor:
         Y = cc.solve(MCF)  # M_CC^{-1} M_CF
         MFF = self.op.block(F, F)
         S = MFF - MCF.T @ Y
-        # an equality row that the zones make dependent: S_ii cancels to the
-        # rounding level of its terms (S's own condition, judged by its own
-        # norm, cannot see that)
+        # an equality row that the zones make dependent
         terms = np.abs(np.diagonal(MFF)) + np.einsum("ij,ij->j", np.abs(MCF), np.abs(Y))
-        if np.any(np.abs(np.diagonal(S)) < RCOND_MIN * terms):
+        if cancels(np.diagonal(S), terms):
             raise SingularBlock("an equality row is dependent on the active zones")
         try:
             Sf = factorize(S)

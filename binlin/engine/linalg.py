@@ -13,7 +13,7 @@ from scipy.linalg import lapack
 
 from .kernel import SingularBlock
 
-__all__ = ["Factor", "factorize", "refine", "RCOND_MIN"]
+__all__ = ["Factor", "cancels", "factorize", "refine", "RCOND_MIN"]
 
 #: below this reciprocal condition number a block is treated as singular
 RCOND_MIN = 1e3 * np.finfo(float).eps
@@ -71,6 +71,25 @@ class Factor:
             inv, _ = lapack.dpotri(self.c, lower=False)
             return np.triu(inv) + np.triu(inv, 1).T
         return self.solve(np.eye(self.k))
+
+
+def cancels(pivots: np.ndarray, terms: np.ndarray) -> bool:
+    r"""Whether a Schur complement has cancelled to rounding on its diagonal.
+
+    .. math::
+
+        |p_i| < \text{RCOND\_MIN}\; t_i \quad \text{for some } i,
+
+    with ``p`` the diagonal entries of a Schur complement (for a Cholesky
+    factor, the pivots ``u_jj^2``) and ``t`` the size of what each is the
+    difference of (``|M_ii|`` plus the eliminated part; ``M_jj`` bounds it
+    for a Cholesky pivot). The row is then a combination of the eliminated
+    ones to rounding, so the block is singular. An updated factor needs
+    this besides a condition estimate: the condition of a Schur complement
+    judged on its own norm cannot see it (a ``1 x 1`` rounding error is well
+    conditioned). The test is unchanged by a diagonal scaling of the rows
+    (``p_i`` and ``t_i`` scale alike)."""
+    return bool(np.any(np.abs(pivots) < RCOND_MIN * terms))
 
 
 def factorize(B: np.ndarray, symmetric: bool = False) -> Factor:

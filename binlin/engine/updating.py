@@ -55,7 +55,7 @@ from scipy.linalg import lapack
 
 from ..operators import GATHER_PIECE
 from . import blas
-from .linalg import RCOND_MIN, factorize
+from .linalg import RCOND_MIN, cancels, factorize
 
 __all__ = ["ActiveSetFactor"]
 
@@ -87,7 +87,7 @@ def _cholesky_in_place(C: np.ndarray, anorm: float, diag: np.ndarray) -> bool:
         return False
     if blas.potrf(C) != 0:
         return False
-    if np.any(np.diagonal(C) ** 2 < RCOND_MIN * diag):
+    if cancels(np.diagonal(C) ** 2, diag):
         return False
     return bool(blas.pocon(C, anorm) >= RCOND_MIN)
 
@@ -449,11 +449,9 @@ class ActiveSetFactor:
         numerically singular.
 
         Besides ``S``'s own condition, the diagonal entry of each zone or
-        equality row that entered is compared with the terms it is the
-        difference of, ``|M_ii| + (|V| |G|)_ii`` (``(G'G)_ii`` for a
-        Cholesky base): a row that the base makes dependent cancels to
-        their rounding level, which a condition judged on ``S``'s own norm
-        cannot see (a ``1 x 1`` rounding error is well conditioned)."""
+        equality row that entered must not cancel against the terms it is
+        the difference of, ``|M_ii| + (|V| |G|)_ii`` (``(G'G)_ii`` for a
+        Cholesky base; :func:`~binlin.engine.linalg.cancels`)."""
         chg = self._chg
         if chg.size == 0:
             self._S_lu = None
@@ -471,7 +469,7 @@ class ActiveSetFactor:
             else:
                 S -= self._V @ self._G
                 terms += np.einsum("ij,ji->i", np.abs(self._V[e]), np.abs(self._G[:, e]))
-        if np.any(np.abs(np.diagonal(S)[e]) < RCOND_MIN * terms):
+        if cancels(np.diagonal(S)[e], terms):
             return False
         anorm = float(np.abs(S).sum(axis=0).max())
         if not (np.isfinite(anorm) and anorm > 0.0):
