@@ -321,9 +321,16 @@ class FactorKernel(AbstractKernel):
 
     @property
     def factor_counts(self) -> dict[str, int]:
-        """What the factors did so far: ``fresh`` factorisations of small
-        blocks, and the updated factor's ``refactorizations``, block
-        ``appends`` and capacitance ``updates``."""
+        """What the factors did so far.
+
+        Returns
+        -------
+        dict
+            ``fresh``: factorisations of small blocks
+            (:class:`~binlin.engine.fresh.FreshFactor`); ``refactorizations``,
+            ``appends`` and ``updates``: the updated factor's factorisations
+            from scratch, block appends and capacitance updates.
+        """
         u = self._updated
         return {
             "fresh": self._fresh.refactorizations,
