@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from validation import speed_error
+from validation import worker
 from validation.speed_error import Config
 
 
@@ -31,12 +31,12 @@ class CrashingPeer(Config):
 def test_a_stalling_peer_is_killed_at_the_budget_and_the_worker_restarts():
     t0 = time.perf_counter()
     with pytest.raises(TimeoutError, match="budget of 5 s"):
-        speed_error._timed_within(StallingPeer("stall", "qp", "osqp"), None, None, 5)
+        worker.timed_within(StallingPeer("stall", "qp", "osqp"), None, None, 5)
     assert time.perf_counter() - t0 < 30
-    t, z, ok, status = speed_error._timed_within(QuickPeer("quick", "qp", "osqp"), None, None, 30)
+    t, z, ok, status = worker.timed_within(QuickPeer("quick", "qp", "osqp"), None, None, 30)
     assert ok and status == "solved" and z.tolist() == [0.0, 1.0, 2.0] and t >= 0
 
 
 def test_a_peer_that_fails_reports_its_error():
     with pytest.raises(RuntimeError, match="ValueError: backend exploded"):
-        speed_error._timed_within(CrashingPeer("crash", "qp", "osqp"), None, None, 30)
+        worker.timed_within(CrashingPeer("crash", "qp", "osqp"), None, None, 30)

@@ -356,7 +356,8 @@ def qp_peers(problem: binlin.LCP, z_ref: np.ndarray, scale: float) -> list[dict[
     claim and status, or why it did not run."""
     from binlin.qp import qp_solvers, to_qp
 
-    from .speed_error import Config, _timed_within, _Worker
+    from .speed_error import Config
+    from .worker import Worker, timed_within
 
     form = to_qp(problem, check_convex=False)
     have = set(qp_solvers())
@@ -367,12 +368,12 @@ def qp_peers(problem: binlin.LCP, z_ref: np.ndarray, scale: float) -> list[dict[
         rec: dict[str, Any] = {"peer": label}
         cfg = Config(label, "qp", solver, settings)
         try:
-            if (getattr(_Worker.proc, "pid", None), label) not in _WARM:
+            if (getattr(Worker.proc, "pid", None), label) not in _WARM:
                 # imports and first-call set-up in this worker, untimed
                 tiny = binlin.LCP(np.array([[2.0, 1.0], [1.0, 2.0]]), np.array([-1.0, 1.0]))
-                _timed_within(cfg, tiny, to_qp(tiny), QP_BUDGET_S)
-                _WARM.add((_Worker.proc.pid, label))
-            t, z, ok, status = _timed_within(cfg, problem, form, QP_BUDGET_S)
+                timed_within(cfg, tiny, to_qp(tiny), QP_BUDGET_S)
+                _WARM.add((Worker.proc.pid, label))
+            t, z, ok, status = timed_within(cfg, problem, form, QP_BUDGET_S)
         except Exception as exc:  # a peer's failure is a result, shown in the report
             rec["status"] = f"{type(exc).__name__}: {exc}"
         else:

@@ -39,9 +39,7 @@ machine.
 
 from __future__ import annotations
 
-import multiprocessing
 import statistics
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -54,6 +52,7 @@ from binlin import testing
 from .problems import hertz_line_problem
 from .reference import reference
 from .suite import rel_err
+from .worker import timed, timed_within
 
 __all__ = [
     "Config",
@@ -157,70 +156,6 @@ def families() -> dict[str, Callable[[int, np.random.Generator], binlin.LCP]]:
     return fam
 
 
-def _timed(cfg: Config, problem: binlin.LCP, form: Any) -> tuple[float, np.ndarray, bool, str]:
-    t0 = time.perf_counter()
-    z, ok, status = cfg.run(problem, form)
-    return time.perf_counter() - t0, z, ok, status
-
-
-def _serve(conn: Any) -> None:
-    """The worker's loop: run each ``(cfg, problem, form)`` it is sent."""
-    while True:
-        task = conn.recv()
-        if task is None:
-            return
-        try:
-            conn.send(_timed(*task))
-        except Exception as exc:  # sent back, re-raised (and reported) by the parent
-            conn.send(RuntimeError(f"{type(exc).__name__}: {exc}"))
-
-
-class _Worker:
-    """One spawned process that runs peers' first solves, so that a stalled
-    one can be killed. Spawned, not forked: a fork of a process whose solver
-    libraries run threads can deadlock in the child (seen with Clarabel).
-    It is started on first use and again after a kill."""
-
-    proc: Any = None
-    conn: Any = None
-
-    @classmethod
-    def run(cls, task: tuple, timeout: float) -> Any:
-        if cls.proc is None or not cls.proc.is_alive():
-            ctx = multiprocessing.get_context("spawn")
-            cls.conn, child = ctx.Pipe()
-            cls.proc = ctx.Process(target=_serve, args=(child,), daemon=True)
-            cls.proc.start()
-            child.close()  # the worker's end: so that its death reads as end of file here
-        cls.conn.send(task)
-        if not cls.conn.poll(timeout):
-            cls.proc.kill()
-            cls.proc.join()
-            cls.proc = None
-            raise TimeoutError(f"no answer within the budget of {timeout:g} s")
-        try:
-            return cls.conn.recv()
-        except EOFError:
-            cls.proc.join()
-            code, cls.proc = cls.proc.exitcode, None
-            raise RuntimeError(f"the worker process died (exit code {code})") from None
-
-
-def _timed_within(
-    cfg: Config, problem: binlin.LCP, form: Any, timeout: float
-) -> tuple[float, np.ndarray, bool, str]:
-    """:func:`_timed` for a first run of a peer, in a worker process that is
-    killed after ``timeout`` seconds: the size prediction behind the budget
-    cannot see a solver that stalls (ProxQP on the Hertz line at n = 3000
-    did), and the report must still be written."""
-    if cfg.kind == "binlin":
-        return _timed(cfg, problem, form)
-    result = _Worker.run((cfg, problem, form), timeout)
-    if isinstance(result, Exception):
-        raise result
-    return result
-
-
 def _one_size(
     configs: list[Config],
     p: binlin.LCP,
@@ -259,7 +194,7 @@ def _one_size(
         if progress:
             print(f"[speed] {base['family']} n={n} {cfg.label}", flush=True)
         try:
-            t, z, ok, status = _timed_within(cfg, p, form, budget)
+            t, z, ok, status = timed_within(cfg, p, form, budget)
         except Exception as exc:  # a solver's crash is a result, shown in the report
             rec["error"] = f"{type(exc).__name__}: {exc}"
             continue
@@ -278,7 +213,7 @@ def _one_size(
             rec = recs[cfg.label]
             if rec["times"] and rec["times"][-1] > 5.0:
                 continue  # one timed run is enough for a slow configuration
-            rec["times"].append(_timed(cfg, p, form)[0])
+            rec["times"].append(timed(cfg, p, form)[0])
     for cfg in todo:
         rec = recs[cfg.label]
         rec["seconds"] = statistics.median(rec["times"])
