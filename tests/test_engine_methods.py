@@ -234,6 +234,37 @@ def test_rank_deficient_psd_mlcps_succeed_exactly_when_feasible():
     assert 20 <= sum(f for f, _ in outcomes) <= 220  # both kinds are tested
 
 
+@pytest.mark.parametrize("fresh_max", [None, 0])
+def test_rank_deficient_blocks_of_spread_scales_are_never_accepted(fresh_max, monkeypatch):
+    # M = B B' of rank 10 whose non-zero eigenvalues span 1e-4..1e4, with
+    # 0, 1 or 4 equality rows: a Schur complement of such a block (of the
+    # equality rows, of appended zones, or the capacitance system) that is
+    # singular in exact arithmetic came out as the forward error of the
+    # eliminated, ill-conditioned part, well conditioned on its own norm,
+    # and 94 of 298 infeasible problems were reported solved (z of 1e11 to
+    # 1e16). Every success must now rest on an active block of full
+    # numerical rank (a full-rank block of condition 1e12 may still give a
+    # z that passes the relative certificate: that is an answer, at tol)
+    from binlin.engine.factor import FactorKernel
+
+    if fresh_max is not None:
+        monkeypatch.setattr(FactorKernel, "FRESH_MAX", fresh_max)
+    solved = 0
+    for seed in range(90):
+        rng = np.random.default_rng(seed)
+        n, rank = 30, 10
+        B = rng.standard_normal((n, rank)) * 10.0 ** rng.uniform(-2, 2, rank)
+        M, q = B @ B.T, rng.standard_normal(n)
+        free = np.zeros(n, bool)
+        free[rng.choice(n, (0, 1, 4)[seed % 3], replace=False)] = True
+        sol = binlin.solve_lcp(M, q, free=free)
+        if sol.success:
+            solved += 1
+            A = np.flatnonzero(sol.active)
+            assert np.linalg.matrix_rank(M[np.ix_(A, A)]) == A.size, seed
+    assert solved < 10  # nearly all of these have no solution
+
+
 @pytest.mark.parametrize("spread", [2.0, 4.0, 6.0])
 def test_rows_in_units_far_apart_give_the_planted_answer(spread):
     # M = D A D with A well conditioned and D spanning 10^(+-spread): the

@@ -115,8 +115,12 @@ class FreshFactor:
             If a diagonal entry of ``S`` is below ``RCOND_MIN`` times the
             terms it is the difference of, ``|M_FF|_ii + (|M_FC| |Y|)_ii``
             with ``Y = M_CC^{-1} M_CF``: the equality row is a combination
-            of the active zones' rows to rounding (scale-invariant, where
-            the condition of ``S`` is judged on its own norm)."""
+            of the active zones' rows to rounding (scale-invariant). The
+            condition of ``S`` itself is judged against the 1-norm of
+            those terms, ``|M_FF| + |M_FC| |Y|``: a rank-deficient block
+            whose zones span widely spread scales leaves a Schur complement
+            that is well conditioned on its own norm but is rounding error
+            on theirs."""
         C, F = A[c], A[f]
         try:
             cc = factorize(self.op.block(C, C), symmetric=True)
@@ -129,11 +133,18 @@ class FreshFactor:
         MFF = self.op.block(F, F)
         S = MFF - MCF.T @ Y
         # an equality row that the zones make dependent
-        terms = np.abs(np.diagonal(MFF)) + np.einsum("ij,ij->j", np.abs(MCF), np.abs(Y))
+        aMCF, aY = np.abs(MCF), np.abs(Y)
+        terms = np.abs(np.diagonal(MFF)) + np.einsum("ij,ij->j", aMCF, aY)
         if cancels(np.diagonal(S), terms):
             raise SingularBlock("an equality row is dependent on the active zones")
+        # S's condition judged on the scale of what cancelled, ||T||_1 with
+        # T = |M_FF| + |M_FC| |Y|, not on its own (a combination of the
+        # equality rows can cancel where no diagonal entry does), and on
+        # M_CC's condition, since Y carries its forward error
+        T = float((np.abs(MFF).sum(axis=0) + aMCF.sum(axis=1) @ aY).max(initial=0.0))
+        anorm = T / cc.rcond
         try:
-            Sf = factorize(S)
+            Sf = factorize(S, anorm=anorm)
         except SingularBlock:  # judged again on the whole block, as ActiveSetFactor does
             return False
         self._schur = (c, f, cc, Y, Sf)

@@ -21,20 +21,29 @@ RCOND_MIN = 1e3 * np.finfo(float).eps
 
 class Factor:
     """A factorised square matrix ``B``: Cholesky when ``B`` is symmetric
-    positive definite, LU with partial pivoting otherwise."""
+    positive definite, LU with partial pivoting otherwise.
 
-    def __init__(self, B: np.ndarray, symmetric: bool = False) -> None:
+    ``anorm``, if given, is the 1-norm the condition is judged against
+    instead of ``B``'s own (at least it): for a Schur complement
+    ``B = P - Q``, the norm of ``|P| + |Q|``, the size of what cancelled,
+    since ``B``'s rounding errors are on that scale. The reciprocal
+    condition is then ``1 / (anorm ||B^{-1}||_1)``."""
+
+    def __init__(self, B: np.ndarray, symmetric: bool = False, anorm: float | None = None) -> None:
         B = np.asarray(B, dtype=np.float64)
         self.k = B.shape[0]
         self.kind = "empty" if self.k == 0 else "lu"
         if self.k == 0:
             self.rcond = 1.0
             return
-        anorm = float(np.abs(B).sum(axis=0).max())
-        if not np.isfinite(anorm):
+        own = float(np.abs(B).sum(axis=0).max())
+        if not np.isfinite(own):
             raise SingularBlock("block has non-finite entries")
-        if anorm == 0.0:
+        if own == 0.0:
             raise SingularBlock("block is zero")
+        if anorm is not None and not np.isfinite(anorm):
+            raise SingularBlock("the terms of the block are not finite")
+        anorm = own if anorm is None else max(own, float(anorm))
         if symmetric:
             c, info = lapack.dpotrf(B, lower=False, clean=True)
             if info == 0:
@@ -92,9 +101,10 @@ def cancels(pivots: np.ndarray, terms: np.ndarray) -> bool:
     return bool(np.any(np.abs(pivots) < RCOND_MIN * terms))
 
 
-def factorize(B: np.ndarray, symmetric: bool = False) -> Factor:
-    """Factorise ``B``; raise SingularBlock if it is (numerically) singular."""
-    return Factor(B, symmetric=symmetric)
+def factorize(B: np.ndarray, symmetric: bool = False, anorm: float | None = None) -> Factor:
+    """Factorise ``B``; raise SingularBlock if it is (numerically) singular
+    (judged against ``anorm``, see :class:`Factor`)."""
+    return Factor(B, symmetric=symmetric, anorm=anorm)
 
 
 def refine(matvec, factor: Factor, rhs: np.ndarray, x: np.ndarray, steps: int = 2) -> np.ndarray:

@@ -67,11 +67,12 @@ REFACTOR_FRACTION = 0.5
 CAPACITANCE_SHARE = 0.25
 
 
-def _cholesky_in_place(C: np.ndarray, anorm: float, diag: np.ndarray) -> bool:
+def _cholesky_in_place(C: np.ndarray, anorm: float, diag: np.ndarray) -> float:
     r"""Cholesky factor of the symmetric block ``C`` (a view of the factor's
-    buffer; upper triangle read and overwritten) with the plain kernel's
-    conditioning test; ``anorm`` is the 1-norm of the block. False if it is
-    not (numerically) positive definite.
+    buffer; upper triangle read and overwritten) and its reciprocal
+    condition judged against ``anorm`` (the 1-norm of the block, or of the
+    terms it is the difference of if larger); 0 if it is not (numerically)
+    positive definite: the caller compares the value with ``RCOND_MIN``.
 
     ``C`` is the Schur complement of the zones appended to a base, so its own
     condition says nothing of the whole block's: one zone appended to a base
@@ -84,12 +85,12 @@ def _cholesky_in_place(C: np.ndarray, anorm: float, diag: np.ndarray) -> bool:
     below ``RCOND_MIN`` marks the block singular, whatever the units of
     the rows."""
     if not (np.isfinite(anorm) and anorm > 0.0):
-        return False
+        return 0.0
     if blas.potrf(C) != 0:
-        return False
+        return 0.0
     if cancels(np.diagonal(C) ** 2, diag):
-        return False
-    return bool(blas.pocon(C, anorm) >= RCOND_MIN)
+        return 0.0
+    return blas.pocon(C, anorm)
 
 
 class ActiveSetFactor:
@@ -170,6 +171,11 @@ class ActiveSetFactor:
             self._U = np.zeros((0, 0), order="F")  # give the buffer back
             d = np.abs(np.diag(lu.lu)) if lu.kind == "lu" else np.empty(0)
         self._alpha = float(d.mean()) if d.size else 1.0
+        #: the base block's reciprocal condition, estimated: exact for an LU
+        #: base and for a Cholesky base factorised at once, the least of its
+        #: pieces' after appends (each judged on the scale of what it
+        #: cancelled); appends and the capacitance system are judged on it
+        self._rcond = lu.rcond if kind == "lu" else 1.0
         self._base = base
         self._in_base[:] = False
         self._in_base[base] = True
@@ -255,10 +261,23 @@ class ActiveSetFactor:
             X[:, todo] = self._trs(self._sym_block(B, E[todo]), trans=1)
         C = U[k0:k, k0:k]
         self._put_block(C, E, E)
+        terms = 0.0
         if k0:
+            # 1-norm of |M_EE| + |X'| |X|, the scale of what the Schur
+            # complement cancels (its condition is judged on it)
+            aX = np.abs(X)
+            terms = float((np.abs(C).sum(axis=0) + aX.sum(axis=1) @ aX).max(initial=0.0))
             blas.syrk(C, X)  # the Schur complement M_EE - X'X, upper triangle
-        if not _cholesky_in_place(C, blas.lansy(C), self.diagonal[E]):
+        # the piece is judged against what it cancels and, since X carries
+        # the base's forward error, against the base's condition: on an
+        # ill-conditioned base, the Schur complement of a zone that makes
+        # the block singular is that error, far above rounding on any scale
+        # of its own (an estimate of the whole block's condition would cost
+        # five triangular solves with the whole factor at every append)
+        rcond = _cholesky_in_place(C, max(blas.lansy(C), terms), self.diagonal[E])
+        if not rcond * self._rcond >= RCOND_MIN:
             return False
+        self._rcond = min(self._rcond, rcond)
         chg, G = self._chg, self._G
         if chg.size:
             YE = np.zeros((E.size, chg.size))
@@ -448,10 +467,12 @@ class ActiveSetFactor:
         """Factorise the capacitance matrix ``S``; False if it is
         numerically singular.
 
-        Besides ``S``'s own condition, the diagonal entry of each zone or
-        equality row that entered must not cancel against the terms it is
-        the difference of, ``|M_ii| + (|V| |G|)_ii`` (``(G'G)_ii`` for a
-        Cholesky base; :func:`~binlin.engine.linalg.cancels`)."""
+        The diagonal entry of each zone or equality row that entered must
+        not cancel against the terms it is the difference of,
+        ``|M_ii| + (|V| |G|)_ii`` (``(G'G)_ii`` for a Cholesky base;
+        :func:`~binlin.engine.linalg.cancels`), and ``S``'s condition is
+        judged against the 1-norm of all those terms, ``|S_0| + |V| |G|``
+        (``|G'| |G|``), or its own if larger."""
         chg = self._chg
         if chg.size == 0:
             self._S_lu = None
@@ -462,6 +483,7 @@ class ActiveSetFactor:
         if e.size:
             S[e[:, None], e] = self.op.block(chg[e], chg[e])
         terms = np.abs(np.diagonal(S)[e])
+        cols = np.abs(S).sum(axis=0)  # of |S_0|, to which |G|'|G| is added below
         if self._base.size:
             if self._kind == "cholesky":
                 S -= self._GtG
@@ -471,7 +493,16 @@ class ActiveSetFactor:
                 terms += np.einsum("ij,ji->i", np.abs(self._V[e]), np.abs(self._G[:, e]))
         if cancels(np.diagonal(S)[e], terms):
             return False
-        anorm = float(np.abs(S).sum(axis=0).max())
+        # S is judged on the scale of what it cancels, the 1-norm of
+        # |S_0| + |G|'|G| (|S_0| + |V||G| for LU), not on its own: a
+        # combination of the changed zones can cancel where no diagonal
+        # entry does (a rank-deficient block of widely spread scales)
+        if self._base.size:
+            aG = np.abs(self._G)
+            lead = aG.sum(axis=1) if self._kind == "cholesky" else np.abs(self._V).sum(axis=0)
+            cols += lead @ aG
+        # ... and on the base's condition: G carries its forward error
+        anorm = max(float(np.abs(S).sum(axis=0).max()), float(cols.max()) / self._rcond)
         if not (np.isfinite(anorm) and anorm > 0.0):
             return False
         lu, piv, info = lapack.dgetrf(S)
