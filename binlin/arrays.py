@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import ParameterError, ProblemError
 
-__all__ = ["real_array", "generator"]
+__all__ = ["real_array", "generator", "row_indices"]
 
 
 def real_array(
@@ -59,3 +59,43 @@ def generator(rng: Any) -> np.random.Generator:
     if not isinstance(rng, np.random.Generator):
         raise ParameterError("rng: pass a numpy.random.Generator, e.g. np.random.default_rng(0)")
     return rng
+
+
+def row_indices(
+    x: Any, n: int, name: str, error: type[Exception] = ProblemError, what: str = "row indices"
+) -> np.ndarray:
+    """``x``, a boolean mask of length ``n`` or a list of row indices, as a
+    flat int64 array of indices in ``[0, n)`` (a mask in increasing order,
+    a list as given).
+
+    Raises
+    ------
+    ProblemError (or ``error``)
+        Naming ``name``: for nested or ragged lists, a mask of the wrong
+        length, indices that are not integers (a float with a fraction
+        would be truncated to another row) or out of range.
+    """
+    try:
+        arr = np.asarray(x)
+    except ValueError:  # ragged nested lists
+        raise error(f"{name}: give a flat list of {what} or a boolean mask") from None
+    if arr.dtype == bool:
+        if arr.shape != (n,):
+            raise error(f"{name}: a boolean mask must have length {n}, got shape {arr.shape}")
+        return np.flatnonzero(arr)
+    if arr.size == 0:
+        return np.empty(0, np.int64)
+    if not np.issubdtype(arr.dtype, np.integer):
+        whole = (
+            np.issubdtype(arr.dtype, np.floating)
+            and bool(np.all(np.isfinite(arr)))
+            and bool(np.all(arr == np.round(arr)))
+        )
+        if not whole:
+            raise error(
+                f"{name}: must be a list of integer {what} or a boolean mask, got {arr.dtype}"
+            )
+    arr = arr.astype(np.int64).ravel()
+    if arr.min() < 0 or arr.max() >= n:
+        raise error(f"{name}: {what} must lie in [0, {n}); got {arr.min()}..{arr.max()}")
+    return arr

@@ -44,6 +44,7 @@ storage).
 from __future__ import annotations
 
 import os
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -70,7 +71,14 @@ PathLike = str | os.PathLike
 _DATA = Path(__file__).resolve().parent / "data"
 
 
-def _existing_file(path: Path) -> Path:
+def _as_path(path: Any) -> Path:
+    if not isinstance(path, (str, os.PathLike)):
+        raise ProblemError(f"path: give a file path (a str or os.PathLike), not {type(path)}")
+    return Path(path)
+
+
+def _existing_file(path: Any) -> Path:
+    path = _as_path(path)
     if path.is_dir():
         raise ProblemError(f"{path}: is a directory (give the path of a problem file)")
     if not path.is_file():
@@ -83,8 +91,7 @@ class _Tokens:
     name the file and the item being read."""
 
     def __init__(self, path: PathLike) -> None:
-        self.path = Path(path)
-        _existing_file(self.path)
+        self.path = _existing_file(path)
         try:
             self.toks = self.path.read_text(encoding="utf-8", errors="replace").split()
         except OSError as exc:
@@ -331,6 +338,16 @@ def _check_problem(path: Any, problem: Any, writer: str) -> None:
     raise ProblemError(f"problem: expected a binlin.LCP, got {type(problem).__name__}{hint}")
 
 
+def _written(path: Any, write: Any) -> None:
+    """Run ``write(Path(path))``, with an I/O failure as a ProblemError that
+    names the path."""
+    p = _as_path(path)
+    try:
+        write(p)
+    except OSError as exc:
+        raise ProblemError(f"{p}: cannot be written ({exc.strerror or exc})") from None
+
+
 def write_siconos_lcp(path: PathLike, problem: LCP, comment: str = "") -> None:
     """Write a plain LCP in the Siconos dense layout (column-major), the
     format :func:`read_siconos_lcp` reads.
@@ -354,7 +371,7 @@ def write_siconos_lcp(path: PathLike, problem: LCP, comment: str = "") -> None:
     lines.append(" ".join(f"{v:.17e}" for v in problem.q))
     if comment:
         lines.append(comment)
-    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    _written(path, lambda p: p.write_text("\n".join(lines) + "\n", encoding="utf-8"))
 
 
 def save_npz(path: PathLike, problem: LCP) -> None:
@@ -376,17 +393,20 @@ def save_npz(path: PathLike, problem: LCP) -> None:
         )
     else:
         arrays["M"] = op.M if isinstance(op, DenseOperator) else op.to_dense()
-    np.savez(path, **arrays)
+    _written(path, lambda p: np.savez(p, **arrays))
 
 
 def load_npz(path: PathLike) -> LCP:
     """Load a problem written by :func:`save_npz` (or any ``.npz`` with at
     least ``M`` and ``q``)."""
-    p = _existing_file(Path(path))
+    p = _existing_file(path)
     try:
-        with np.load(p, allow_pickle=False) as f:
+        loaded = np.load(p, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):  # a .npy array under another name
+            raise ValueError("it holds a single array, not named arrays")
+        with loaded as f:
             data = {k: f[k] for k in f.files}
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise ProblemError(f"{p}: not a readable .npz file ({exc})") from None
     if "q" not in data or ("M" not in data and "M_data" not in data):
         raise ProblemError(
@@ -402,9 +422,9 @@ def load_npz(path: PathLike) -> LCP:
         try:
             M = sp.csc_matrix(
                 (data["M_data"], data["M_indices"], data["M_indptr"]),
-                shape=tuple(int(s) for s in data["M_shape"]),
+                shape=tuple(int(s) for s in np.ravel(data["M_shape"])),
             )
-        except ValueError as exc:
+        except (TypeError, ValueError) as exc:
             raise ProblemError(f"{p}: the sparse M is inconsistent ({exc})") from None
     name = str(data["name"]) if "name" in data else p.stem
     try:
@@ -428,7 +448,7 @@ def load(path: PathLike) -> LCP:
     :func:`read_siconos_lcp` otherwise. (The two layouts can share their
     first numbers, so the reader is not guessed from the content.)
     """
-    p = _existing_file(Path(path))
+    p = _existing_file(path)
     if p.suffix.lower() == ".npz":
         return load_npz(p)
     if "mlcp" in p.name.lower():

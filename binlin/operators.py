@@ -19,7 +19,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.linalg.blas import dsymv as _dsymv
 
-from .arrays import real_array
+from .arrays import real_array, row_indices
 from .errors import ParameterError, ProblemError
 
 __all__ = [
@@ -49,20 +49,14 @@ _SLAB = 1 << 18
 
 def _as_index(idx: Any, n: int, name: str) -> np.ndarray:
     """Return ``idx`` as a 1-D int64 array of indices in ``[0, n)``."""
-    if type(idx) is np.ndarray and idx.dtype == np.int64 and idx.ndim == 1:
-        arr = idx  # the engine's own requests: only the range is checked
-    else:
-        arr = np.asarray(idx)
-        if arr.dtype == bool:
-            if arr.shape != (n,):
-                raise ProblemError(
-                    f"{name}: boolean mask must have length {n}, got shape {arr.shape}"
-                )
-            return np.flatnonzero(arr)
-        arr = arr.astype(np.int64, copy=False).ravel()
-    if arr.size and (arr.min() < 0 or arr.max() >= n):
-        raise ProblemError(f"{name}: indices must lie in [0, {n}), got {arr.min()}..{arr.max()}")
-    return arr
+    if not (type(idx) is np.ndarray and idx.dtype == np.int64 and idx.ndim == 1):
+        if isinstance(idx, np.ndarray) and idx.dtype == bool and idx.shape != (n,):
+            raise ProblemError(f"{name}: boolean mask must have length {n}, got shape {idx.shape}")
+        return row_indices(idx, n, name, what="indices")
+    # the engine's own requests: only the range is checked
+    if idx.size and (idx.min() < 0 or idx.max() >= n):
+        raise ProblemError(f"{name}: indices must lie in [0, {n}), got {idx.min()}..{idx.max()}")
+    return idx
 
 
 class AbstractOperator(ABC):
@@ -127,7 +121,8 @@ class AbstractOperator(ABC):
 
     def _vector(self, x: Any) -> np.ndarray:
         """``x`` as a float64 vector of length ``n`` (the products' argument)."""
-        x = np.asarray(x, dtype=np.float64)
+        if not (type(x) is np.ndarray and x.dtype == np.float64):  # the engine's own: as they are
+            x = real_array(x, "x", "a vector of floats", copy=False)
         if x.shape != (self.n,):
             raise ProblemError(f"x: expected a vector of length {self.n}, got shape {x.shape}")
         return x
@@ -248,18 +243,62 @@ class AbstractOperator(ABC):
         return f"{type(self).__name__}(n={self.n}, symmetric={self.symmetric})"
 
 
+def _check_square(shape: tuple[int, ...]) -> None:
+    if len(shape) != 2 or shape[0] != shape[1]:
+        raise ProblemError(f"M: must be a square two-dimensional matrix, got shape {shape}")
+
+
+def _not_symmetric() -> ProblemError:
+    return ProblemError(
+        "symmetric: declared True but M is not symmetric; pass symmetric=None to "
+        "have it detected, or symmetrise M"
+    )
+
+
+def _is_symmetric(M: np.ndarray) -> bool:
+    scale = np.abs(M).max(initial=0.0)
+    return bool(np.all(np.abs(M - M.T) <= SYMMETRY_RTOL * max(scale, 1e-300)))
+
+
+#: a matrix declared symmetric is checked whole up to this many entries,
+#: beyond by ``_SYMMETRY_SAMPLES`` entries per row drawn at random: the
+#: whole check reads all of ``M``, which a solve on a narrow active set
+#: never does (at n = 1000 it would cost more than such a solve)
+_SYMMETRY_WHOLE = 1 << 16
+_SYMMETRY_SAMPLES = 4
+
+
+def _check_declared_symmetry(M: np.ndarray) -> None:
+    """Raise ProblemError if ``M``, declared symmetric, is not: exactly for
+    a small matrix, on a random sample of its entries for a large one (a
+    matrix that differs from its transpose in a few entries can then pass;
+    ``symmetric=None`` checks every entry)."""
+    n = M.shape[0]
+    if M.size <= _SYMMETRY_WHOLE:
+        bad = not _is_symmetric(M)
+    else:
+        rng = np.random.default_rng(n)  # seeded: the same matrix gets the same verdict
+        i = rng.integers(0, n, _SYMMETRY_SAMPLES * n)
+        j = rng.integers(0, n, i.size)
+        a, b = M[i, j], M[j, i]
+        scale = max(float(np.abs(a).max(initial=0.0)), float(np.abs(M.diagonal()).max()), 1e-300)
+        bad = bool(np.any(np.abs(a - b) > SYMMETRY_RTOL * scale))
+    if bad:
+        raise _not_symmetric()
+
+
 class DenseOperator(AbstractOperator):
     """A stored dense matrix."""
 
     def __init__(self, M: np.ndarray, symmetric: bool | None = None) -> None:
         self.M = np.ascontiguousarray(real_array(M, "M", "a matrix of floats", copy=False))
+        _check_square(self.M.shape)
         self.shape = self.M.shape  # type: ignore[assignment]
         if symmetric is None:
-            scale = np.abs(self.M).max(initial=0.0)
-            symmetric = bool(
-                np.all(np.abs(self.M - self.M.T) <= SYMMETRY_RTOL * max(scale, 1e-300))
-            )
-        self.symmetric = symmetric
+            symmetric = _is_symmetric(self.M)
+        elif symmetric:
+            _check_declared_symmetry(self.M)
+        self.symmetric = bool(symmetric)
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         if rows.size * cols.size < _GATHER_SMALL:
@@ -384,20 +423,49 @@ class DenseOperator(AbstractOperator):
         return float(max(sums, default=0.0))
 
 
+def _check_structure(M: Any) -> None:
+    """Raise ProblemError if the index arrays of the sparse ``M`` are not
+    consistent with its shape: scipy reads them unchecked, and an index out
+    of range then crashes the process or reads another entry."""
+    try:
+        if M.format in ("csr", "csc", "bsr"):
+            M.check_format(full_check=True)
+        elif M.format == "coo":
+            rows, cols = M.coords if hasattr(M, "coords") else (M.row, M.col)
+            n = M.shape[0]
+            for name, idx in (("row", rows), ("column", cols)):
+                if idx.size and (idx.min() < 0 or idx.max() >= n):
+                    raise ValueError(f"{name} index out of range for shape {M.shape}")
+    except ValueError as exc:
+        raise ProblemError(
+            f"M: the sparse matrix's index arrays are inconsistent ({exc})"
+        ) from None
+
+
 class SparseOperator(AbstractOperator):
     """A scipy sparse matrix, held in CSC form (column access is what the
     engine uses most)."""
 
     def __init__(self, M: Any, symmetric: bool | None = None) -> None:
+        if not sp.issparse(M):
+            raise ProblemError(
+                f"M: SparseOperator takes a scipy sparse matrix, got {type(M).__name__}"
+            )
+        _check_square(M.shape)
+        _check_structure(M)
         M = sp.csc_matrix(M)
-        M.data = real_array(M.data, "M", "a matrix of floats", copy=False)
+        data = real_array(M.data, "M", "a matrix of floats", copy=False)
+        if not np.all(np.isfinite(data)):
+            raise ProblemError("M: contains NaN or infinite entries; every entry must be finite")
+        M.data = data
         self.M = M.astype(np.float64, copy=False)
         self.shape = self.M.shape  # type: ignore[assignment]
-        if symmetric is None:
-            diff = abs(self.M - self.M.T)
-            scale = abs(self.M).max() if self.M.nnz else 0.0
-            symmetric = bool(diff.max() <= SYMMETRY_RTOL * max(scale, 1e-300)) if diff.nnz else True
-        self.symmetric = symmetric
+        diff = abs(self.M - self.M.T)  # O(nnz): checked whether declared or not
+        scale = abs(self.M).max() if self.M.nnz else 0.0
+        found = bool(diff.max() <= SYMMETRY_RTOL * max(scale, 1e-300)) if diff.nnz else True
+        if symmetric and not found:
+            raise _not_symmetric()
+        self.symmetric = found if symmetric is None else bool(symmetric)
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         return self.M[:, cols][rows, :].toarray()
@@ -430,6 +498,23 @@ class SparseOperator(AbstractOperator):
         return float(self.M.nnz)
 
 
+def _border(x: Any, name: str, rows: int, cols: int | None) -> np.ndarray:
+    """A finite block of a :class:`BorderedOperator`: ``rows x cols``
+    (``cols=None``: any number of columns), given as that matrix or, where
+    it is one row or one column, as a vector (or a scalar)."""
+    arr = real_array(x, name, "a matrix of floats", copy=False)
+    if arr.ndim < 2 and cols is not None and arr.size == rows * cols and 1 in (rows, cols):
+        arr = arr.reshape(rows, cols)
+    elif arr.ndim == 1 and cols is None and arr.size == rows:
+        arr = arr.reshape(rows, 1)
+    if arr.ndim != 2 or arr.shape[0] != rows or (cols is not None and arr.shape[1] != cols):
+        want = f"({rows}, {'k' if cols is None else cols})"
+        raise ProblemError(f"{name}: must have shape {want}, got shape {np.shape(x)}")
+    if not np.all(np.isfinite(arr)):
+        raise ProblemError(f"{name}: contains NaN or infinite entries; every entry must be finite")
+    return arr
+
+
 class BorderedOperator(AbstractOperator):
     r"""The bordered matrix of an LCP with equality rows,
 
@@ -450,12 +535,14 @@ class BorderedOperator(AbstractOperator):
         C: np.ndarray | None = None,
         D: np.ndarray | None = None,
     ) -> None:
+        if not isinstance(A, AbstractOperator):
+            A = as_operator(A)  # an array or a sparse matrix, checked there
         self.A = A
         m = A.n
-        self.B = real_array(B, "B", copy=False).reshape(m, -1)
+        self.B = _border(B, "B", m, None)
         k = self.B.shape[1]
-        self.C = self.B.T.copy() if C is None else real_array(C, "C", copy=False).reshape(k, m)
-        self.D = np.zeros((k, k)) if D is None else real_array(D, "D", copy=False).reshape(k, k)
+        self.C = self.B.T.copy() if C is None else _border(C, "C", k, m)
+        self.D = np.zeros((k, k)) if D is None else _border(D, "D", k, k)
         self.m, self.k = m, k
         self.shape = (m + k, m + k)
         self.symmetric = bool(
@@ -548,18 +635,14 @@ def as_operator(M: Any, symmetric: bool | None = None) -> AbstractOperator:
     if isinstance(M, AbstractOperator):
         op = M
     elif sp.issparse(M):
-        if M.ndim != 2 or M.shape[0] != M.shape[1]:
-            raise ProblemError(f"M: must be a square matrix, got shape {M.shape}")
-        S = sp.csc_matrix(M)  # once: SparseOperator takes it as it is
-        if not np.all(np.isfinite(real_array(S.data, "M", "a matrix of floats", copy=False))):
-            raise ProblemError("M: contains NaN or infinite entries; every entry must be finite")
-        op = SparseOperator(S, symmetric=symmetric)
+        op = SparseOperator(M, symmetric=symmetric)
     else:
         arr = real_array(M, "M", "a matrix of floats", copy=False)
-        if arr.ndim != 2 or arr.shape[0] != arr.shape[1]:
-            raise ProblemError(f"M: must be a square two-dimensional matrix, got shape {arr.shape}")
+        _check_square(arr.shape)
         if not np.all(np.isfinite(arr)):
             raise ProblemError("M: contains NaN or infinite entries; every entry must be finite")
+        if symmetric and not _is_symmetric(arr):  # all of M is read here anyway
+            raise _not_symmetric()
         op = DenseOperator(arr, symmetric=symmetric)
     if op.shape[0] != op.shape[1]:
         raise ProblemError(f"M: must be square, got shape {op.shape}")

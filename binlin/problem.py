@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .arrays import real_array
+from .arrays import real_array, row_indices
 from .errors import ProblemError
 from .operators import AbstractOperator, as_operator
 
@@ -55,25 +55,7 @@ def _free_mask(free: Any, n: int) -> np.ndarray:
     mask = np.zeros(n, dtype=bool)
     if free is None:
         return mask
-    arr = np.asarray(free)
-    if arr.dtype == bool:
-        if arr.shape != (n,):
-            raise ProblemError(f"free: a boolean mask must have length {n}, got shape {arr.shape}")
-        return arr.copy()
-    if arr.size == 0:
-        return mask
-    if not np.issubdtype(arr.dtype, np.integer):
-        if (
-            np.issubdtype(arr.dtype, np.floating)
-            and np.all(np.isfinite(arr))
-            and np.all(arr == np.round(arr))
-        ):
-            arr = arr.astype(np.int64)
-        else:
-            raise ProblemError("free: must be a list of integer row indices or a boolean mask")
-    arr = arr.ravel()
-    if arr.min() < 0 or arr.max() >= n:
-        raise ProblemError(f"free: row indices must lie in [0, {n}); got {arr.min()}..{arr.max()}")
+    arr = row_indices(free, n, "free")
     if np.unique(arr).size != arr.size:
         raise ProblemError("free: contains repeated row indices; list each equality row once")
     mask[arr] = True

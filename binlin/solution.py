@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from .arrays import real_array
-from .errors import ProblemError
+from .errors import ParameterError, ProblemError
 from .scale import row_scales, zone_scale
 
 __all__ = ["Status", "IterationRecord", "Certificate", "Solution", "check_lcp", "DEFAULT_TOL"]
@@ -181,13 +181,30 @@ class Certificate:
         )
 
 
+def checked_tol(tol: Any) -> float:
+    """``tol`` (``None``: :data:`DEFAULT_TOL`) as a float in ``(0, 1)``.
+
+    Raises
+    ------
+    ParameterError
+        For anything else: a tolerance of 1 or more passes a ``w`` of the
+        wrong sign as large as its own terms.
+    """
+    if tol is None:
+        return DEFAULT_TOL
+    number = isinstance(tol, (int, float, np.integer, np.floating))
+    if isinstance(tol, (bool, np.bool_)) or not (number and np.isfinite(tol) and 0 < tol < 1):
+        raise ParameterError(f"tol: must be a number in (0, 1), got {tol!r}")
+    return float(tol)
+
+
 def certify(
     problem: Any, z: np.ndarray, w: np.ndarray | None = None, tol: float | None = None
 ) -> Certificate:
     """The certificate of ``z`` for an :class:`~binlin.LCP` (``w`` is
     recomputed from ``M`` and ``q`` unless given; pass it only when it was
     itself computed from the original data)."""
-    tol = DEFAULT_TOL if tol is None else float(tol)
+    tol = checked_tol(tol)
     z = np.asarray(z, dtype=np.float64)
     op, q = problem.operator, problem.q
     if w is None:

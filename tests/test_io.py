@@ -240,3 +240,47 @@ def test_writers_check_the_problem_and_the_argument_order(writer, tmp_path):
         writer(p, tmp_path / "x")
     with pytest.raises(binlin.ProblemError, match="expected a binlin.LCP, got list"):
         writer(tmp_path / "x", [[1.0]])
+
+
+def _unreadable(kind: str, d: Path) -> Path:
+    path = d / f"{kind}.npz"
+    sparse = dict(M_data=np.ones(2), M_indptr=np.array([0, 1, 2]), q=np.ones(2))
+    if kind == "truncated":
+        path.write_bytes(b"PK\x03\x04 not a zip")
+    elif kind == "empty":
+        path.write_bytes(b"")
+    elif kind == "npy":
+        np.save(d / "a.npy", np.ones(3))
+        (d / "a.npy").rename(path)
+    elif kind == "shape0":
+        np.savez(path, M_indices=np.array([0, 1]), M_shape=np.array(5), **sparse)
+    else:
+        np.savez(path, M_indices=np.array([0, 5]), M_shape=np.array([2, 2]), **sparse)
+    return path
+
+
+@pytest.mark.parametrize(
+    "kind, fragment",
+    [
+        ("truncated", "not a readable .npz"),
+        ("empty", "not a readable .npz"),
+        ("npy", "holds a single array"),
+        ("shape0", "the sparse M is inconsistent"),
+        ("index", "index arrays are inconsistent"),
+    ],
+)
+def test_unreadable_npz_files_raise_problem_errors(tmp_path, kind, fragment):
+    # zip errors, an .npy under an .npz name, a 0-d shape, and sparse indices
+    # out of range (which crashed the process when solved)
+    with pytest.raises(binlin.ProblemError, match=fragment):
+        io.load(_unreadable(kind, tmp_path))
+
+
+def test_paths_that_are_not_paths_and_unwritable_paths(tmp_path):
+    for read in (io.load, io.load_npz, io.read_siconos_lcp, io.read_siconos_mlcp):
+        with pytest.raises(binlin.ProblemError, match="path: give a file path"):
+            read(None)
+    p = binlin.LCP(np.eye(2), [1.0, 1.0])
+    for write in (io.save_npz, io.write_siconos_lcp):
+        with pytest.raises(binlin.ProblemError, match="cannot be written"):
+            write(tmp_path / "missing" / "x.npz", p)

@@ -321,3 +321,14 @@ def test_covering_vector_sets_the_first_pivot(cover, first):
     st_, z, _, trace, _ = lemke(p, 1e-9, cover=np.array(cover))
     assert st_ is binlin.Status.SOLVED
     assert trace[1].toggled.tolist() == [first]
+
+
+@pytest.mark.parametrize("method", ["lemke", "auto", "factor"])
+@pytest.mark.parametrize("scale", [1e-300, 1e-200])
+def test_an_answer_beyond_floating_point_ends_without_a_crash(method, scale):
+    # z = 1e600 (or 1e400): the tableau's ratios became NaN and Lemke's
+    # lexicographic test once raised a bare ValueError
+    with np.errstate(all="ignore"):
+        sol = binlin.solve_lcp([[scale]], [-1.0 / scale], method=method)
+    assert not sol.success
+    assert sol.status in (binlin.Status.NUMERICAL_ERROR, binlin.Status.SINGULAR)

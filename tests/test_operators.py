@@ -306,3 +306,81 @@ def test_row_scale_bound_bounds_the_exact_scales(seed):
     rows = np.arange(n)
     assert np.all(row_scale_bound(problem, z, rows) >= row_scales(problem, z))
     assert np.all(row_scale_bound(problem, np.zeros(n), rows) >= row_scales(problem, np.zeros(n)))
+
+
+def test_a_sparse_matrix_with_indices_out_of_range_is_refused():
+    # scipy reads the index arrays unchecked: an index out of range crashed
+    # the process (segmentation fault) or read another entry
+    bad = sp.csc_matrix((np.ones(2), np.array([0, 5]), np.array([0, 1, 2])), shape=(2, 2))
+    for make in (lambda: binlin.LCP(bad, [-1.0, -1.0]), lambda: binlin.SparseOperator(bad)):
+        with pytest.raises(binlin.ProblemError, match="index arrays are inconsistent"):
+            make()
+    coo = sp.coo_matrix((np.ones(1), (np.array([3]), np.array([0]))), shape=(4, 4))
+    coo.row[0] = 7  # corrupted after construction
+    with pytest.raises(binlin.ProblemError, match="row index out of range"):
+        binlin.SparseOperator(coo)
+
+
+@pytest.mark.parametrize("n", [2, 7, 300])
+@pytest.mark.parametrize("kind", ["LCP", "DenseOperator", "SparseOperator"])
+def test_a_matrix_declared_symmetric_that_is_not_is_refused(n, kind):
+    # the symmetric flag makes products read M' for M: a non-symmetric M
+    # declared symmetric was solved as its transpose and reported solved
+    rng = np.random.default_rng(n)
+    M = rng.standard_normal((n, n)) + n * np.eye(n)
+    build = {
+        "LCP": lambda: binlin.LCP(M, np.ones(n), symmetric=True),
+        "DenseOperator": lambda: binlin.DenseOperator(M, symmetric=True),
+        "SparseOperator": lambda: binlin.SparseOperator(sp.csr_matrix(M), symmetric=True),
+    }[kind]
+    with pytest.raises(binlin.ProblemError, match="symmetric: declared True"):
+        build()
+    S = M + M.T  # the same, symmetric: accepted
+    assert binlin.DenseOperator(S, symmetric=True).symmetric
+
+
+@pytest.mark.parametrize(
+    "make, fragment",
+    [
+        (lambda: binlin.DenseOperator(np.ones(3)), r"M: must be a square .* shape \(3,\)"),
+        (lambda: binlin.DenseOperator(np.ones((2, 3))), r"M: must be a square"),
+        (lambda: binlin.SparseOperator(sp.csr_matrix(np.ones((2, 3)))), "M: must be a square"),
+        (lambda: binlin.SparseOperator("abc"), "takes a scipy sparse matrix"),
+        (lambda: binlin.SparseOperator(sp.csr_matrix([[np.nan]])), "NaN or infinite"),
+        (lambda: binlin.BorderedOperator(np.eye(2), np.ones(3)), r"B: must have shape \(2, k\)"),
+        (
+            lambda: binlin.BorderedOperator(np.eye(2), np.ones(2), np.ones(3)),
+            r"C: must have shape \(1, 2\)",
+        ),
+        (
+            lambda: binlin.BorderedOperator(np.eye(2), np.ones((2, 2)), None, np.ones(3)),
+            r"D: must have shape \(2, 2\)",
+        ),
+        (lambda: binlin.BorderedOperator(np.eye(2), [np.nan, 1.0]), "B: contains NaN"),
+    ],
+)
+def test_operator_constructors_check_their_data(make, fragment):
+    with pytest.raises(binlin.ProblemError, match=fragment):
+        make()
+
+
+def test_a_bordered_operator_takes_an_array_and_vectors():
+    op = binlin.BorderedOperator(np.eye(3) * 2.0, np.ones(3), np.ones(3), 0.0)
+    assert op.shape == (4, 4) and op.symmetric
+    assert np.array_equal(op.to_dense()[3], [1.0, 1.0, 1.0, 0.0])
+
+
+@pytest.mark.parametrize(
+    "call, fragment",
+    [
+        (lambda op: op.block([0.7], [0]), "rows: must be a list of integer indices"),
+        (lambda op: op.block([[0], [1, 0]], [0]), "rows: give a flat list"),
+        (lambda op: op.columns(None), "cols: must be a list of integer indices"),
+        (lambda op: op.matvec(["a", "b", "c"]), "x: cannot be read as a vector"),
+        (lambda op: op.matvec([1j, 1.0, 0.0]), "x: has complex entries"),
+    ],
+)
+def test_public_methods_refuse_indices_and_vectors_of_the_wrong_kind(call, fragment):
+    # a float index used to be truncated to another row
+    with pytest.raises(binlin.ProblemError, match=fragment):
+        call(binlin.DenseOperator(np.eye(3)))

@@ -93,6 +93,12 @@ def test_non_operator_problem_argument():
             r"policy: unknown policy 'greedy'; choose one of damped, safeguarded",
         ),
         ({"policy": 3}, r"policy: give a policy name or an AbstractPolicy"),
+        ({"max_iter": True}, r"max_iter: must be a non-negative integer"),
+        ({"max_iter": "x"}, r"max_iter: must be a non-negative integer"),
+        ({"tol": True}, r"tol: must be a number in \(0, 1\)"),
+        ({"max_stall": "x"}, r"max_stall: must be a non-negative integer"),
+        ({"max_stall": None}, r"max_stall: must be a non-negative integer"),
+        ({"max_stall": -1}, r"max_stall: must be a non-negative integer"),
     ],
 )
 def test_bad_solver_options_raise_parameter_error(options, match):
@@ -101,6 +107,35 @@ def test_bad_solver_options_raise_parameter_error(options, match):
         binlin.solve(problem, **options)
     with pytest.raises(ParameterError, match=match):
         binlin.solve_lcp(I3, Q3, **options)
+    # a sweep checks them when it is made, as solve does: a tolerance of 2
+    # once let a step report w = -1 as solved
+    if "method" not in options:  # a sweep has one method
+        with pytest.raises(ParameterError, match=match):
+            binlin.Sweep(problem, **options)
+
+
+@pytest.mark.parametrize("tol", [5, 1.0, -1e-9, np.nan, "x", True])
+def test_the_certificate_refuses_a_tolerance_outside_0_1(tol):
+    with pytest.raises(ParameterError, match=r"tol: must be a number in \(0, 1\)"):
+        binlin.check_lcp([[2.0, 1.0], [1.0, 2.0]], [-5.0, -6.0], [0.0, 0.0], tol=tol)
+    with pytest.raises(ParameterError, match=r"tol: must be a number in \(0, 1\)"):
+        binlin.solve_lcp(I3, Q3).residuals(tol=tol)
+
+
+@pytest.mark.parametrize(
+    "free, match",
+    [
+        ([[0], [1, 0]], "free: give a flat list"),
+        ([0.0, 2.0], None),
+        (["a"], "free: must be a list"),
+    ],
+)
+def test_free_rows_as_nested_lists_floats_and_strings(free, match):
+    if match is None:  # whole numbers as floats are indices
+        assert binlin.LCP(I3, Q3, free=free).free.tolist() == [True, False, True]
+    else:
+        with pytest.raises(binlin.ProblemError, match=match):
+            binlin.LCP(I3, Q3, free=free)
 
 
 def test_max_iter_zero_is_allowed_and_honest():

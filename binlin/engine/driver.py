@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import ParameterError, ProblemError, SolveError
 from ..problem import LCP
 from ..scale import row_scale_bound, row_scales, violation_size, zone_scale
-from ..solution import DEFAULT_TOL, IterationRecord, Solution, Status
+from ..solution import IterationRecord, Solution, Status, checked_tol
 from .factor import FactorKernel, solve_active_set
 from .initial import bound_state, default_state, regular_state, state_from_init
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
@@ -54,6 +54,21 @@ METHODS = ("auto", *KERNELS, "lemke")
 
 #: repeated polish rounds allowed when the final re-solve disagrees with a kernel
 _POLISH_ROUNDS = 3
+
+
+def checked_max_iter(max_iter: Any) -> int | None:
+    """``max_iter``, checked: ``None`` (the default for the size) or a
+    non-negative integer.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``max_iter``.
+    """
+    integer = isinstance(max_iter, (int, np.integer)) and not isinstance(max_iter, bool)
+    if max_iter is not None and not (integer and max_iter >= 0):
+        raise ParameterError(f"max_iter: must be a non-negative integer, got {max_iter!r}")
+    return max_iter
 
 
 def _default_max_iter(n: int) -> int:
@@ -439,11 +454,8 @@ def solve(
         raise ParameterError(
             f"method: unknown method {method!r}; choose one of {', '.join(METHODS)}"
         )
-    tol = DEFAULT_TOL if tol is None else tol
-    if not (isinstance(tol, (int, float)) and np.isfinite(tol) and 0 < tol < 1):
-        raise ParameterError(f"tol: must be a number in (0, 1), got {tol!r}")
-    if max_iter is not None and (not isinstance(max_iter, (int, np.integer)) or max_iter < 0):
-        raise ParameterError(f"max_iter: must be a non-negative integer, got {max_iter!r}")
+    tol = checked_tol(tol)
+    checked_max_iter(max_iter)
     pol = make_policy(policy, max_stall, method)
     n_iter = _default_max_iter(problem.n) if max_iter is None else int(max_iter)
 

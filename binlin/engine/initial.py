@@ -148,7 +148,10 @@ def state_from_init(problem: LCP, init) -> np.ndarray:
             raise ProblemError(f"init: the Solution has {init.state.size} rows, the problem {n}")
         state = init.state.astype(np.int8).copy()
     else:
-        arr = np.asarray(init)
+        try:
+            arr = np.asarray(init)
+        except ValueError:  # ragged nested lists
+            arr = np.asarray(None)  # refused below
         state = bound_state(problem)
         if arr.dtype == bool:
             if arr.shape != (n,):

@@ -328,6 +328,8 @@ class _Tableau:
         cand, cpiv = rows[keep], piv[keep]
         if prefer is not None and prefer in cand:
             return prefer
+        if cand.size == 0:  # a ratio is NaN: the tableau has lost its values
+            raise SingularBlock("the tableau has non-finite entries")
         k = 0
         while cand.size > 1 and k < self.N:
             v = self.Binv[cand, k] / cpiv
@@ -381,7 +383,10 @@ def _run(
     t0 = time.perf_counter()
     # z0 enters at the value that makes every constrained basic variable
     # non-negative (its column is -e on those rows, e > 0)
-    r = tab.lexmin(restricted, tab.e[restricted], None, clamp=False)
+    try:
+        r = tab.lexmin(restricted, tab.e[restricted], None, clamp=False)
+    except SingularBlock:
+        return "singular", 0
     leaving = int(tab.basis[r])
     tab.pivot(r, tab.column(tab.z0), tab.z0)
     pivots = 1
@@ -396,7 +401,10 @@ def _run(
         if rows.size == 0:
             return "ray", pivots
         z0_row = np.flatnonzero(tab.basis == tab.z0)
-        r = tab.lexmin(rows, col[rows], int(z0_row[0]) if z0_row.size else None)
+        try:
+            r = tab.lexmin(rows, col[rows], int(z0_row[0]) if z0_row.size else None)
+        except SingularBlock:
+            return "singular", pivots
         leaving = int(tab.basis[r])
         tab.pivot(r, col, entering)
         pivots += 1
@@ -566,10 +574,16 @@ def lemke(
     """
     red = _reduce(problem)
     N = red.q.size
-    r, c = _equilibrate(red.M)
-    M_s, q_r = r[:, None] * red.M * c[None, :], r * red.q
-    s_q = float(np.abs(q_r).max(initial=0.0)) or 1.0
-    q_s, unscale = q_r / s_q, c * s_q
+    with np.errstate(over="ignore", invalid="ignore"):
+        r, c = _equilibrate(red.M)
+        M_s, q_r = r[:, None] * red.M * c[None, :], r * red.q
+        s_q = float(np.abs(q_r).max(initial=0.0)) or 1.0
+        q_s, unscale = q_r / s_q, c * s_q
+    if not (np.all(np.isfinite(M_s)) and np.all(np.isfinite(q_s)) and np.all(np.isfinite(unscale))):
+        # the data span more than floating point can scale (an answer of
+        # 1e600): no tableau can be formed
+        state = np.full(problem.n, ACTIVE, dtype=np.int8)
+        return Status.NUMERICAL_ERROR, np.zeros(problem.n), state, [], 0
     max_pivots = default_max_pivots(N) if max_iter is None else int(max_iter)
     attempts = _attempts(_starts(problem, red), red.q.size)
     if cover is not None:

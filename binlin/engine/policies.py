@@ -316,6 +316,9 @@ def make_policy(policy, max_stall: int = 3, method: str = "auto") -> AbstractPol
     """The policy object for ``solve(..., policy=policy, max_stall=...)``:
     ``None`` gives the method's default (``"damped"`` for ``"auto"`` and
     ``"factor"``, ``"safeguarded"`` for the paper's kernels)."""
+    stall_ok = isinstance(max_stall, (int, np.integer)) and not isinstance(max_stall, bool)
+    if not (stall_ok and max_stall >= 0):
+        raise ParameterError(f"max_stall: must be a non-negative integer, got {max_stall!r}")
     if policy is None:
         policy = _DEFAULT_POLICY.get(method, "damped")
     if isinstance(policy, AbstractPolicy):
