@@ -261,27 +261,30 @@ def _is_symmetric(M: np.ndarray) -> bool:
 
 
 #: a matrix declared symmetric is checked whole up to this many entries,
-#: beyond by ``_SYMMETRY_SAMPLES`` entries per row drawn at random: the
-#: whole check reads all of ``M``, which a solve on a narrow active set
-#: never does (at n = 1000 it would cost more than such a solve)
+#: beyond on ``_SYMMETRY_SAMPLES`` entries spread over it: the whole check
+#: reads all of ``M``, which a solve on a narrow active set never does (at
+#: n = 1000 it would cost more than such a solve), and a matrix that is not
+#: symmetric by construction differs from its transpose almost everywhere
 _SYMMETRY_WHOLE = 1 << 16
-_SYMMETRY_SAMPLES = 4
+_SYMMETRY_SAMPLES = 256
 
 
 def _check_declared_symmetry(M: np.ndarray) -> None:
     """Raise ProblemError if ``M``, declared symmetric, is not: exactly for
-    a small matrix, on a random sample of its entries for a large one (a
+    a small matrix, on a fixed spread of its entries for a large one (a
     matrix that differs from its transpose in a few entries can then pass;
     ``symmetric=None`` checks every entry)."""
     n = M.shape[0]
     if M.size <= _SYMMETRY_WHOLE:
         bad = not _is_symmetric(M)
     else:
-        rng = np.random.default_rng(n)  # seeded: the same matrix gets the same verdict
-        i = rng.integers(0, n, _SYMMETRY_SAMPLES * n)
-        j = rng.integers(0, n, i.size)
+        # a fixed spread of entries (Knuth's multiplicative hashing of
+        # 0, 1, ...): the same matrix always gets the same verdict
+        k = np.arange(_SYMMETRY_SAMPLES, dtype=np.uint64) * np.uint64(2654435761)
+        i = (k % np.uint64(n)).astype(np.intp)
+        j = ((k >> np.uint64(16)) % np.uint64(n)).astype(np.intp)
         a, b = M[i, j], M[j, i]
-        scale = max(float(np.abs(a).max(initial=0.0)), float(np.abs(M.diagonal()).max()), 1e-300)
+        scale = max(float(np.abs(a).max()), 1e-300)
         bad = bool(np.any(np.abs(a - b) > SYMMETRY_RTOL * scale))
     if bad:
         raise _not_symmetric()
