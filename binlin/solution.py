@@ -49,13 +49,17 @@ _MESSAGES = {
         "raise max_iter, or use method='lemke' if M is not a P-matrix"
     ),
     Status.SINGULAR: (
-        "a principal block of M was singular for an active set the pivoting reached, so M is "
-        "not a P-matrix (or an equality row is dependent); use method='lemke' or 'auto'"
+        "a principal block of M was singular for an active set the pivoting reached: M is "
+        "not a P-matrix, or an equality row is dependent on the others or empty (a solution, "
+        "if there is one, is then not unique in those rows); use method='lemke' or 'auto' "
+        "(from 'auto', Lemke's method has failed too)"
     ),
     Status.INFEASIBLE: (
         "no solution found: complementary pivoting ended on a secondary ray; for a "
         "copositive-plus M (for instance positive semidefinite) this proves the problem has no "
-        "solution, so check the data (signs of q, missing supports or sources)"
+        "solution in exact arithmetic (one within rounding of having none, whose solution "
+        "would be huge, can end here too), so check the data (signs of q, missing supports or "
+        "sources)"
     ),
     Status.NOT_VERIFIED: (
         "the final iterate fails the certificate against the original data (see "
@@ -63,7 +67,8 @@ _MESSAGES = {
         "rescale it or loosen tol"
     ),
     Status.NUMERICAL_ERROR: (
-        "non-finite values appeared while solving; check the scaling of M and q"
+        "non-finite values appeared while solving, or the answer lies beyond floating point; "
+        "check the scaling of M and q"
     ),
 }
 
