@@ -390,3 +390,27 @@ def test_property_doubled_round_trip(seed, n, family):
     sol2 = binlin.solve(dbl)
     assert sol2.success
     assert_close(from_doubled(sol2.z, d, c, n), box.z, 1e-7, "doubled")
+
+
+@pytest.mark.parametrize("method", ["lemke", "auto"])
+@pytest.mark.parametrize("units", ["scaled 1e-8", "scaled 1e12", "rows 1e8 apart"])
+def test_box_problems_in_any_units_give_the_planted_answer(method, units):
+    # Lemke's reduction couples each box row to its upper-bound multiplier;
+    # with a coupling of 1 beside a row of M in units of 1e-8, Lemke lost
+    # its basis on every one of these (and auto failed where the factor
+    # kernel refused the block): the coupling is now on the row's scale
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        M = pd_nonsym_matrix(30, rng)
+        p0, z0, _, _ = planted_box(M, rng, kinds="two")
+        a = {"scaled 1e-8": 1e-8, "scaled 1e12": 1e12}.get(units, 1.0)
+        d = 10.0 ** rng.uniform(-8, 0, 30) if units == "rows 1e8 apart" else np.ones(30)
+        p = binlin.LCP(
+            a * d[:, None] * M * d[None, :],
+            d * p0.q,
+            lower=p0.lower / (a * d),
+            upper=p0.upper / (a * d),
+        )
+        sol = binlin.solve(p, method=method)
+        assert sol.success, (seed, sol.status)
+        np.testing.assert_allclose(sol.z * a * d, z0, rtol=1e-8, atol=1e-10)

@@ -221,10 +221,17 @@ def _reduce(problem: LCP) -> _Reduction:
     free = problem.free.copy()
     if box.size:
         nb = box.size
+        # the coupling of each box row to its upper-bound multiplier is put
+        # on the scale of the row (the multiplier's value is never read):
+        # with ones there, a row of M in units 1e-8 sat beside entries of 1
+        # that the equilibration could not separate from it, and Lemke lost
+        # its basis on every such problem
+        alpha = np.abs(M1[box]).max(axis=1)
+        alpha[~(alpha > 0)] = 1.0
         E = np.zeros((n, nb))
-        E[box, np.arange(nb)] = 1.0
+        E[box, np.arange(nb)] = alpha
         M1 = np.block([[M1, E], [-E.T, np.zeros((nb, nb))]])
-        q1 = np.concatenate([q1, (up - lo)[box]])
+        q1 = np.concatenate([q1, alpha * (up - lo)[box]])
         free = np.concatenate([free, np.zeros(nb, dtype=bool)])
     return _Reduction(problem, M1, q1, free, sign, shift, box)
 
