@@ -16,6 +16,8 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
+import numpy as np
+
 from .errors import BinlinError, ProblemError
 from .problem import LCP
 
@@ -71,16 +73,62 @@ class BinarySystem(ABC):
         return problem
 
     def interpret(self, solution: Any) -> Any:
-        """Domain quantities from a :class:`~binlin.Solution` of this system's LCP."""
+        """Domain quantities from a :class:`~binlin.Solution` of this system's LCP.
+
+        Raises
+        ------
+        ProblemError
+            If ``solution`` is not a Solution, or is one of another problem:
+            a different number of rows, or other equality rows, bounds or
+            ``q`` than :meth:`to_lcp` gives.
+        """
         from .solution import Solution
 
         if not isinstance(solution, Solution):
             raise ProblemError(
                 f"solution: expected a binlin.Solution, got {type(solution).__name__}"
             )
-        if solution.problem is not None and solution.problem.n != solution.z.size:
-            raise ProblemError("solution: does not belong to a problem of this size")
+        self._check_belongs(solution)
         return self._interpret(solution)
+
+    def _check_belongs(self, solution: Any) -> None:
+        """Raise unless ``solution`` solves this system's own LCP.
+
+        The rows are counted against :meth:`to_lcp` (a subclass that caches
+        its LCP, as the circuits and trusses do, pays nothing to build it);
+        a solution of another problem object must then agree in its
+        equality rows, bounds and ``q``, O(n) comparisons. ``M`` is not
+        compared (that would cost as much as a solve's certificate), so a
+        problem rebuilt from the same data, as after a save and load, is
+        accepted.
+        """
+        own = self.to_lcp()
+        theirs = solution.problem
+        rows = solution.z.size if theirs is None else theirs.n
+        for k in (solution.z.size, rows):
+            if k != own.n:
+                raise ProblemError(
+                    f"solution: has {k} rows, this system's problem has {own.n}; "
+                    "it does not belong to this system (solve this system's to_lcp())"
+                )
+        if theirs is None or theirs is own:
+            return
+        differ = [
+            what
+            for what, a, b in (
+                ("equality rows", theirs.free, own.free),
+                ("lower bounds", theirs.lower, own.lower),
+                ("upper bounds", theirs.upper, own.upper),
+                ("q", theirs.q, own.q),
+            )
+            if not np.array_equal(a, b)
+        ]
+        if differ:
+            raise ProblemError(
+                f"solution: is of another problem of {own.n} rows (different "
+                f"{', '.join(differ)} from this system's); it does not belong to this "
+                "system (solve this system's to_lcp())"
+            )
 
     def solve(self, **options: Any) -> Any:
         """Solve the system's LCP with :func:`binlin.solve` and interpret it."""

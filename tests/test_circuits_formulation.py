@@ -378,3 +378,45 @@ def test_operating_point_maps_fold_case_and_name_what_is_known() -> None:
     with pytest.raises(KeyError, match=r"'nowhere' is not one of the names here \(0, in, out\)"):
         op.voltages["nowhere"]
     assert op.currents.get("nothing", 1.5) == 1.5
+
+
+def test_interpret_refuses_a_solution_of_another_problem():
+    c = Circuit.from_netlist("V1 in 0 5\nR1 in out 1k\nD1 out 0 DM\n.model DM D(VF=0.7)\n")
+    # four rows like the circuit's MLCP: once read as v(in) = 1 V
+    with pytest.raises(ProblemError, match="solution: is of another problem of 4 rows"):
+        c.interpret(binlin.solve(binlin.LCP(np.eye(4), [-1.0] * 4)))
+    with pytest.raises(ProblemError, match="solution: has 2 rows, this system's problem has 4"):
+        c.interpret(binlin.solve(binlin.LCP(np.eye(2), [1.0, 1.0])))
+    assert c.interpret(binlin.solve(c)).voltages["out"] == pytest.approx(0.7)
+
+
+def test_initial_estimate_checks_q():
+    c = lib.half_wave_rectifier()
+    n = c.to_lcp().n
+    with pytest.raises(ProblemError, match=rf"q: expected {n} finite values.*got shape \(1,\)"):
+        c.initial_estimate([1.0])
+
+
+def test_add_diode_checks_the_model_name():
+    c = Circuit()
+    with pytest.raises(ProblemError, match="model: a diode model's name must be a non-empty"):
+        c.add_diode("D1", "b", "0", model=5)
+    assert not c.elements
+
+
+@pytest.mark.parametrize("value", [1e-320, 0.0 + 5e-324, 1e308])
+def test_resistance_out_of_the_normal_range_is_refused_naming_the_resistor(value):
+    with pytest.raises(ProblemError, match="R1: resistance .* is out of range"):
+        Circuit().add_resistor("R1", "a", "0", value)
+
+
+@pytest.mark.parametrize("make", ["resistor", "source", "vf"])
+def test_a_boolean_is_not_a_value(make):
+    c = Circuit()
+    with pytest.raises(ProblemError, match="must be a number, got the boolean True"):
+        if make == "resistor":
+            c.add_resistor("R1", "a", "0", True)
+        elif make == "source":
+            c.add_voltage_source("V1", "a", "0", True)
+        else:
+            c.add_diode("D1", "a", "0", vf=True)

@@ -287,3 +287,11 @@ def test_to_netlist_round_trip(seed: int, ideal: bool) -> None:
     assert [(e.name, e.nodes) for e in d.elements] == [(e.name, e.nodes) for e in c.elements]
     a, b = c.to_lcp(), d.to_lcp()
     assert (a.operator.to_dense() == b.operator.to_dense()).all() and (a.q == b.q).all()
+
+
+@pytest.mark.parametrize("token", [5, None, 2.5])
+def test_parse_value_refuses_what_is_not_text(token):
+    with pytest.raises(
+        ProblemError, match="token: parse_value reads a SPICE number written as text"
+    ):
+        parse_value(token)

@@ -210,3 +210,24 @@ def test_influence_functions_check_their_arguments(call, match):
         return
     with pytest.raises(ProblemError, match=match):
         call()
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"p": np.nan}, "p: must be finite"),
+        ({"p": "p"}, "p: must be a number"),
+        ({"k": np.nan}, "k: must be finite"),
+        ({"k": "k"}, "k: must be a number"),
+        ({"k": True}, "k: must be a number, got the boolean"),
+    ],
+)
+def test_johnson_strip_checks_its_pressure_and_datum(kwargs, match):
+    with pytest.raises(ProblemError, match=match):
+        johnson_strip(np.linspace(-1e-3, 1e-3, 5), 1e-4, E_STAR, **kwargs)
+
+
+@pytest.mark.parametrize("kernel", [strip_kernel, flamant_kernel])
+def test_a_boolean_is_not_a_number_of_zones(kernel):
+    with pytest.raises(ProblemError, match="n: the number of zones must be a positive integer"):
+        kernel(True, 1e-3, E_STAR)

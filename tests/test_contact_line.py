@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from binlin import ProblemError, Solution
+from binlin import ParameterError, ProblemError, Solution
 from binlin.contact import influence_contact, line_contact, strip_kernel
 from binlin.contact.hertz import hertz_line
 
@@ -185,3 +185,59 @@ def test_bad_input_raises_problem_error(kwargs, match):
 def test_influence_contact_refuses_a_bad_zone_width(dx):
     with pytest.raises(ProblemError, match="dx: must be"):
         influence_contact(np.eye(11) + 0.1, V, 1e3, dx=dx)
+
+
+@pytest.mark.parametrize(
+    "option, match",
+    [
+        ({"method": "zzz"}, "method: unknown method 'zzz'"),
+        ({"tol": 5}, r"tol: must be a number in \(0, 1\)"),
+        ({"tol": "x"}, r"tol: must be a number in \(0, 1\)"),
+        ({"max_iter": -3}, "max_iter: must be a non-negative integer"),
+        ({"max_iter": True}, "max_iter: must be a non-negative integer"),
+        ({"policy": "zz"}, "policy: unknown policy 'zz'"),
+        ({"init": "garbage"}, "init: give a boolean mask over the 11 zones"),
+    ],
+)
+def test_solver_options_are_checked_when_no_zone_can_close(option, match):
+    # the approach closes no zone: nothing is solved, the options are still checked
+    with pytest.raises((ProblemError, ParameterError), match=match):
+        line_contact(X, V, 1e11, approach=-1e-6, **option)
+    with pytest.raises((ProblemError, ParameterError), match=match):
+        influence_contact(np.eye(11) + 0.1, V, approach=-1.0, **option)
+
+
+@pytest.mark.parametrize(
+    "control, match",
+    [
+        ({"load": 1e-300}, "load: 1e-300 is out of the range this scene can represent"),
+        ({"load": 1e300}, "load: 1e[+]300 is out of the range this scene can represent"),
+        ({"approach": 1e300}, "approach: 1e[+]300 is out of the range this scene can represent"),
+    ],
+)
+def test_a_load_or_approach_out_of_the_float_range_is_named(control, match):
+    with pytest.raises(ParameterError, match=match):
+        line_contact(X, V, 1e11, **control)
+
+
+def test_a_datum_inside_a_zone_is_blamed_on_ref_radius():
+    with pytest.raises(ProblemError, match="ref_radius: 1e-09 m is too small for zones"):
+        line_contact(X, V, 1e11, 1e3, ref_radius=1e-9)
+
+
+def test_a_modulus_whose_compliance_overflows_is_named():
+    with pytest.raises(ProblemError, match="E_star: 1e-310 Pa is so small"):
+        line_contact(X, V, 1e-310, 1e3)
+
+
+@pytest.mark.parametrize("influence", [["strip"], 1, None])
+def test_influence_must_be_a_name(influence):
+    with pytest.raises(ProblemError, match="influence: unknown"):
+        line_contact(X, V, 1e11, 1e3, influence=influence)
+
+
+def test_a_boolean_is_not_a_modulus_or_load():
+    with pytest.raises(ProblemError, match="E_star: must be a positive number, got the boolean"):
+        line_contact(X, V, True, 1e3)
+    with pytest.raises(ProblemError, match="load: must be a positive number, got the boolean"):
+        line_contact(X, V, 1e11, True)

@@ -372,3 +372,25 @@ def test_an_approach_that_closes_no_zone_gives_no_contact(method, below):
         assert not res.in_contact.any()
         np.testing.assert_allclose(res.gap, gap - res.approach, rtol=1e-12)
     assert res.gap.min() >= 0.0
+
+
+def _paraboloid_grid():
+    x = np.linspace(-1e-3, 1e-3, 16)
+    y = np.linspace(-1e-3, 1e-3, 12)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    return x, y, (X**2 + Y**2) / 0.02
+
+
+@pytest.mark.parametrize("load", [1e-300, 1e300])
+def test_a_load_whose_scales_leave_the_float_range_is_named(load):
+    x, y, gap = _paraboloid_grid()
+    # once a ZeroDivisionError: the pressure times the length scale underflowed
+    with pytest.raises(binlin.ParameterError, match="load: .* is out of the range"):
+        surface_contact(x, y, gap, 1e11, load)
+
+
+@pytest.mark.parametrize("max_iter", ["x", -1, True, 2.5])
+def test_max_iter_is_checked(max_iter):
+    x, y, gap = _paraboloid_grid()
+    with pytest.raises(binlin.ParameterError, match="max_iter: must be a non-negative integer"):
+        surface_contact(x, y, gap, 1e11, 1.0, max_iter=max_iter)

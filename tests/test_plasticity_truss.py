@@ -412,3 +412,68 @@ def test_truss_is_a_binary_system():
     assert truss.system(LOAD, 1e4, "multiplier").n_zones == 6
     res = system.solve()
     assert res.verified
+
+
+def test_interpret_refuses_a_solution_of_another_problem():
+    truss = three_bar_truss(np.deg2rad(30.0))
+    system = truss.system(LOAD, 1e4)
+    with pytest.raises(
+        binlin.ProblemError, match="solution: has 3 rows, this system's problem has 5"
+    ):
+        system.interpret(binlin.solve_lcp(np.eye(3), np.ones(3)))
+    with pytest.raises(binlin.ProblemError, match=r"solution: is of another problem .*\bq\b"):
+        system.interpret(binlin.solve(truss.system(LOAD, 2e4)))
+    assert system.interpret(binlin.solve(system)).verified
+
+
+@pytest.mark.parametrize(
+    "node, direction, match",
+    [
+        (9, 0, r"node: node 9 is not a node index \(the truss has nodes 0..3\)"),
+        (-1, 0, "node: node -1 is not a node index"),
+        ("a", 0, "node: node 'a' is not a node index"),
+        (True, 0, "node: node True is not a node index"),
+        (
+            0,
+            5,
+            r"direction: direction 5 is not a direction index \(the truss has directions 0..1\)",
+        ),
+    ],
+)
+def test_load_path_displacement_checks_its_indices(node, direction, match):
+    path = three_bar_truss(np.deg2rad(30.0)).load_path(LOAD, 1e4)
+    with pytest.raises(binlin.ProblemError, match=match):
+        path.displacement(node, direction)
+
+
+def test_check_and_stiffness_solve_check_their_shapes():
+    truss = three_bar_truss(np.deg2rad(30.0))
+    ok3, ok2 = np.zeros(3), np.zeros(2)
+    with pytest.raises(binlin.ProblemError, match=r"Q: expected shape \(3,\), one row per member"):
+        truss.check([1.0], ok3, ok2, ok2)
+    with pytest.raises(binlin.ProblemError, match=r"u: expected shape \(2,\), one row per free"):
+        truss.check(ok3, ok3, ok3, ok2)
+    with pytest.raises(binlin.ProblemError, match=r"b: expected shape \(2,\) or \(2, k\)"):
+        truss.stiffness_solve([1.0])
+    assert truss.stiffness_solve(np.ones((2, 3))).shape == (2, 3)
+
+
+@pytest.mark.parametrize("where", ["supports", "loads"])
+def test_a_boolean_is_not_a_node_index(where):
+    pinned = (True, True)
+    nodes = [[0, 0], [-1, 1], [0, 1], [1, 1]]
+    members = [(0, 1), (0, 2), (0, 3)]
+    with pytest.raises(binlin.ProblemError, match=f"{where}: node True is not a node index"):
+        if where == "supports":
+            # as a numpy index True was a mask: it fixed every node
+            Truss(nodes, members, 1e-4, 2e11, 2.5e8, {True: pinned, 2: pinned, 3: pinned})
+        else:
+            three_bar_truss(np.deg2rad(30.0)).solve({True: (0.0, -1.0)})
+
+
+@pytest.mark.parametrize("theta", [-1.0, 0.0, np.pi / 2, 2.0, np.nan, True, "a"])
+def test_three_bar_truss_checks_its_angle(theta):
+    with pytest.raises(binlin.ParameterError, match="theta: "):
+        three_bar_truss(theta)
+    with pytest.raises(binlin.ParameterError, match="length: must be a positive finite number"):
+        three_bar_truss(0.5, length=-1.0)

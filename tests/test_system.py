@@ -92,3 +92,17 @@ def test_worked_example_runs_and_verifies(capsys):
     assert result.solution.success
     # the independent reference of the example (enumeration of contact sets)
     np.testing.assert_allclose(result.reactions, ns["reference_reactions"], atol=1e-9)
+
+
+def test_interpret_refuses_a_solution_of_another_problem():
+    system = TwoDiodes(1.0)
+    # the same size but another q: once read as this system's answer
+    with pytest.raises(binlin.ProblemError, match=r"solution: is of another problem .*\bq\b"):
+        system.interpret(binlin.solve(TwoDiodes(2.0)))
+    with pytest.raises(
+        binlin.ProblemError, match="solution: has 3 rows, this system's problem has 2"
+    ):
+        system.interpret(binlin.solve_lcp(np.eye(3), -np.ones(3)))
+    # its own problem, and the same data rebuilt, are accepted
+    assert system.interpret(binlin.solve(system.to_lcp()))["verified"]
+    assert system.interpret(binlin.solve(TwoDiodes(1.0)))["verified"]

@@ -17,6 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ..arrays import real_array
 from ..engine.driver import solve as _solve
 from ..errors import ProblemError, SolveError
 from ..problem import LCP
@@ -342,9 +343,28 @@ class Circuit(BinarySystem):
         off); the answer is the exact MLCP's, verified. Unlike the engine's
         default rule this works when the linear part alone is singular (a
         floating bridge load).
+
+        Parameters
+        ----------
+        q : array_like, optional
+            The MLCP's right-hand side, one value per row; default the
+            circuit's own (``to_lcp().q``; a sweep passes each step's).
+
+        Raises
+        ------
+        ProblemError
+            If ``q`` is not a finite vector of the MLCP's size.
         """
         mna = self.mna
-        q = mna.q if q is None else np.asarray(q, dtype=np.float64)
+        if q is None:
+            q = mna.q
+        else:
+            q = real_array(q, "q", f"a vector of the MLCP's {mna.n} right-hand sides")
+            if q.shape != (mna.n,) or not np.all(np.isfinite(q)):
+                raise ProblemError(
+                    f"q: expected {mna.n} finite values (one per row of the circuit's MLCP, "
+                    f"as to_lcp().q), got shape {q.shape}"
+                )
         N, F = mna.n_nodes, mna.n_free
         mask = np.zeros(mna.n, dtype=bool)
         mask[:F] = True

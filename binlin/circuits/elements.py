@@ -24,6 +24,8 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
+import numpy as np
+
 from ..errors import ProblemError
 
 __all__ = [
@@ -37,6 +39,9 @@ __all__ = [
     "is_ground",
     "where",
 ]
+
+#: the smallest normal float: resistances lie in [_TINY, 1 / _TINY]
+_TINY = float(np.finfo(np.float64).tiny)
 
 #: node names that mean the reference node (case-insensitive)
 GROUND_NAMES = ("0", "gnd")
@@ -57,6 +62,8 @@ def where(line: int | None, name: str | None = None) -> str:
 
 
 def _finite(value: float, what: str, line: int | None, name: str) -> float:
+    if isinstance(value, (bool, np.bool_)):  # float() would read it as 0 or 1
+        raise ProblemError(f"{where(line, name)}{what} must be a number, got the boolean {value}")
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -97,6 +104,11 @@ class DiodeModel:
     line: int | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name or any(c.isspace() for c in self.name):
+            raise ProblemError(
+                f"{where(self.line)}model: a diode model's name must be a non-empty string "
+                f"without spaces, got {self.name!r}"
+            )
         object.__setattr__(self, "vf", _finite(self.vf, "VF", self.line, self.name))
         ron = _finite(self.ron, "RON", self.line, self.name)
         if ron < 0:
@@ -151,6 +163,15 @@ class Resistor(Element):
             raise ProblemError(
                 f"{where(self.line, self.name)}resistance must be > 0 ohm, got {self.value} "
                 "(a passive linear part keeps the operating point unique; use a 0 V source "
+                "for a short)"
+            )
+        # the formulation holds the conductance 1/R: with R and 1/R both
+        # normal floats neither overflows nor loses its precision to underflow
+        if not _TINY <= self.value <= 1.0 / _TINY:
+            raise ProblemError(
+                f"{where(self.line, self.name)}resistance {self.value!r} ohm is out of range: "
+                "it and its conductance 1/R must be normal floating-point numbers; give a "
+                f"resistance between {_TINY:.3g} and {1.0 / _TINY:.3g} ohm (use a 0 V source "
                 "for a short)"
             )
 

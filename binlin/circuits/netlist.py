@@ -101,11 +101,22 @@ def parse_value(
     """A SPICE number: mantissa, optional exponent, optional scale suffix,
     then any unit letters (ignored).
 
+    Raises
+    ------
+    ProblemError
+        If ``token`` is not a string or does not read as a number (the
+        message names ``line`` and ``name`` when given).
+
     Examples
     --------
     >>> parse_value("1kOhm"), parse_value("2.2MEG"), parse_value("3m"), parse_value("5V")
     (1000.0, 2200000.0, 0.003, 5.0)
     """
+    if not isinstance(token, str):
+        raise ProblemError(
+            f"{where(line, name)}token: parse_value reads a SPICE number written as text "
+            f"(e.g. '1k'), got {type(token).__name__} {token!r}"
+        )
     m = _NUMBER.match(token)
     if m is None:
         raise ProblemError(

@@ -1,5 +1,7 @@
 """Input checks shared by the contact scenes and influence functions: each
-raises :class:`~binlin.ProblemError` naming the argument and the fix."""
+raises :class:`~binlin.ProblemError` naming the argument and the fix
+(:class:`~binlin.ParameterError` for a load or approach that puts the
+scene's internal scales out of the floating-point range)."""
 
 from __future__ import annotations
 
@@ -8,21 +10,35 @@ from typing import Any
 import numpy as np
 
 from ..arrays import real_array
-from ..errors import ProblemError
+from ..errors import ParameterError, ProblemError
 
-__all__ = ["finite", "finite_array", "positive", "uniform_spacing", "UNIFORM_RTOL"]
+__all__ = [
+    "finite",
+    "finite_array",
+    "positive",
+    "representable_scales",
+    "uniform_spacing",
+    "UNIFORM_RTOL",
+]
 
 #: largest relative deviation of the spacing for a grid to count as uniform
 UNIFORM_RTOL = 1e-6
 
 
+def _number(value: Any, name: str, what: str, tail: str) -> float:
+    """``value`` as a float; a boolean is refused (it would count as 0 or 1)."""
+    if isinstance(value, (bool, np.bool_)):
+        raise ProblemError(f"{name}: must be {what}, got the boolean {value!r}{tail}")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ProblemError(f"{name}: must be {what}, got {value!r}{tail}") from None
+
+
 def finite(value: Any, name: str, hint: str = "") -> float:
     """``value`` as a finite float."""
     tail = f"; {hint}" if hint else ""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ProblemError(f"{name}: must be a number, got {value!r}{tail}") from None
+    v = _number(value, name, "a number", tail)
     if not np.isfinite(v):
         raise ProblemError(f"{name}: must be finite, got {value!r}{tail}")
     return v
@@ -40,13 +56,36 @@ def finite_array(x: Any, name: str, copy: bool = True) -> np.ndarray:
 def positive(value: Any, name: str, hint: str = "", allow_inf: bool = False) -> float:
     """``value`` as a positive float (finite unless ``allow_inf``)."""
     tail = f"; {hint}" if hint else ""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ProblemError(f"{name}: must be a positive number, got {value!r}{tail}") from None
+    v = _number(value, name, "a positive number", tail)
     if np.isnan(v) or v <= 0 or (np.isinf(v) and not allow_inf):
         raise ProblemError(f"{name}: must be positive and finite, got {value!r}{tail}")
     return v
+
+
+def representable_scales(name: str, value: Any, **scales: float) -> None:
+    """Check that the internal scales a scene derives from its load or
+    approach ``value`` (keyword: what the scale is, e.g. ``length=L``) are
+    normal floats.
+
+    A load or approach many orders of magnitude from what the grid and
+    modulus make natural gives a scale that underflows (or overflows); the
+    scaled problem is then degenerate (a zero or infinite kernel, or a
+    division by zero in the verification), not a solvable model.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``, its value and the first scale out of range.
+    """
+    tiny = np.finfo(np.float64).tiny
+    for what, s in scales.items():
+        if not (np.isfinite(s) and abs(s) >= tiny):
+            raise ParameterError(
+                f"{name}: {value!r} is out of the range this scene can represent: its "
+                f"{what} scale would be {s:.3g}, not a normal floating-point number, "
+                "so the scaled problem is degenerate; give a value on the scale of "
+                "the gaps and the grid (or the data in other units)"
+            )
 
 
 def uniform_spacing(x: Any, name: str = "x") -> tuple[np.ndarray, float]:

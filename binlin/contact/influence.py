@@ -184,12 +184,15 @@ def johnson_strip(
     """
     a = positive(a, "a")
     E_star = positive(E_star, "E_star")
+    p = finite(p, "p", "the pressure in Pa")
     if k is not None and ref_radius is not None:
         raise ProblemError("k, ref_radius: give the datum one way, not both")
     if ref_radius is not None:
-        k = johnson_datum(a, positive(ref_radius, "ref_radius"), p, E_star)
+        datum = johnson_datum(a, positive(ref_radius, "ref_radius"), p, E_star)
+    else:
+        datum = 0.0 if k is None else finite(k, "k", "the datum constant in m")
     x = finite_array(x, "x")
-    return (0.0 if k is None else float(k)) - p / (np.pi * E_star) * _johnson_bracket(x, a)
+    return datum - p / (np.pi * E_star) * _johnson_bracket(x, a)
 
 
 def flamant_line_force(x: Any, E_star: float, ref_radius: float, P: float = 1.0) -> np.ndarray:
@@ -212,7 +215,7 @@ def flamant_line_force(x: Any, E_star: float, ref_radius: float, P: float = 1.0)
 
 
 def _grid_check(n: int, dx: float) -> tuple[int, float]:
-    if not isinstance(n, (int, np.integer)) or n < 1:
+    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
         raise ProblemError(f"n: the number of zones must be a positive integer, got {n!r}")
     return int(n), positive(dx, "dx")
 

@@ -60,12 +60,13 @@ from typing import Any
 import numpy as np
 
 from ..arrays import real_array
-from ..engine.driver import solve
+from ..engine.driver import checked_max_iter, checked_method, solve
+from ..engine.policies import make_policy
 from ..errors import ProblemError
 from ..operators import AbstractOperator, BorderedOperator, DenseOperator, as_operator
 from ..problem import LCP
-from ..solution import DEFAULT_TOL, IterationRecord, Solution, Status, certify
-from .checks import finite, finite_array, positive, uniform_spacing
+from ..solution import IterationRecord, Solution, Status, certify, checked_tol
+from .checks import finite, finite_array, positive, representable_scales, uniform_spacing
 from .influence import flamant_kernel, strip_kernel
 from .toeplitz import ToeplitzOperator
 
@@ -271,6 +272,17 @@ def _init_rows(init: Any, n: int, keep: np.ndarray) -> Any:
     return np.flatnonzero(mask[keep])
 
 
+def _solver_options(method: Any, tol: Any, max_iter: Any, policy: Any) -> float:
+    """Check the options that go to :func:`binlin.solve` with the engine's
+    own checks, so that they are refused even when no zone can close and
+    nothing is solved; returns the tolerance as a float (``DEFAULT_TOL``
+    for ``None``)."""
+    checked_method(method)
+    checked_max_iter(max_iter)
+    make_policy(policy, method=method)
+    return checked_tol(tol)
+
+
 def influence_contact(
     W: Any,
     gap: Any,
@@ -331,6 +343,7 @@ def influence_contact(
         F = positive(load, "load", "a contact needs a compressive total load (load > 0)")
     else:
         Dp = finite(approach, "approach", "the prescribed approach of the bodies")
+    tol_eff = _solver_options(method, tol, max_iter, policy)
     diag = op.diagonal()
     if np.any(diag <= 0):
         raise ProblemError("W: its diagonal must be positive (a zone moves away from its own load)")
@@ -338,6 +351,7 @@ def influence_contact(
         op, v, F if load is not None else None, None if load is not None else Dp, reduce
     )
     m = keep.size
+    init_rows = _init_rows(init, n, keep)  # checked even when no zone can close
 
     # scales (section 8): unit force F_s per zone, unit length W_max F_s
     w_max = float(diag.max())
@@ -347,6 +361,14 @@ def influence_contact(
     else:
         Ls = max(Dp - float(v.min()), float(np.abs(v).max()), abs(Dp), np.finfo(float).tiny)
         Fs = Ls / w_max
+    representable_scales(
+        "load" if load is not None else "approach",
+        F if load is not None else Dp,
+        force=Fs,
+        length=Ls,
+        compliance=Fs / Ls,
+        energy=Fs * Ls,  # the stored energy and the energy history
+    )
     Ws = _scaled(op, Fs / Ls)
     vs = v / Ls
     if load is not None:
@@ -361,7 +383,7 @@ def influence_contact(
 
     if m == 0:  # approach control with no zone able to close: nothing to solve
         z = np.zeros(n)
-        cert = certify(full, z, tol=tol)
+        cert = certify(full, z, tol=tol_eff)
         w = full.operator.matvec(z) + full.q
         sol = Solution(
             z,
@@ -388,14 +410,14 @@ def influence_contact(
         rsol = solve(
             red,
             method=method,
-            init=_init_rows(init, n, keep),
-            tol=tol,
+            init=init_rows,
+            tol=tol_eff,
             max_iter=max_iter,
             policy=policy,
         )
         z = np.zeros(full.n)
         z[rows] = rsol.z
-        cert = certify(full, z, tol=tol)  # every zone, the excluded ones included
+        cert = certify(full, z, tol=tol_eff)  # every zone, the excluded ones included
         w = full.operator.matvec(z) + full.q
         active = np.zeros(full.n, bool)
         active[rows] = rsol.active
@@ -431,7 +453,6 @@ def influence_contact(
     fell = (
         bool(np.all(np.diff(energy) < 0)) if energy.size > 1 else (None if load is None else True)
     )
-    tol_eff = DEFAULT_TOL if tol is None else tol
     success = bool(sol.success and balance <= max(tol_eff, 1e-12) * 10)
     result = ContactResult(
         x=xs,
@@ -542,11 +563,26 @@ def line_contact(
     if ref_radius is not None:
         ref_radius = positive(ref_radius, "ref_radius", "give a distance in m")
     kernels = {"strip": strip_kernel, "flamant": flamant_kernel}
-    if influence not in kernels:
+    if not isinstance(influence, str) or influence not in kernels:
         raise ProblemError(f"influence: unknown {influence!r}; choose 'strip' or 'flamant'")
-    if operator not in ("toeplitz", "dense"):
+    if not isinstance(operator, str) or operator not in ("toeplitz", "dense"):
         raise ProblemError(f"operator: unknown {operator!r}; choose 'toeplitz' or 'dense'")
-    W: AbstractOperator = ToeplitzOperator(kernels[influence](xs.size, dx, E_star, ref_radius))
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
+        column = kernels[influence](xs.size, dx, E_star, ref_radius)
+    if not np.all(np.isfinite(column)):
+        raise ProblemError(
+            f"E_star: {E_star!r} Pa is so small that the influence function (1 / E_star) "
+            "overflows; give the effective modulus in Pa"
+        )
+    if not column[0] > 0:
+        # the datum (zero displacement) lies within about a zone of the load,
+        # so a zone would move away from its own load
+        raise ProblemError(
+            f"ref_radius: {ref_radius!r} m is too small for zones {dx:.3g} m wide (a zone "
+            "would move away from its own load); give a distance of the order of the "
+            f"grid's span, {xs.size * dx:.3g} m (the default)"
+        )
+    W: AbstractOperator = ToeplitzOperator(column)
     if operator == "dense":
         W = DenseOperator(W.to_dense(), symmetric=True)
     return influence_contact(

@@ -90,12 +90,13 @@ import numpy as np
 from scipy.linalg import blas, lapack
 
 from ..arrays import real_array
+from ..engine.driver import checked_max_iter
 from ..errors import ParameterError, ProblemError
 from ..operators import BorderedOperator, DenseOperator
 from ..problem import LCP
-from ..solution import DEFAULT_TOL, IterationRecord, Solution, Status
+from ..solution import IterationRecord, Solution, Status, checked_tol
 from .block_toeplitz import BlockToeplitzOperator
-from .checks import finite, positive, uniform_spacing
+from .checks import finite, positive, representable_scales, uniform_spacing
 from .love import love_rectangle
 
 __all__ = ["surface_contact", "SurfaceContact", "love_kernel", "deformation_bound"]
@@ -116,6 +117,8 @@ _REFINE_RTOL, _REFINE_STEPS = 1e-12, 8
 _DIRECT_RATIO = 1e4
 #: conjugate-gradient step limit for one iterate
 _CG_MAX_STEPS = 5000
+#: default iteration limit of the kernel-level iteration
+_MAX_ITER = 200
 
 
 def love_kernel(nx: int, ny: int, dx: float, dy: float, E_star: float = 1.0) -> np.ndarray:
@@ -583,7 +586,7 @@ def surface_contact(
     method: str = "fft",
     init: Any = None,
     dense: bool = False,
-    max_iter: int = 200,
+    max_iter: int | None = None,
 ) -> SurfaceContact:
     r"""Frictionless contact of an elastic half-space with a rigid flat on a
     uniform grid (see the module docstring for the model, the bound that
@@ -618,8 +621,8 @@ def surface_contact(
     dense : bool
         Hold the reduced LCP's matrix densely (for cross-checks; the default
         lazy block-Toeplitz operator never builds it).
-    max_iter : int
-        Iteration limit of the kernel-level iteration.
+    max_iter : int, optional
+        Iteration limit of the kernel-level iteration (default 200).
 
     Returns
     -------
@@ -635,7 +638,9 @@ def surface_contact(
         ``load`` and ``approach``. (An approach that closes no zone gives
         the contact-free answer.)
     ParameterError
-        For an unknown method or a bad tolerance.
+        For an unknown method, a bad tolerance or iteration limit, or a
+        load or approach so far from the scale of the gaps and the grid
+        that the scaled problem under- or overflows.
 
     Examples
     --------
@@ -671,9 +676,9 @@ def surface_contact(
         load = positive(load, "load", "in N")
     else:
         D_pres = finite(approach, "approach", "the prescribed approach in m")
-    tol = DEFAULT_TOL if tol is None else tol
-    if not (isinstance(tol, (int, float)) and np.isfinite(tol) and 0 < tol < 1):
-        raise ParameterError(f"tol: must be a number in (0, 1), got {tol!r}")
+    tol = checked_tol(tol)
+    limit = checked_max_iter(max_iter)
+    max_iter = _MAX_ITER if limit is None else int(limit)
     if method not in ("fft", "engine"):
         raise ParameterError(f"method: unknown method {method!r}; choose 'fft' or 'engine'")
 
@@ -698,6 +703,14 @@ def surface_contact(
             delta_b, L, cand = 0.0, float(g.max() - D_pres) or h, g == g_min
         q_grid = (g - D_pres) / L
     P = E_star * L / h
+    # the verification divides by the pressure and length scales and their product
+    representable_scales(
+        "load" if load is not None else "approach",
+        load if load is not None else D_pres,
+        length=L,
+        pressure=P,
+        **{"pressure-length": P * L},
+    )
     s = None if load is None else load / (P * dA)
     level = _Level(q_grid, dx, dy, h, s, cand, kernel=K1 / h)
 

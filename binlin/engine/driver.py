@@ -56,6 +56,21 @@ METHODS = ("auto", *KERNELS, "lemke")
 _POLISH_ROUNDS = 3
 
 
+def checked_method(method: Any) -> str:
+    """``method``, checked to be one of :data:`METHODS`.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``method`` and the choices.
+    """
+    if not isinstance(method, str) or method not in METHODS:
+        raise ParameterError(
+            f"method: unknown method {method!r}; choose one of {', '.join(METHODS)}"
+        )
+    return method
+
+
 def checked_max_iter(max_iter: Any) -> int | None:
     """``max_iter``, checked: ``None`` (the default for the size) or a
     non-negative integer.
@@ -450,10 +465,7 @@ def solve(
         raise ProblemError(
             f"problem: expected a binlin.LCP or BinarySystem, got {type(problem).__name__}"
         )
-    if method not in METHODS:
-        raise ParameterError(
-            f"method: unknown method {method!r}; choose one of {', '.join(METHODS)}"
-        )
+    checked_method(method)
     tol = checked_tol(tol)
     checked_max_iter(max_iter)
     pol = make_policy(policy, max_stall, method)

@@ -20,9 +20,13 @@ when they yield too, at ``P_c = sigma_y A (1 + 2c)`` with deflection
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-from .truss import Truss
+from ..arrays import real_array
+from ..errors import ParameterError
+from .truss import Truss, _positive_number
 
 __all__ = [
     "three_bar_truss",
@@ -32,6 +36,24 @@ __all__ = [
     "three_bar_first_yield_deflection",
     "three_bar_collapse_deflection",
 ]
+
+
+def _angle(theta: Any) -> np.ndarray:
+    """``theta`` (an angle or an array of them, for the closed forms)
+    checked to lie strictly between 0 and ``pi / 2``: at 0 the three members
+    are parallel (the loaded node is free sideways), at ``pi / 2`` the
+    inclined ones are horizontal and infinitely long, and beyond either the
+    formulas describe another truss."""
+    what = "an angle in rad, strictly between 0 and pi/2"
+    if isinstance(theta, (bool, np.bool_)):
+        raise ParameterError(f"theta: must be {what}, got the boolean {theta!r}")
+    th = real_array(theta, "theta", what, error=ParameterError)
+    if not np.all((th > 0.0) & (th < np.pi / 2)):
+        raise ParameterError(
+            "theta: the angle of the inclined members to the vertical must lie strictly "
+            f"between 0 and pi/2 rad, got {theta!r}"
+        )
+    return th
 
 
 def three_bar_truss(
@@ -46,8 +68,19 @@ def three_bar_truss(
     """The symmetric three-bar truss: node 0 is the loaded node at the origin,
     nodes 1, 2, 3 the supports at height ``length`` (left, centre, right);
     member 0 is vertical, members 1 and 2 inclined. Load it with
-    ``{0: (0, -P)}``."""
-    t = np.tan(theta)
+    ``{0: (0, -P)}``.
+
+    Raises
+    ------
+    ParameterError
+        If ``theta`` is not strictly between 0 and ``pi / 2`` or ``length``
+        is not a positive finite number.
+    """
+    th = _angle(theta)
+    if th.ndim:
+        raise ParameterError(f"theta: give one angle for one truss, got shape {th.shape}")
+    t = float(np.tan(th))
+    length = _positive_number(length, "length", "metres")
     nodes = [(0.0, 0.0), (-length * t, length), (0.0, length), (length * t, length)]
     members = [(0, 2), (0, 1), (0, 3)]
     pinned = (True, True)
@@ -65,19 +98,19 @@ def three_bar_truss(
 
 def three_bar_elastic_forces(P: float, theta: float) -> np.ndarray:
     """Member forces ``(N_v, N_i, N_i)`` of the elastic truss under ``P``."""
-    c = np.cos(theta)
+    c = np.cos(_angle(theta))
     d = 1.0 + 2.0 * c**3
     return np.array([P / d, P * c**2 / d, P * c**2 / d])
 
 
 def three_bar_first_yield_load(theta: float, area: float, yield_stress: float) -> float:
     """``P_y = sigma_y A (1 + 2 cos^3 theta)``."""
-    return yield_stress * area * (1.0 + 2.0 * np.cos(theta) ** 3)
+    return yield_stress * area * (1.0 + 2.0 * np.cos(_angle(theta)) ** 3)
 
 
 def three_bar_collapse_load(theta: float, area: float, yield_stress: float) -> float:
     """``P_c = sigma_y A (1 + 2 cos theta)``."""
-    return yield_stress * area * (1.0 + 2.0 * np.cos(theta))
+    return yield_stress * area * (1.0 + 2.0 * np.cos(_angle(theta)))
 
 
 def three_bar_first_yield_deflection(length: float, E: float, yield_stress: float) -> float:
@@ -89,4 +122,4 @@ def three_bar_collapse_deflection(
     theta: float, length: float, E: float, yield_stress: float
 ) -> float:
     """``delta_c = sigma_y L / (E cos^2 theta)``."""
-    return yield_stress * length / (E * np.cos(theta) ** 2)
+    return yield_stress * length / (E * np.cos(_angle(theta)) ** 2)

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..arrays import generator
 from ..errors import ParameterError
-from .truss import Truss
+from .truss import Truss, _positive_number
 
 __all__ = ["wire_net"]
 
@@ -46,7 +46,7 @@ def wire_net(
     span : (float, float)
         Plan dimensions (m).
     sag : float
-        Depth of the paraboloid at the centre (m).
+        Depth of the paraboloid at the centre (m), positive.
     area, E, yield_stress : float
         Nominal wire properties (SI: steel wire rope by default).
     area_spread : float
@@ -58,7 +58,7 @@ def wire_net(
     hardening : float
         Linear hardening modulus of the wires (Pa).
     hanger : float
-        Height of the hangers' anchors above the boundary (m).
+        Height of the hangers' anchors above the boundary (m), positive.
 
     Returns
     -------
@@ -79,9 +79,10 @@ def wire_net(
         raise ParameterError(f"span: give two plan dimensions in m, got {span!r}") from None
     if not (np.isfinite(Lx) and np.isfinite(Ly) and Lx > 0 and Ly > 0):
         raise ParameterError(f"span: both plan dimensions must be positive, got {span!r}")
-    for name, v in (("sag", sag), ("hanger", hanger)):
-        if not isinstance(v, (int, float, np.integer, np.floating)) or not np.isfinite(v):
-            raise ParameterError(f"{name}: must be a finite number of metres, got {v!r}")
+    # a flat net is a mechanism, and an anchor at or below its node leaves
+    # the hanger of zero length or in compression under the downward loads
+    sag = _positive_number(sag, "sag", "metres")
+    hanger = _positive_number(hanger, "hanger", "metres")
     if not isinstance(area_spread, (int, float, np.integer, np.floating)) or not (
         0.0 <= area_spread < 1.0
     ):

@@ -65,6 +65,39 @@ def _per_member(value: Any, m: int, name: str, *, allow_zero: bool = False) -> n
     return arr
 
 
+def _positive_number(value: Any, name: str, unit: str) -> float:
+    """``value`` as a positive finite float of ``unit`` (a geometric
+    parameter of the ready-made structures); a boolean is refused."""
+    number = isinstance(value, (int, float, np.integer, np.floating))
+    if isinstance(value, (bool, np.bool_)) or not (number and 0.0 < value < np.inf):
+        raise ParameterError(f"{name}: must be a positive finite number of {unit}, got {value!r}")
+    return float(value)
+
+
+def _index(value: Any, count: int, name: str, what: str) -> int:
+    """``value`` as an index in ``[0, count)`` of a ``what`` ("node",
+    "direction"); a boolean is refused (as a key it would index node 0 or
+    1, as a numpy index it would be a mask selecting every node)."""
+    integer = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if not (integer and 0 <= value < count):
+        raise ProblemError(
+            f"{name}: {what} {value!r} is not a {what} index (the truss has {what}s 0..{count - 1})"
+        )
+    return int(value)
+
+
+def _rows(x: Any, n: int, name: str, per: str, columns: bool = False) -> np.ndarray:
+    """``x`` as a float vector of ``n`` entries, one per ``per`` (with
+    ``columns``, a matrix of ``n`` rows is accepted too)."""
+    arr = real_array(x, name, f"numbers, one per {per}")
+    if not (arr.ndim == 1 or (columns and arr.ndim == 2)) or arr.shape[0] != n:
+        shape = f"({n},) or ({n}, k)" if columns else f"({n},)"
+        raise ProblemError(
+            f"{name}: expected shape {shape}, one row per {per}, got shape {arr.shape}"
+        )
+    return arr
+
+
 @dataclass(frozen=True, eq=False)
 class TrussResult:
     """The state of a truss under given loads.
@@ -199,8 +232,18 @@ class LoadPath:
         return np.array([p.load_factor for p in self.points])
 
     def displacement(self, node: int, direction: int) -> np.ndarray:
-        """The displacement of ``node`` in ``direction`` at each point."""
-        return np.array([p.displacements[node, direction] for p in self.points])
+        """The displacement of ``node`` in ``direction`` (``0, 1[, 2]`` for
+        x, y[, z]) at each point.
+
+        Raises
+        ------
+        ProblemError
+            If ``node`` or ``direction`` is not an integer index of the truss.
+        """
+        n_nodes, dim = self.points[0].displacements.shape
+        i = _index(node, n_nodes, "node", "node")
+        j = _index(direction, dim, "direction", "direction")
+        return np.array([p.displacements[i, j] for p in self.points])
 
 
 class TrussSystem(BinarySystem):
@@ -216,6 +259,7 @@ class TrussSystem(BinarySystem):
         self.form: BoxForm | MultiplierForm = (
             box_form(truss, P) if formulation == "box" else multiplier_form(truss, P)
         )
+        self._lcp: LCP | None = None
 
     @property
     def n_zones(self) -> int:
@@ -224,9 +268,13 @@ class TrussSystem(BinarySystem):
         )
 
     def _build_lcp(self) -> LCP:
-        return self.form.problem(
-            self.factor, name=f"truss({self.truss.n_members} members, {self.formulation})"
-        )
+        # built once: interpret() compares a solution's problem with it, and
+        # the LCP's own checks read all of M
+        if self._lcp is None:
+            self._lcp = self.form.problem(
+                self.factor, name=f"truss({self.truss.n_members} members, {self.formulation})"
+            )
+        return self._lcp
 
     def _interpret(self, solution: Solution) -> TrussResult:
         return self.truss._result(self, solution)
@@ -394,12 +442,8 @@ class Truss:
                 "supports: must be a dict node index -> tuple of booleans (fixed per direction)"
             )
         fixed = np.zeros((self.n_nodes, self.dim), dtype=bool)
-        for node, dirs in supports.items():
-            if not isinstance(node, (int, np.integer)) or not 0 <= node < self.n_nodes:
-                raise ProblemError(
-                    f"supports: node {node!r} is not a node index "
-                    f"(the truss has nodes 0..{self.n_nodes - 1})"
-                )
+        for key, dirs in supports.items():
+            node = _index(key, self.n_nodes, "supports", "node")
             flags = np.array(dirs)
             if flags.shape != (self.dim,) or flags.dtype.kind not in "bi":
                 raise ProblemError(
@@ -435,8 +479,11 @@ class Truss:
             ) from None
 
     def stiffness_solve(self, b: np.ndarray) -> np.ndarray:
-        """``K^{-1} b`` with the elastic stiffness ``K = C' F^{-1} C``."""
-        return self._K.solve(np.asarray(b, dtype=np.float64))
+        """``K^{-1} b`` with the elastic stiffness ``K = C' F^{-1} C``; ``b``
+        has one row per free degree of freedom (a vector, or a matrix of
+        columns)."""
+        dof = "free degree of freedom"
+        return self._K.solve(_rows(b, self.free_dofs.size, "b", dof, columns=True))
 
     def load_vector(self, loads: Any) -> np.ndarray:
         """The free-dof load vector ``P`` from ``{node: force vector}``
@@ -444,12 +491,8 @@ class Truss:
         if not isinstance(loads, dict):
             raise ProblemError("loads: must be a dict node index -> force vector")
         full = np.zeros((self.n_nodes, self.dim))
-        for node, force in loads.items():
-            if not isinstance(node, (int, np.integer)) or not 0 <= node < self.n_nodes:
-                raise ProblemError(
-                    f"loads: node {node!r} is not a node index "
-                    f"(the truss has nodes 0..{self.n_nodes - 1})"
-                )
+        for key, force in loads.items():
+            node = _index(key, self.n_nodes, "loads", "node")
             f = real_array(force, f"loads[{node}]", f"a vector of {self.dim} numbers").ravel()
             if f.shape != (self.dim,) or not np.all(np.isfinite(f)):
                 raise ProblemError(
@@ -611,7 +654,18 @@ class Truss:
           ``r + H|p|``, over ``max r``;
         * ``flow``: ``|Q - sign(p)(r + H|p|)|`` where ``p != 0``, and
           compressive ``p`` in a wire, relative.
+
+        ``Q`` and ``p`` have one entry per member, ``u`` and ``P`` one per
+        free degree of freedom (``len(free_dofs)``).
+
+        Raises
+        ------
+        ProblemError
+            Naming the argument that is not a vector of that length.
         """
+        m, d, dof = self.n_members, self.free_dofs.size, "free degree of freedom"
+        Q, p = _rows(Q, m, "Q", "member"), _rows(p, m, "p", "member")
+        u, P = _rows(u, d, "u", dof), _rows(P, d, "P", dof)
         C, f, r, H = self.C, self.flexibility, self.yield_force, self.hardening_stiffness
         s_Q = max(float(np.abs(Q).max()), float(r.max()))
         s_P = max(float(np.abs(P).max(initial=0.0)), float(np.abs(C).sum(axis=0).max()) * s_Q)
