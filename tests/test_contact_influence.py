@@ -231,3 +231,10 @@ def test_johnson_strip_checks_its_pressure_and_datum(kwargs, match):
 def test_a_boolean_is_not_a_number_of_zones(kernel):
     with pytest.raises(ProblemError, match="n: the number of zones must be a positive integer"):
         kernel(True, 1e-3, E_STAR)
+
+
+def test_beam_positions_that_do_not_broadcast_are_named():
+    from binlin.contact import simply_supported_beam
+
+    with pytest.raises(ProblemError, match=r"x, s: shapes \(2,\) and \(3,\)"):
+        simply_supported_beam([0.5, 0.2], [0.5, 0.2, 0.1], 1.0, 1.0)

@@ -189,3 +189,26 @@ def test_repr_names_the_kind():
     assert repr(binlin.LCP(I3, Q3)).startswith("LCP(n=3")
     assert repr(binlin.LCP(I3, Q3, free=[0])).startswith("MLCP(n=3, free=1")
     assert repr(binlin.LCP(I3, Q3, upper=[1, 1, 1])).startswith("box LCP")
+
+
+def test_unknown_options_are_named_and_solve_lcp_takes_bounds():
+    # options passed on by solve_lcp (and the domain modules) used to end
+    # in a bare TypeError
+    with pytest.raises(ParameterError, match="bogus: not an option of binlin.solve"):
+        binlin.solve_lcp(I3, Q3, bogus=1)
+    with pytest.raises(ParameterError, match="foo: not an option"):
+        binlin.solve(binlin.LCP(I3, Q3), foo=1)
+    sol = binlin.solve_lcp(2 * I3, [-1.0, 1.0, -4.0], lower=[0, 0, 0], upper=[1, 1, 1])
+    assert sol.success and sol.z.tolist() == [0.5, 0.0, 1.0]
+
+
+def test_a_sweep_step_refuses_a_problem_it_cannot_take():
+    sweep = binlin.Sweep(binlin.LCP(I3, Q3))
+    with pytest.raises(binlin.ProblemError, match="problem: expected a binlin.LCP"):
+        sweep.solve(problem=[[1.0]])
+    with pytest.raises(binlin.ProblemError, match="same operator object"):
+        sweep.solve(problem=binlin.LCP(I3, Q3, free=[0]))
+    p = sweep.problem
+    other = binlin.LCP(p.operator, p.q, free=[0])
+    with pytest.raises(binlin.ProblemError, match=r"same equality rows \(free\)"):
+        sweep.solve(problem=other)

@@ -324,6 +324,13 @@ def simply_supported_beam(
     L = positive(length, "length")
     EI = positive(EI, "EI")
     x, s = finite_array(x, "x"), finite_array(s, "s")
+    try:
+        x, s = np.broadcast_arrays(x, s)
+    except ValueError:
+        raise ProblemError(
+            f"x, s: shapes {x.shape} and {s.shape} do not broadcast together "
+            "(give s[:, None] beside x for a matrix of influence coefficients)"
+        ) from None
     if np.any((x < 0) | (x > L)) or np.any((s < 0) | (s > L)):
         raise ProblemError(f"x, s: positions must lie between the supports, in [0, {L}]")
     lo, hi = np.minimum(x, s), np.maximum(x, s)

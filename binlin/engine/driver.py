@@ -401,6 +401,7 @@ def solve(
     *,
     policy: str | AbstractPolicy | None = None,
     max_stall: int = 3,
+    **unknown: Any,
 ) -> Solution:
     r"""Solve an LCP, MLCP or box LCP (or a :class:`~binlin.BinarySystem`).
 
@@ -465,6 +466,11 @@ def solve(
         raise ProblemError(
             f"problem: expected a binlin.LCP or BinarySystem, got {type(problem).__name__}"
         )
+    if unknown:  # options passed on by solve_lcp and the domain modules arrive here
+        raise ParameterError(
+            f"{', '.join(sorted(unknown))}: not an option of binlin.solve; its options are "
+            "method, init, tol, max_iter, throw, policy and max_stall"
+        )
     checked_method(method)
     tol = checked_tol(tol)
     checked_max_iter(max_iter)
@@ -505,9 +511,13 @@ def solve_lcp(
     tol: float | None = None,
     max_iter: int | None = None,
     throw: bool = False,
+    *,
+    lower: Any = None,
+    upper: Any = None,
     **options: Any,
 ) -> Solution:
-    """Shortcut for ``solve(LCP(M, q, free), ...)``; see :func:`solve`.
+    """Shortcut for ``solve(LCP(M, q, free, lower, upper), ...)``; see
+    :func:`solve` and :class:`~binlin.LCP`.
 
     Examples
     --------
@@ -516,7 +526,7 @@ def solve_lcp(
     [2.0]
     """
     return solve(
-        LCP(M, q, free=free),
+        LCP(M, q, free=free, lower=lower, upper=upper),
         method=method,
         init=init,
         tol=tol,

@@ -199,11 +199,15 @@ class FactorKernel(AbstractKernel):
     def rebind(self, problem) -> None:
         """Use ``problem`` (same operator and equality rows, new ``q`` or
         bounds) from now on, keeping the factorisation."""
-        if problem.operator is not self.problem.operator or not np.array_equal(
-            problem.free, self.problem.free
-        ):
+        if problem.operator is not self.problem.operator:
             raise ProblemError(
-                "problem: a factor kernel can only be re-bound to a problem with the same operator"
+                "problem: a factor kernel can only be re-bound to a problem with the same "
+                "operator object (use problem.with_q, or a new Sweep for a new M)"
+            )
+        if not np.array_equal(problem.free, self.problem.free):
+            raise ProblemError(
+                "problem: a factor kernel can only be re-bound to a problem with the same "
+                "equality rows (free)"
             )
         self.problem = problem
         self._updated.priority = problem.q

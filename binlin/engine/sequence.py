@@ -96,6 +96,8 @@ class Sweep:
         """
         if (q is None) == (problem is None):
             raise ParameterError("give exactly one of q (a new right-hand side) or problem")
+        if problem is not None and not isinstance(problem, LCP):
+            raise ProblemError(f"problem: expected a binlin.LCP, got {type(problem).__name__}")
         p = self.problem.with_q(q) if problem is None else problem
         self.kernel.rebind(p)
         start = init if init is not None else self.previous
