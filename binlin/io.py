@@ -172,6 +172,13 @@ def _read_sparse_block(tk: _Tokens, size0: int, size1: int) -> sp.csc_matrix:
         raise tk.fail(
             "sparse block storage: index1_data/index2_data are inconsistent with the block counts"
         )
+    for br in range(nb0):  # a block stored twice would be summed into the matrix
+        row_cols = bcol[ptr[br] : ptr[br + 1]]
+        if np.unique(row_cols).size != row_cols.size:
+            raise tk.fail(
+                f"sparse block storage: block row {br} stores a block column twice "
+                f"(index2_data {row_cols.tolist()})"
+            )
     starts0 = np.concatenate([[0], ends0[:-1]])
     starts1 = np.concatenate([[0], ends1[:-1]])
     rows, cols, vals = [], [], []
@@ -297,6 +304,10 @@ def read_siconos_mlcp(path: PathLike, form: str = "auto") -> LCP:
         if bounds[0] != 0 or bounds[-1] != n + m or np.any(np.diff(bounds) <= 0):
             raise tk.fail(f"blocksRows {bounds} must increase from 0 to n + m = {n + m}")
         is_comp = [tk.integer("blocksIsComp") for _ in range(len(bounds) - 1)]
+        if any(c not in (0, 1) for c in is_comp):
+            raise tk.fail(
+                f"blocksIsComp {is_comp} must be flags, 0 (equality) or 1 (complementarity)"
+            )
         M = _read_matrix(tk)
         q = tk.numbers(M.shape[1], f"q ({M.shape[1]} numbers: size1 of M, as Siconos reads it)")
         free = np.zeros(n + m, dtype=bool)

@@ -141,6 +141,10 @@ def test_sparse_block_inconsistent(tmp_path):
     f.write_text("2 1 2 2\n1 1 1\n2\n2\n3 1\n0 1\n0\n0\n1 2 3 4\n-1 -1\n")
     with pytest.raises(binlin.ProblemError, match="filled1"):
         io.read_siconos_lcp(f)
+    # the same block stored twice would be summed into M
+    f.write_text("2 1 2 2\n2 1 1\n2\n2\n2 2\n0 2\n0 0\n0 1 0 0 1\n1 1 0 0 1\n-1 -1\n")
+    with pytest.raises(binlin.ProblemError, match="stores a block column twice"):
+        io.read_siconos_lcp(f)
 
 
 MLCP = """1 1 1 2
@@ -177,6 +181,7 @@ def test_mlcp_both_forms(tmp_path):
         ("2 1 1 1\n", "st1, st2"),
         (MLCP[: MLCP.index("-1\n1 -3")], "truncated"),
         (MLCP.replace("0 1 3\n", "0 1 4\n"), "blocksRows"),
+        (MLCP.replace("0 1 3\n0 1\n", "0 1 3\n0 7\n"), "blocksIsComp .* must be flags"),
         ("1 0 1 1\n0 1 2\n0 1\n0 3 2 3 2\n1 1 1 1 1 1\n0 0\n", "form='blocks'|needs 2 x 2"),
     ],
 )
