@@ -172,9 +172,10 @@ class ActiveSetFactor:
             d = np.abs(np.diag(lu.lu)) if lu.kind == "lu" else np.empty(0)
         self._alpha = float(d.mean()) if d.size else 1.0
         #: the base block's reciprocal condition, estimated: exact for an LU
-        #: base and for a Cholesky base factorised at once, the least of its
-        #: pieces' after appends (each judged on the scale of what it
-        #: cancelled); appends and the capacitance system are judged on it
+        #: base and for a Cholesky base factorised at once or judged whole
+        #: (:meth:`_rcond_bound`), else the least of its appended pieces'
+        #: (each on the scale of what it cancelled); appends and the
+        #: capacitance system are judged on it
         self._rcond = lu.rcond if kind == "lu" else 1.0
         self._base = base
         self._in_base[:] = False
@@ -268,16 +269,24 @@ class ActiveSetFactor:
             aX = np.abs(X)
             terms = float((np.abs(C).sum(axis=0) + aX.sum(axis=1) @ aX).max(initial=0.0))
             blas.syrk(C, X)  # the Schur complement M_EE - X'X, upper triangle
-        # the piece is judged against what it cancels and, since X carries
-        # the base's forward error, against the base's condition: on an
-        # ill-conditioned base, the Schur complement of a zone that makes
-        # the block singular is that error, far above rounding on any scale
-        # of its own (an estimate of the whole block's condition would cost
-        # five triangular solves with the whole factor at every append)
+        # the piece is judged against what it cancels; and since X carries
+        # the base's forward error (on an ill-conditioned base, the Schur
+        # complement of a zone that makes the block singular is that error,
+        # far above rounding on any scale of its own), the piece's condition
+        # times the base's must clear the threshold too, or the whole block
+        # is judged by the plain test (five triangular solves with the whole
+        # factor: only when the cheap bound cannot decide, as on the fine
+        # grids of large contact problems)
         rcond = _cholesky_in_place(C, max(blas.lansy(C), terms), self.diagonal[E])
-        if not rcond * self._rcond >= RCOND_MIN:
+        if not rcond >= RCOND_MIN:
             return False
-        self._rcond = min(self._rcond, rcond)
+        if rcond * self._rcond >= RCOND_MIN:
+            self._rcond = min(self._rcond, rcond)
+        else:
+            whole = self._rcond_bound(U[:k, :k], np.concatenate([B, E]))
+            if not whole >= RCOND_MIN:
+                return False
+            self._rcond = whole
         chg, G = self._chg, self._G
         if chg.size:
             YE = np.zeros((E.size, chg.size))
@@ -294,6 +303,31 @@ class ActiveSetFactor:
         self._G = np.asfortranarray(G) if chg.size else np.zeros((self._base.size, 0), order="F")
         self.appends += 1
         return True
+
+    def _rcond_bound(self, U: np.ndarray, zones: np.ndarray) -> float:
+        r"""A lower bound on the reciprocal condition ``1 / (||M_ZZ||_1
+        ||M_ZZ^{-1}||_1)`` of the whole block ``M(Z, Z) = U'U`` of the
+        base ``Z``, exact where it decides (0 below ``RCOND_MIN``): the
+        plain kernel's test.
+
+        ``||M_ZZ^{-1}||_1`` is estimated from ``U`` (O(k^2)); ``||M_ZZ||_1``
+        lies between ``max_j M_jj`` and ``max_j \sqrt{M_jj} \sum_i
+        \sqrt{M_ii}`` (the block is positive definite), and is computed
+        (a gather of the block) only when the test falls between the two."""
+        ainv = blas.pocon(U, 1.0)  # 1 / ||M_ZZ^{-1}||_1
+        d = self.diagonal[zones]
+        if not ainv >= RCOND_MIN * float(d.max()):
+            return 0.0
+        r = np.sqrt(d)
+        hi = float(r.max() * r.sum())
+        if ainv >= RCOND_MIN * hi:
+            return ainv / hi
+        anorm = 0.0
+        step = max(1, GATHER_PIECE // max(zones.size, 1))
+        for i in range(0, zones.size, step):
+            piece = self.op.block(zones[i : i + step], zones)
+            anorm = max(anorm, float(np.abs(piece).sum(axis=1).max()))
+        return ainv / anorm if ainv >= RCOND_MIN * anorm else 0.0
 
     def _truncate(self, p: int) -> None:
         """Keep the leading ``p`` zones of a Cholesky base: the leading block
