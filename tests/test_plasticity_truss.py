@@ -359,6 +359,20 @@ def test_non_positive_properties_name_the_member(name, bad):
         )
 
 
+@pytest.mark.parametrize("name", ["area", "E", "yield_stress"])
+def test_a_boolean_is_not_a_member_property(name):
+    props = {"area": A, "E": E, "yield_stress": SY, name: True}
+    with pytest.raises(binlin.ProblemError, match=rf"{name}: must be numbers"):
+        Truss(
+            [(0, 0), (1, 0), (0, 1)],
+            [(0, 1), (1, 2), (0, 2)],
+            props["area"],
+            props["E"],
+            props["yield_stress"],
+            {0: PIN, 1: PIN},
+        )
+
+
 def test_negative_hardening_names_the_member():
     with pytest.raises(binlin.ProblemError, match="hardening: member 1"):
         Truss(

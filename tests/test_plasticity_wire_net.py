@@ -70,6 +70,7 @@ def test_solve_between_events(net, formulation, method):
         ({"nx": "4"}, "nx: need an integer"),
         ({"span": (4.0,)}, "span: give two plan dimensions"),
         ({"span": (4.0, 0.0)}, "span: both plan dimensions must be positive"),
+        ({"span": (True, 3.0)}, "span: give two plan dimensions"),
         ({"sag": np.nan}, "sag: must be a positive finite number"),
         ({"hanger": "high"}, "hanger: must be a positive finite number"),
         # a flat net, or an anchor level with its node: once blamed on a member

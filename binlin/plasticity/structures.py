@@ -74,6 +74,8 @@ def wire_net(
         if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 2:
             raise ParameterError(f"{name}: need an integer of at least 2 panels, got {k!r}")
     try:
+        if any(isinstance(v, (bool, np.bool_)) for v in span):
+            raise TypeError("a boolean is not a dimension")
         Lx, Ly = (float(v) for v in span)
     except (TypeError, ValueError):
         raise ParameterError(f"span: give two plan dimensions in m, got {span!r}") from None

@@ -47,7 +47,10 @@ _AXES = "xyz"
 
 def _per_member(value: Any, m: int, name: str, *, allow_zero: bool = False) -> np.ndarray:
     """A per-member property from a scalar or ``m`` values, each finite and
-    positive (non-negative with ``allow_zero``)."""
+    positive (non-negative with ``allow_zero``); booleans are refused (they
+    would count as 0 or 1)."""
+    if np.asarray(value).dtype == bool:
+        raise ProblemError(f"{name}: must be numbers (one per member or one for all), not booleans")
     arr = real_array(value, name, f"a number or a sequence of {m} numbers, one per member")
     if arr.ndim == 0:
         arr = np.full(m, float(arr))
