@@ -343,34 +343,30 @@ def test_bad_members_and_nodes():
         Truss(nodes, [(0, 1), (1, 2), (0, 2)], A, E, SY, {0: (True,)})
 
 
+def _triangle(props: dict) -> Truss:
+    return Truss(
+        [(0, 0), (1, 0), (0, 1)],
+        [(0, 1), (1, 2), (0, 2)],
+        props["area"],
+        props["E"],
+        props["yield_stress"],
+        {0: PIN, 1: PIN},
+    )
+
+
 @pytest.mark.parametrize("name", ["area", "E", "yield_stress"])
 @pytest.mark.parametrize("bad", [0.0, -1.0, np.nan])
 def test_non_positive_properties_name_the_member(name, bad):
     props = {"area": [A] * 3, "E": [E] * 3, "yield_stress": [SY] * 3}
     props[name][2] = bad
     with pytest.raises(binlin.ProblemError, match=rf"{name}: member 2"):
-        Truss(
-            [(0, 0), (1, 0), (0, 1)],
-            [(0, 1), (1, 2), (0, 2)],
-            props["area"],
-            props["E"],
-            props["yield_stress"],
-            {0: PIN, 1: PIN},
-        )
+        _triangle(props)
 
 
 @pytest.mark.parametrize("name", ["area", "E", "yield_stress"])
 def test_a_boolean_is_not_a_member_property(name):
-    props = {"area": A, "E": E, "yield_stress": SY, name: True}
     with pytest.raises(binlin.ProblemError, match=rf"{name}: must be numbers"):
-        Truss(
-            [(0, 0), (1, 0), (0, 1)],
-            [(0, 1), (1, 2), (0, 2)],
-            props["area"],
-            props["E"],
-            props["yield_stress"],
-            {0: PIN, 1: PIN},
-        )
+        _triangle({"area": A, "E": E, "yield_stress": SY, name: True})
 
 
 def test_negative_hardening_names_the_member():
