@@ -117,10 +117,11 @@ class FreshFactor:
             with ``Y = M_CC^{-1} M_CF``: the equality row is a combination
             of the active zones' rows to rounding (scale-invariant). The
             condition of ``S`` itself is judged against the 1-norm of
-            those terms, ``|M_FF| + |M_FC| |Y|``: a rank-deficient block
-            whose zones span widely spread scales leaves a Schur complement
-            that is well conditioned on its own norm but is rounding error
-            on theirs."""
+            those terms, ``|M_FF| + |M_FC| |Y|``, divided by the reciprocal
+            condition of ``M_CC`` (``Y`` carries its forward error): a
+            rank-deficient block on ill-conditioned zones leaves a Schur
+            complement that is well conditioned on its own norm but is
+            rounding error on theirs."""
         C, F = A[c], A[f]
         try:
             cc = factorize(self.op.block(C, C), symmetric=True)

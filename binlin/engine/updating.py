@@ -51,11 +51,11 @@ vector ``1``) and keeps the base symmetric positive definite.
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import lapack
 
 from ..operators import GATHER_PIECE
 from . import blas
-from .linalg import RCOND_MIN, cancels, factorize
+from .kernel import SingularBlock
+from .linalg import RCOND_MIN, Factor, cancels, factorize
 
 __all__ = ["ActiveSetFactor"]
 
@@ -191,7 +191,7 @@ class ActiveSetFactor:
         #: and columns (rebuilding it costs ``c^2 k`` at every update)
         self._GtG = np.zeros((0, 0))
         self._V = np.zeros((0, base.size))
-        self._S_lu: tuple[np.ndarray, np.ndarray] | None = None
+        self._S_lu: Factor | None = None
 
     # -- factorisations -----------------------------------------------------
     def reset(self, active: np.ndarray) -> None:
@@ -517,35 +517,30 @@ class ActiveSetFactor:
         if e.size:
             S[e[:, None], e] = self.op.block(chg[e], chg[e])
         terms = np.abs(np.diagonal(S)[e])
-        cols = np.abs(S).sum(axis=0)  # of |S_0|, to which |G|'|G| is added below
-        if self._base.size:
-            if self._kind == "cholesky":
-                S -= self._GtG
-                terms += np.diagonal(self._GtG)[e]
-            else:
-                S -= self._V @ self._G
-                terms += np.einsum("ij,ji->i", np.abs(self._V[e]), np.abs(self._G[:, e]))
-        if cancels(np.diagonal(S)[e], terms):
-            return False
         # S is judged on the scale of what it cancels, the 1-norm of
         # |S_0| + |G|'|G| (|S_0| + |V||G| for LU), not on its own: a
         # combination of the changed zones can cancel where no diagonal
         # entry does (a rank-deficient block of widely spread scales)
+        cols = np.abs(S).sum(axis=0)
         if self._base.size:
             aG = np.abs(self._G)
-            lead = aG.sum(axis=1) if self._kind == "cholesky" else np.abs(self._V).sum(axis=0)
+            if self._kind == "cholesky":
+                S -= self._GtG
+                terms += np.diagonal(self._GtG)[e]
+                lead = aG.sum(axis=1)
+            else:
+                aV = np.abs(self._V)
+                S -= self._V @ self._G
+                terms += np.einsum("ij,ji->i", aV[e], aG[:, e])
+                lead = aV.sum(axis=0)
             cols += lead @ aG
-        # ... and on the base's condition: G carries its forward error
-        anorm = max(float(np.abs(S).sum(axis=0).max()), float(cols.max()) / self._rcond)
-        if not (np.isfinite(anorm) and anorm > 0.0):
+        if cancels(np.diagonal(S)[e], terms):
             return False
-        lu, piv, info = lapack.dgetrf(S)
-        if info != 0:
+        try:
+            # ... and on the base's condition: G carries its forward error
+            self._S_lu = factorize(S, anorm=float(cols.max()) / self._rcond)
+        except SingularBlock:
             return False
-        rcond, _ = lapack.dgecon(lu, anorm)
-        if not rcond >= RCOND_MIN:
-            return False
-        self._S_lu = (lu, piv)
         return True
 
     def _trs(self, b: np.ndarray, trans: int) -> np.ndarray:
@@ -727,6 +722,4 @@ class ActiveSetFactor:
         return h
 
     def _S_solve(self, t: np.ndarray) -> np.ndarray:
-        lu, piv = self._S_lu  # type: ignore[misc]
-        x, _ = lapack.dgetrs(lu, piv, t)
-        return x
+        return self._S_lu.solve(t)  # type: ignore[union-attr]
