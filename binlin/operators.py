@@ -463,12 +463,15 @@ class SparseOperator(AbstractOperator):
         M.data = data
         self.M = M.astype(np.float64, copy=False)
         self.shape = self.M.shape  # type: ignore[assignment]
-        diff = abs(self.M - self.M.T)  # O(nnz): checked whether declared or not
+        if symmetric is not None and not symmetric:  # declared not symmetric: nothing to check
+            self.symmetric = False
+            return
+        diff = abs(self.M - self.M.T)  # O(nnz): detected, or a declaration checked
         scale = abs(self.M).max() if self.M.nnz else 0.0
         found = bool(diff.max() <= SYMMETRY_RTOL * max(scale, 1e-300)) if diff.nnz else True
         if symmetric and not found:
             raise _not_symmetric()
-        self.symmetric = found if symmetric is None else bool(symmetric)
+        self.symmetric = found
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         return self.M[:, cols][rows, :].toarray()
@@ -644,9 +647,11 @@ def as_operator(M: Any, symmetric: bool | None = None) -> AbstractOperator:
         _check_square(arr.shape)
         if not np.all(np.isfinite(arr)):
             raise ProblemError("M: contains NaN or infinite entries; every entry must be finite")
-        if symmetric and not _is_symmetric(arr):  # all of M is read here anyway
+        # a declared symmetry is checked on every entry (all of M is read
+        # here anyway), by letting the operator detect it
+        op = DenseOperator(arr, symmetric=None if symmetric else symmetric)
+        if symmetric and not op.symmetric:
             raise _not_symmetric()
-        op = DenseOperator(arr, symmetric=symmetric)
     if op.shape[0] != op.shape[1]:
         raise ProblemError(f"M: must be square, got shape {op.shape}")
     return op
