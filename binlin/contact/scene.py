@@ -60,12 +60,11 @@ from typing import Any
 import numpy as np
 
 from ..arrays import real_array
-from ..engine.driver import checked_max_iter, checked_method, solve
-from ..engine.policies import make_policy
+from ..engine.driver import checked_options, solve
 from ..errors import ProblemError
 from ..operators import AbstractOperator, BorderedOperator, DenseOperator, as_operator
 from ..problem import LCP
-from ..solution import IterationRecord, Solution, Status, certify, checked_tol
+from ..solution import IterationRecord, Solution, Status, certify
 from .checks import finite, finite_array, positive, representable_scales, uniform_spacing
 from .influence import flamant_kernel, strip_kernel
 from .toeplitz import ToeplitzOperator
@@ -272,17 +271,6 @@ def _init_rows(init: Any, n: int, keep: np.ndarray) -> Any:
     return np.flatnonzero(mask[keep])
 
 
-def _solver_options(method: Any, tol: Any, max_iter: Any, policy: Any) -> float:
-    """Check the options that go to :func:`binlin.solve` with the engine's
-    own checks, so that they are refused even when no zone can close and
-    nothing is solved; returns the tolerance as a float (``DEFAULT_TOL``
-    for ``None``)."""
-    checked_method(method)
-    checked_max_iter(max_iter)
-    make_policy(policy, method=method)
-    return checked_tol(tol)
-
-
 def influence_contact(
     W: Any,
     gap: Any,
@@ -343,7 +331,8 @@ def influence_contact(
         F = positive(load, "load", "a contact needs a compressive total load (load > 0)")
     else:
         Dp = finite(approach, "approach", "the prescribed approach of the bodies")
-    tol_eff = _solver_options(method, tol, max_iter, policy)
+    # checked even when no zone can close and nothing is solved
+    tol_eff, _ = checked_options(method, tol, max_iter, policy)
     diag = op.diagonal()
     if np.any(diag <= 0):
         raise ProblemError("W: its diagonal must be positive (a zone moves away from its own load)")

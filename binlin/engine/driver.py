@@ -86,6 +86,25 @@ def checked_max_iter(max_iter: Any) -> int | None:
     return max_iter
 
 
+def checked_options(
+    method: Any, tol: Any, max_iter: Any, policy: Any, max_stall: Any = 3
+) -> tuple[float, AbstractPolicy]:
+    """The options of :func:`solve`, checked as it checks them (for
+    callers that pass them on, and must refuse them even when they solve
+    nothing): ``(tol, policy)``, the tolerance as a float
+    (:data:`~binlin.DEFAULT_TOL` for ``None``) and the policy object.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first option that is wrong.
+    """
+    checked_method(method)
+    tol = checked_tol(tol)
+    checked_max_iter(max_iter)
+    return tol, make_policy(policy, max_stall, method)
+
+
 def _default_max_iter(n: int) -> int:
     return max(200, 20 * n)
 
@@ -471,10 +490,7 @@ def solve(
             f"{', '.join(sorted(unknown))}: not an option of binlin.solve; its options are "
             "method, init, tol, max_iter, throw, policy and max_stall"
         )
-    checked_method(method)
-    tol = checked_tol(tol)
-    checked_max_iter(max_iter)
-    pol = make_policy(policy, max_stall, method)
+    tol, pol = checked_options(method, tol, max_iter, policy, max_stall)
     n_iter = _default_max_iter(problem.n) if max_iter is None else int(max_iter)
 
     if method == "lemke" and problem.n > LEMKE_MAX_N:

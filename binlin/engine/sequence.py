@@ -25,8 +25,8 @@ import numpy as np
 
 from ..errors import ParameterError, ProblemError
 from ..problem import LCP
-from ..solution import Solution, checked_tol
-from .driver import _default_max_iter, _pivot_solve, checked_max_iter, solve
+from ..solution import Solution
+from .driver import _default_max_iter, _pivot_solve, checked_options, solve
 from .factor import FactorKernel
 from .initial import default_state, state_from_init
 from .policies import make_policy
@@ -67,10 +67,9 @@ class Sweep:
         if not isinstance(problem, LCP):
             raise ProblemError(f"problem: expected a binlin.LCP, got {type(problem).__name__}")
         # the options are checked now, as solve() checks them, rather than at a later step
-        make_policy(policy, max_stall)
+        self.tol, _ = checked_options("auto", tol, max_iter, policy, max_stall)
         self.problem = problem
-        self.tol = checked_tol(tol)
-        self.max_iter = checked_max_iter(max_iter)
+        self.max_iter = max_iter
         self.policy, self.max_stall = policy, int(max_stall)
         self.kernel = FactorKernel(problem)
         #: the last successful solution (the next step's warm start)
