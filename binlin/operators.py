@@ -79,6 +79,10 @@ class AbstractOperator(ABC):
 
     shape: tuple[int, int]
     symmetric: bool
+    #: whether ``M`` is held sparse: the engine then factorises large active
+    #: blocks as sparse matrices (:mod:`binlin.engine.sparse`) and computes
+    #: row scales by one sparse product instead of dense blocks
+    sparse: bool = False
 
     @property
     def n(self) -> int:
@@ -92,6 +96,14 @@ class AbstractOperator(ABC):
         c = _as_index(cols, self.n, "cols")
         out = np.asarray(self._block(r, c), dtype=np.float64)
         return out.reshape(r.size, c.size)
+
+    def sparse_block(self, rows: Any, cols: Any) -> sp.csc_matrix:
+        """``M[rows][:, cols]`` as a scipy CSC matrix (for an operator that
+        is not :attr:`sparse`, its dense block converted)."""
+        r = _as_index(rows, self.n, "rows")
+        c = _as_index(cols, self.n, "cols")
+        out = sp.csc_matrix(self._sparse_block(r, c), dtype=np.float64)
+        return out.reshape((r.size, c.size))
 
     def columns(self, cols: Any) -> np.ndarray:
         """Dense ``M[:, cols]``: the columns the kernel needs for ``w``."""
@@ -196,6 +208,10 @@ class AbstractOperator(ABC):
     @abstractmethod
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """Dense block for validated index arrays."""
+
+    def _sparse_block(self, rows: np.ndarray, cols: np.ndarray) -> Any:
+        """A block as a dense or sparse matrix (default: :meth:`_block`)."""
+        return self._block(rows, cols)
 
     def _columns(self, cols: np.ndarray) -> np.ndarray:
         return self._block(np.arange(self.n), cols)
@@ -449,6 +465,8 @@ class SparseOperator(AbstractOperator):
     """A scipy sparse matrix, held in CSC form (column access is what the
     engine uses most)."""
 
+    sparse = True
+
     def __init__(self, M: Any, symmetric: bool | None = None) -> None:
         if not sp.issparse(M):
             raise ProblemError(
@@ -474,7 +492,10 @@ class SparseOperator(AbstractOperator):
         self.symmetric = found
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-        return self.M[:, cols][rows, :].toarray()
+        return self._sparse_block(rows, cols).toarray()
+
+    def _sparse_block(self, rows: np.ndarray, cols: np.ndarray) -> sp.csc_matrix:
+        return self.M[:, cols][rows, :]
 
     def _columns(self, cols: np.ndarray) -> np.ndarray:
         return self.M[:, cols].toarray()
@@ -483,7 +504,10 @@ class SparseOperator(AbstractOperator):
         return self.M @ x
 
     def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
-        return abs(self.M) @ x
+        absM = self.__dict__.get("_absM")  # every certificate and row scale asks: kept
+        if absM is None:
+            absM = self.__dict__["_absM"] = abs(self.M)
+        return absM @ x
 
     def _column_abs_max(self, cols: np.ndarray) -> np.ndarray:
         return abs(self.M[:, cols]).max(axis=0).toarray().ravel()
@@ -554,6 +578,30 @@ class BorderedOperator(AbstractOperator):
         self.symmetric = bool(
             A.symmetric and np.array_equal(self.C, self.B.T) and np.array_equal(self.D, self.D.T)
         )
+        self.sparse = A.sparse  # a few dense border rows keep a sparse block sparse
+
+    def _sparse_block(self, rows: np.ndarray, cols: np.ndarray) -> Any:
+        if not self.sparse:
+            return self._block(rows, cols)
+        m = self.m
+        ra, ca = rows < m, cols < m
+        r0, r1, c0, c1 = rows[ra], rows[~ra] - m, cols[ca], cols[~ca] - m
+        out = sp.bmat(
+            [
+                [self.A.sparse_block(r0, c0), sp.csc_matrix(self.B[r0[:, None], c1])],
+                [sp.csc_matrix(self.C[r1[:, None], c0]), sp.csc_matrix(self.D[r1[:, None], c1])],
+            ],
+            format="csc",
+        )
+        # back to the order asked for (the engine's requests, sorted with
+        # the border last, are already in it)
+        pr = np.concatenate([np.flatnonzero(ra), np.flatnonzero(~ra)])
+        pc = np.concatenate([np.flatnonzero(ca), np.flatnonzero(~ca)])
+        if np.any(pr != np.arange(pr.size)):
+            out = out[np.argsort(pr)]
+        if np.any(pc != np.arange(pc.size)):
+            out = out[:, np.argsort(pc)]
+        return out
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         m = self.m

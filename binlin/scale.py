@@ -39,6 +39,9 @@ def row_scales(problem, z: np.ndarray, rows: np.ndarray | None = None) -> np.nda
     op, q = problem.operator, problem.q
     if rows is None:
         s = op.abs_matvec(z) + np.abs(q)
+    elif op.sparse:  # one sparse product, O(nnz), where dense blocks cost rows x support
+        rows = np.asarray(rows, dtype=np.int64)
+        s = op.abs_matvec(z)[rows] + np.abs(q[rows])
     else:
         rows = np.asarray(rows, dtype=np.int64)
         support = np.flatnonzero(z)

@@ -13,10 +13,12 @@ from binlin import io
 from binlin import testing as T
 from binlin.data import make_examples
 
+EPS = np.finfo(float).eps
 
-def _same_problem(a: binlin.LCP, b: binlin.LCP) -> None:
-    np.testing.assert_array_equal(a.operator.to_dense(), b.operator.to_dense())
-    np.testing.assert_array_equal(a.q, b.q)
+
+def _same_problem(a: binlin.LCP, b: binlin.LCP, rtol: float = 0.0) -> None:
+    np.testing.assert_allclose(a.operator.to_dense(), b.operator.to_dense(), rtol=rtol, atol=0)
+    np.testing.assert_allclose(a.q, b.q, rtol=rtol, atol=0)
     np.testing.assert_array_equal(a.free, b.free)
     np.testing.assert_array_equal(a.lower, b.lower)
     np.testing.assert_array_equal(a.upper, b.upper)
@@ -232,7 +234,10 @@ def test_examples_are_shipped_and_solvable():
 def test_examples_match_their_generator(tmp_path):
     written = make_examples.write_examples(tmp_path)
     for path in written:
-        _same_problem(io.load(path), io.load(io.example_path(path.name)))
+        # the shipped files were generated on another machine: numpy's exp
+        # differs by an ulp between SIMD paths (seen: 58 of 1681 entries of
+        # the contact example, relative 2.1e-16, on an AVX2-only CPU)
+        _same_problem(io.load(path), io.load(io.example_path(path.name)), rtol=4 * EPS)
     _same_problem(io.load(tmp_path / "example_lcp.dat"), io.load(tmp_path / "example_lcp.npz"))
 
 

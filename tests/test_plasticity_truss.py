@@ -487,3 +487,24 @@ def test_three_bar_truss_checks_its_angle(theta):
         three_bar_truss(theta)
     with pytest.raises(binlin.ParameterError, match="length: must be a positive finite number"):
         three_bar_truss(0.5, length=-1.0)
+
+
+@pytest.mark.parametrize("formulation", ["box", "multiplier"])
+@pytest.mark.parametrize("ulps", [1, 4, 64])
+def test_a_factor_within_rounding_above_collapse_is_the_collapse_state(formulation, ulps):
+    """A factor a few ulps above the collapse factor can leave a yield row's
+    slack at -1e-16 of its terms, which only an unbounded plastic flow
+    satisfies (the multiplier LCP was reported infeasible on one CPU): it is
+    solved as the collapse state; well above collapse is collapse."""
+    nodes = [(0.0, 0.0), (-1.0, 1.0), (2.0, 1.5)]
+    truss = Truss(nodes, [(0, 1), (0, 2)], A, E, SY, {1: (True, True), 2: (True, True)})
+    loads = {0: (0.3, -1.0)}
+    alpha_c = truss.collapse_factor(loads)
+    a = alpha_c
+    for _ in range(ulps):
+        a = float(np.nextafter(a, np.inf))
+    res = truss.solve(loads, a, formulation=formulation)
+    assert res.verified, res.message
+    Q_unit = np.linalg.solve(truss.C.T, truss.load_vector(loads))
+    np.testing.assert_allclose(res.member_forces, alpha_c * Q_unit, rtol=RTOL)
+    assert truss.solve(loads, alpha_c * (1 + 1e-6), formulation=formulation).collapsed

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 
 import binlin
 from binlin import testing
@@ -198,6 +199,34 @@ def two_branch_box(n: int, rng: np.random.Generator) -> tuple[binlin.LCP, np.nda
 
 
 # -- guarded loaders for the domain modules ------------------------------------------
+
+
+def tridiagonal(n: int, seed: int = 0) -> tuple[sp.csc_matrix, np.ndarray]:
+    """A tridiagonal SPD LCP: ``M = 2.5 I - (sub- and superdiagonal of
+    ones)``, ``q ~ N(0, 1)``."""
+    off = -np.ones(n - 1)
+    M = sp.diags([off, 2.5 * np.ones(n), off], [-1, 0, 1], format="csc")
+    return M, np.random.default_rng(seed).standard_normal(n)
+
+
+def obstacle(n: int, seed: int = 0) -> tuple[sp.csc_matrix, np.ndarray]:
+    r"""The classical obstacle problem on the largest square grid of at most
+    ``n`` points (``seed`` unused: it is deterministic): a membrane fixed at
+    zero on the boundary of the unit square and lifted by the obstacle
+    ``psi = 0.3 - 2 |x - c|^2`` (centre ``c``). With ``u = z + psi`` on the
+    interior nodes and the 5-point Laplacian ``M = h^{-2} (4 I -
+    neighbours)`` (``u = 0`` on the boundary), ``w = M u = M z + M psi``:
+    ``q = M psi``, of about 8 inside and about ``psi / h^2 < 0`` next to
+    the boundary. Active zones: the membrane above the obstacle; the rest
+    rests on it. ``M`` is stored sparse."""
+    m = max(2, int(np.sqrt(n)))
+    h = 1.0 / (m + 1)
+    T = sp.diags([-np.ones(m - 1), 2.0 * np.ones(m), -np.ones(m - 1)], [-1, 0, 1])
+    M = sp.csc_matrix((sp.kron(sp.eye(m), T) + sp.kron(T, sp.eye(m))) / h**2)
+    x = np.arange(1, m + 1) * h
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    psi = (0.3 - 2.0 * ((X - 0.5) ** 2 + (Y - 0.5) ** 2)).ravel()
+    return M, M @ psi
 
 
 def _optional(module: str) -> Any:
@@ -431,6 +460,18 @@ def _built_in(quick: bool, seed: int) -> list[Case]:
         )
     p, z = two_branch_box(n, rng)
     cases.append(Case("box SPD", "box (three-branch)", p, z, coverage=theorem_coverage(p)[1]))
+    M, q = obstacle(100 if quick else 900)
+    p = binlin.LCP(M, q)
+    cases.append(
+        Case(
+            f"obstacle n={p.n}",
+            "obstacle (sparse)",
+            p,
+            coverage=theorem_coverage(p)[1],
+            note="membrane on an obstacle, 5-point Laplacian stored sparse "
+            "(validation.bench_sparse)",
+        )
+    )
     for orientation in ("lower", "upper"):
         for build, label in ((testing.murty, "Murty"), (testing.fathi, "Fathi")):
             p = build(8, orientation)

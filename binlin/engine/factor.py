@@ -36,6 +36,7 @@ from ..errors import ProblemError
 from ..scale import row_scales
 from .fresh import FreshFactor
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, nonbasic_values
+from .sparse import SparseFactor
 from .updating import ActiveSetFactor
 
 __all__ = ["FactorKernel", "solve_active_set", "ITERATE_RTOL"]
@@ -73,7 +74,7 @@ def _relative_residual(
 
 def _solve_with(
     problem,
-    factor: ActiveSetFactor | FreshFactor,
+    factor: ActiveSetFactor | FreshFactor | SparseFactor,
     state: np.ndarray,
     refine_steps: int,
     rtol: float | None,
@@ -164,7 +165,8 @@ def solve_active_set(
         factor = kernel.factor
         start = kernel.last if kernel.problem is problem else None  # same q: its iterate
     if factor is None:
-        factor = ActiveSetFactor(problem.operator, problem.symmetric, problem.free)
+        cls = SparseFactor if problem.operator.sparse else ActiveSetFactor
+        factor = cls(problem.operator, problem.symmetric, problem.free)
         factor.reset(state == ACTIVE)
     z, w, _ = _solve_with(problem, factor, state, refine_steps, None, start)
     return z, (w if residual else _zero_active(state, w))
@@ -192,8 +194,14 @@ class FactorKernel(AbstractKernel):
         self._updated = ActiveSetFactor(problem.operator, problem.symmetric, problem.free)
         self._updated.priority = problem.q  # zones with the smallest q first in the base
         self._fresh = FreshFactor(problem.operator, problem.symmetric, problem.free)
-        #: the factor of the current active block: the fresh one or the updated one
-        self.factor: ActiveSetFactor | FreshFactor = self._updated
+        self._sparse = (
+            SparseFactor(problem.operator, problem.symmetric, problem.free)
+            if problem.operator.sparse
+            else None
+        )
+        #: the factor of the current active block: the fresh one, the sparse
+        #: one (a sparse ``M``) or the updated one
+        self.factor: ActiveSetFactor | FreshFactor | SparseFactor = self._updated
         self._last: tuple[np.ndarray, np.ndarray] | None = None
 
     def rebind(self, problem) -> None:
@@ -331,13 +339,16 @@ class FactorKernel(AbstractKernel):
         -------
         dict
             ``fresh``: factorisations of small blocks
-            (:class:`~binlin.engine.fresh.FreshFactor`); ``refactorizations``,
+            (:class:`~binlin.engine.fresh.FreshFactor`); ``sparse``: sparse
+            factorisations of larger blocks of a sparse ``M``
+            (:class:`~binlin.engine.sparse.SparseFactor`); ``refactorizations``,
             ``appends`` and ``updates``: the updated factor's factorisations
             from scratch, block appends and capacitance updates.
         """
         u = self._updated
         return {
             "fresh": self._fresh.refactorizations,
+            "sparse": 0 if self._sparse is None else self._sparse.refactorizations,
             "refactorizations": u.refactorizations,
             "appends": u.appends,
             "updates": u.updates,
@@ -357,11 +368,15 @@ class FactorKernel(AbstractKernel):
 
     def _follow(self) -> None:
         """Bring the factor to the current active block: the fresh one for a
-        block of at most ``FRESH_MAX`` rows, else the updated one (which
-        moves from wherever it was last, or refactorises)."""
+        block of at most ``FRESH_MAX`` rows, else the sparse one for a
+        sparse ``M`` and the updated one for a dense ``M`` (which moves from
+        wherever it was last, or refactorises)."""
         self._last = None
         active = self.state == ACTIVE
-        self.factor = self._fresh if np.count_nonzero(active) <= self.FRESH_MAX else self._updated
+        if np.count_nonzero(active) <= self.FRESH_MAX:
+            self.factor = self._fresh
+        else:
+            self.factor = self._updated if self._sparse is None else self._sparse
         self.factor.update(active)
 
     def _evaluate(self) -> tuple[np.ndarray, np.ndarray]:

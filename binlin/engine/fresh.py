@@ -24,24 +24,30 @@ between the two as the active block crosses
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import numpy as np
 
 from .kernel import SingularBlock
 from .linalg import Factor, cancels, factorize
 
-__all__ = ["FreshFactor"]
+__all__ = ["AbstractFreshFactor", "FreshFactor"]
 
 
-class FreshFactor:
-    """Solves ``M(A, A) x = r`` with a factorisation of that very block.
+class AbstractFreshFactor(ABC):
+    """A factorisation of the active block ``M(A, A)`` made afresh whenever
+    ``A`` changes: the interface of
+    :class:`~binlin.engine.updating.ActiveSetFactor` that
+    :class:`~binlin.engine.factor.FactorKernel` uses, for the dense
+    :class:`FreshFactor` and the sparse
+    :class:`~binlin.engine.sparse.SparseFactor`.
 
     Parameters
     ----------
     operator : AbstractOperator
         ``M``; only the active block is requested, once per change of ``A``.
     symmetric : bool
-        Whether ``M`` is symmetric (the block is then tried by Cholesky when
-        no equality row is in it).
+        Whether ``M`` is symmetric.
     free : ndarray of bool
         Equality rows (always active).
 
@@ -60,9 +66,6 @@ class FreshFactor:
         self.active = np.zeros(operator.n, dtype=bool)
         self.refactorizations = 0
         self._A = np.empty(0, np.int64)
-        self._factor: Factor | None = None
-        #: the bordered factorisation of :meth:`_bordered`, when it is used
-        self._schur: tuple[np.ndarray, np.ndarray, Factor, np.ndarray, Factor] | None = None
         self._diag: np.ndarray | None = None
 
     @property
@@ -72,6 +75,7 @@ class FreshFactor:
             self._diag = self.op.diagonal()
         return self._diag
 
+    @abstractmethod
     def reset(self, active: np.ndarray) -> None:
         """Factorise ``M(A, A)`` for the bool mask ``active``.
 
@@ -80,6 +84,52 @@ class FreshFactor:
         SingularBlock
             If the block is (numerically) singular.
         """
+
+    @abstractmethod
+    def _factorised(self) -> bool:
+        """Whether a factor of the block of ``self.active`` is held."""
+
+    @abstractmethod
+    def solve(self, r: np.ndarray) -> np.ndarray:
+        """``x = M(A, A)^{-1} r`` for ``r`` (a vector, or right-hand sides as
+        columns) on the active rows in increasing order."""
+
+    @abstractmethod
+    def _solve_cost(self) -> float:
+        """Multiply-adds of one solve with one right-hand side."""
+
+    def update(self, active: np.ndarray) -> None:
+        """Move to ``active``: a new factorisation if the set changed."""
+        if not self._factorised() or not np.array_equal(active, self.active):
+            self.reset(active)
+
+    def inverse_block_cost(self, R: np.ndarray) -> float:
+        """Multiply-adds of :meth:`inverse_block` on ``R``: one solve per
+        column."""
+        return R.size * self._solve_cost()
+
+    def inverse_block(self, R: np.ndarray) -> np.ndarray:
+        """``M(A, A)^{-1}`` on the rows and columns ``R`` (positions in the
+        active set), from its columns ``R``."""
+        e = np.zeros((self._A.size, R.size))
+        e[R, np.arange(R.size)] = 1.0
+        return self.solve(e)[R]
+
+
+class FreshFactor(AbstractFreshFactor):
+    """Solves ``M(A, A) x = r`` with a dense factorisation of that very
+    block (see the module docstring; parameters as
+    :class:`AbstractFreshFactor`, the block tried by Cholesky when ``M`` is
+    symmetric)."""
+
+    def __init__(self, operator, symmetric: bool, free: np.ndarray) -> None:
+        super().__init__(operator, symmetric, free)
+        self._factor: Factor | None = None
+        #: the bordered factorisation of :meth:`_bordered`, when it is used
+        self._schur: tuple[np.ndarray, np.ndarray, Factor, np.ndarray, Factor] | None = None
+
+    def reset(self, active: np.ndarray) -> None:
+        """Factorise ``M(A, A)`` (see :meth:`AbstractFreshFactor.reset`)."""
         active = np.array(active, dtype=bool)
         A = np.flatnonzero(active)
         self._factor = self._schur = None  # a failed factorisation leaves no factor behind
@@ -151,12 +201,8 @@ class FreshFactor:
         self._schur = (c, f, cc, Y, Sf)
         return True
 
-    def update(self, active: np.ndarray) -> None:
-        """Move to ``active``: a new factorisation if the set changed."""
-        if (self._factor is None and self._schur is None) or not np.array_equal(
-            active, self.active
-        ):
-            self.reset(active)
+    def _factorised(self) -> bool:
+        return self._factor is not None or self._schur is not None
 
     def solve(self, r: np.ndarray) -> np.ndarray:
         """``x = M(A, A)^{-1} r`` for ``r`` (a vector, or right-hand sides as
@@ -170,14 +216,5 @@ class FreshFactor:
         x[c] = cc.solve(r[c]) - Y @ x[f]
         return x
 
-    def inverse_block_cost(self, R: np.ndarray) -> float:
-        """Multiply-adds of :meth:`inverse_block` on ``R``: two triangular
-        solves per column."""
-        return 2.0 * R.size * float(self._A.size) ** 2
-
-    def inverse_block(self, R: np.ndarray) -> np.ndarray:
-        """``M(A, A)^{-1}`` on the rows and columns ``R`` (positions in the
-        active set), from its columns ``R``."""
-        e = np.zeros((self._A.size, R.size))
-        e[R, np.arange(R.size)] = 1.0
-        return self.solve(e)[R]
+    def _solve_cost(self) -> float:
+        return 2.0 * float(self._A.size) ** 2  # a forward and a backward substitution

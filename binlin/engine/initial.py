@@ -37,6 +37,7 @@ from ..scale import violation_size
 from .kernel import ACTIVE, LOWER, UPPER, SingularBlock, nonbasic_values
 from .linalg import factorize
 from .policies import most_violated
+from .sparse import SparseFactor
 
 __all__ = ["bound_state", "default_state", "regular_state", "state_from_init"]
 
@@ -69,19 +70,24 @@ def default_state(problem: LCP) -> np.ndarray:
     b = nonbasic_values(problem, state)
     F = np.flatnonzero(problem.free)
     C = np.flatnonzero(~problem.free)
-    bz = np.flatnonzero(b)
-    base = q + (op.columns(bz) @ b[bz] if bz.size else 0.0)
+    base = q + op.matvec(b) if b.any() else q
     if F.size == 0:
         _most_violated_wrong_sign(problem, state, base, C)
         return state
     if C.size == 0:
         return state
-    colsF = op.columns(F)
     try:
-        zF = factorize(colsF[F]).solve(-base[F])
+        if op.sparse:  # the equality rows' block as a sparse matrix, not F x F dense
+            factor = SparseFactor(op, bool(problem.symmetric), problem.free)
+            factor.reset(problem.free)
+            zF = factor.solve(-base[F])
+        else:
+            zF = factorize(op.block(F, F)).solve(-base[F])
     except SingularBlock:
         return _paper_rule(problem, state, F, C)
-    _most_violated_wrong_sign(problem, state, base + colsF @ zF, C)
+    x = np.zeros(problem.n)
+    x[F] = zF
+    _most_violated_wrong_sign(problem, state, base + op.matvec(x), C)
     return state
 
 

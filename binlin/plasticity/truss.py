@@ -571,6 +571,9 @@ class Truss:
         TrussResult
             With ``status == "collapse"`` (and NaN fields) if the loads exceed
             the collapse load, which no iteration limit or tolerance changes.
+            A factor above the collapse factor by less than ``1e-12`` of it
+            (rounding) gives the collapse state, with ``load_factor`` the
+            collapse factor.
         """
         system = self.system(loads, factor, formulation)
         problem = system.to_lcp()
@@ -589,6 +592,14 @@ class Truss:
         # a factor within rounding of the collapse factor is the collapse state itself
         if system.factor > path.collapse_factor * (1.0 + 1e-12):
             return self._collapse_result(system, path.collapse_factor)
+        if system.factor > path.collapse_factor:
+            # an ulp or so above collapse: the rounding of the larger factor
+            # can leave a yield row's slack at -1e-16 of its terms, which only
+            # an unbounded plastic flow satisfies (the multiplier LCP then has
+            # a solution of 1e13 or none in floating point); solved at the
+            # collapse factor itself
+            system = self.system(loads, path.collapse_factor, system.formulation)
+            problem = system.to_lcp()
         warm = _warm_start(sol, system.initial_state(path.states[-1]))
         sol = engine_solve(problem, method=method, init=warm, tol=tol, **options)
         return dataclasses.replace(system.interpret(sol), from_load_path=True)
