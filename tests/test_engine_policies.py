@@ -235,26 +235,36 @@ def test_damped_policy_stops_damping_where_the_coupling_has_mixed_signs():
     first = np.arange(300)  # 300 entering: 128 admitted, 172 held back
     violation = np.linspace(2.0, 1.0, first.size)  # the first zones the worst
 
-    def step(pol, infeasible):
+    def step(pol, infeasible, scale=1.0):
         st = state.copy()
         st[admitted] = ACTIVE
-        v = np.linspace(2.0, 1.0, infeasible.size)
+        v = scale * np.linspace(2.0, 1.0, infeasible.size)
         return pol.choose(infeasible, st, v)[0]
 
-    # positive coupling: the admitted zones relieved some of the held ones and
-    # made none mis-specified, so the next step is damped again
+    # positive coupling: the admitted zones relieved some of the held ones,
+    # halved the violation of the others and made none mis-specified, so
+    # the next step is damped again
     pol = DampedBlockPolicy()
     admitted = pol.choose(first, state, violation)[0]
     assert admitted.size == ENTER_MIN
     held = np.setdiff1d(first, admitted)
-    assert step(pol, held[:150]).size == ENTER_MIN
+    assert step(pol, held[:150], scale=0.5).size == ENTER_MIN
+    # no relief: the held zones as violated as before (a local M with
+    # negative coupling), so every zone enters
+    pol = DampedBlockPolicy()
+    admitted = pol.choose(first, state, violation)[0]
+    held = np.setdiff1d(first, admitted)
+    v_held = violation[np.isin(first, held)]
+    st = state.copy()
+    st[admitted] = ACTIVE
+    np.testing.assert_array_equal(pol.choose(held, st, v_held)[0], held)
     # weak coupling: a few zones made mis-specified against the 128 admitted
     # (fewer than half of them) are not mixed signs, so the damping stays
     pol = DampedBlockPolicy()
     admitted = pol.choose(first, state, violation)[0]
     held = np.setdiff1d(first, admitted)
     again = np.sort(np.concatenate([held[50:], np.arange(400, 450)]))  # 50 relieved, 50 new
-    assert step(pol, again).size == ENTER_MIN
+    assert step(pol, again, scale=0.5).size == ENTER_MIN
     # mixed signs: as many made mis-specified as admitted, so every zone enters
     pol = DampedBlockPolicy()
     admitted = pol.choose(first, state, violation)[0]
@@ -290,3 +300,23 @@ def test_violation_size_is_the_released_energy_and_scale_free():
     ps = binlin.LCP(s[:, None] * M * s[None, :], s * p.q)
     vs = violation_size(ps, idx, z / s, s * w, s * s * d)
     np.testing.assert_allclose(vs, v)
+
+
+@pytest.mark.parametrize("storage", ["dense", "sparse"])
+def test_damping_stops_where_admitted_zones_do_not_relieve_the_others(storage):
+    """A bordered contact on a tridiagonal W (negative off-diagonals: an
+    admitted zone only deepens its neighbour's violation). Damped steps
+    admitted the two most violated zones a step, one per edge of the band
+    (52 iterations at n = 2000); once a step removes almost none of the
+    held-back zones' violation, every entering zone is admitted."""
+    import scipy.sparse as sp
+
+    n = 2000
+    W = sp.diags([-np.ones(n - 1), 2.2 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1], format="csc")
+    x = np.linspace(-1.0, 1.0, n)
+    M = sp.bmat([[W, np.ones((n, 1))], [np.ones((1, n)), None]], format="csc")
+    M = M if storage == "sparse" else M.toarray()
+    p = binlin.LCP(M, np.r_[x**2, -20.0], free=[n])
+    sol = binlin.solve(p)
+    assert sol.success
+    assert sol.iterations <= 8

@@ -256,6 +256,19 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
     range, read as mixed signs: the undamped step then jumped from 697 to
     4513 zones for an answer of 2957, at n = 5000.)
 
+    Damping also stops once a damped step removes less than ``RELIEF`` of
+    the held-back zones' violation (the sum of :func:`most_violated`'s
+    measure over them, before and after): the admitted zones do not stand
+    in for the others. That is the coupling of a local ``M`` with negative
+    off-diagonal entries (a banded stiffness, an M-matrix), where an
+    admitted zone only deepens its neighbour's violation: on a bordered
+    contact with a tridiagonal ``W`` each step admitted the two most
+    violated zones, one per edge of the band, and removed 0.6-0.8 % of the
+    others' violation, 70 iterations at n = 5000 and 1234 at n = 50,000
+    (now 5). On the oracle benchmark's families, where damping is for,
+    each damped step removes 20 % to 97 % of it (the least on the SPD
+    family at 90 %).
+
     Still finite for every P-matrix: the argument of
     :class:`SafeguardedBlockPolicy` never uses which zones a block step
     reverses, only that block steps are taken from branch states met for
@@ -266,6 +279,9 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
     #: zones made mis-specified, per zone relieved or admitted, from which
     #: damping stops
     MIXED = 0.5
+    #: share of the held-back zones' violation that a damped step must
+    #: remove for damping to go on
+    RELIEF = 0.05
     chain_removals = True
 
     def reset(self) -> None:
@@ -287,6 +303,11 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
             still = int(np.count_nonzero(mark[self._held]))  # held back, still entering
             relieved, worsened = self._held.size - still, e.size - still
             self._damp = worsened < self.MIXED * max(relieved, self._admitted) or worsened == 0
+            now = np.zeros(state.size)
+            now[infeasible] = violation
+            before = float(self._held_violation.sum())
+            relief = 1.0 - float(now[self._held].sum()) / before if before > 0 else 1.0
+            self._damp = self._damp and relief >= self.RELIEF
         self._held = None
         if not self._damp or e.size == 0:
             return infeasible
@@ -296,6 +317,7 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
         if keep.all():
             return infeasible
         self._held = infeasible[~keep]
+        self._held_violation = violation[~keep]
         self._admitted = int(np.count_nonzero(keep & entering))
         return infeasible[keep]
 
