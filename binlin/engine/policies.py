@@ -287,6 +287,7 @@ class DampedBlockPolicy(SafeguardedBlockPolicy):
     def reset(self) -> None:
         super().reset()
         self._held: np.ndarray | None = None
+        self._held_violation = np.empty(0)
         self._admitted = 0
         self._damp = True
 
