@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 from scipy.linalg.blas import dsymv as _dsymv
 
 from .arrays import real_array, row_indices
@@ -690,6 +691,13 @@ def as_operator(M: Any, symmetric: bool | None = None) -> AbstractOperator:
         op = M
     elif sp.issparse(M):
         op = SparseOperator(M, symmetric=symmetric)
+    elif isinstance(M, spla.LinearOperator):
+        raise ProblemError(
+            "M: a scipy LinearOperator gives only products M @ x, and binlin factorises "
+            "blocks M[A, A] of the active zones; pass the matrix (dense or scipy sparse), "
+            "or subclass binlin.AbstractOperator and implement _block (a lazy operator: "
+            "binlin.contact.ToeplitzOperator is one)"
+        )
     else:
         arr = real_array(M, "M", "a matrix of floats", copy=False)
         _check_square(arr.shape)

@@ -384,3 +384,27 @@ def test_public_methods_refuse_indices_and_vectors_of_the_wrong_kind(call, fragm
     # a float index used to be truncated to another row
     with pytest.raises(binlin.ProblemError, match=fragment):
         call(binlin.DenseOperator(np.eye(3)))
+
+
+def test_a_linear_operator_is_refused_with_what_to_pass_instead():
+    from scipy.sparse.linalg import aslinearoperator
+
+    with pytest.raises(binlin.ProblemError, match="M: a scipy LinearOperator gives only products"):
+        binlin.LCP(aslinearoperator(np.eye(3)), np.ones(3))
+
+
+def test_sparse_blocks_of_every_operator_equal_its_dense_blocks():
+    rng = np.random.default_rng(4)
+    n = 30
+    A = sp.random(n, n, density=0.2, random_state=1) + 5 * sp.eye(n)
+    dense = A.toarray()
+    rows, cols = np.array([29, 3, 7, 3]), np.array([0, 28, 5])
+    for op in (SparseOperator(A), DenseOperator(dense)):
+        got = op.sparse_block(rows, cols)
+        assert sp.issparse(got) and got.shape == (4, 3)
+        np.testing.assert_array_equal(got.toarray(), dense[np.ix_(rows, cols)])
+    bordered = BorderedOperator(SparseOperator(A), rng.standard_normal((n, 2)), D=np.eye(2))
+    full = bordered.to_dense()
+    for r, c in [(np.arange(n + 2), np.arange(n + 2)), (np.array([31, 3, 30]), np.array([30, 2]))]:
+        np.testing.assert_array_equal(bordered.sparse_block(r, c).toarray(), full[np.ix_(r, c)])
+    assert bordered.sparse and SparseOperator(A).sparse and not DenseOperator(dense).sparse
