@@ -85,3 +85,21 @@ def test_solve_between_events(net, formulation, method):
 def test_bad_arguments_raise_parameter_error(kwargs, match):
     with pytest.raises(binlin.ParameterError, match=match):
         wire_net(**kwargs)
+
+
+def test_a_large_net_is_solved_with_a_sparse_box_form():
+    """504 rows (members + free dofs): the box form is sparse, the engine
+    and the load path factorise its blocks by sparse LU, and the collapse
+    factor by events equals the LP's."""
+    import scipy.sparse as sp
+
+    from binlin.plasticity.formulation import SPARSE_FROM, box_form
+
+    truss, loads, centre = wire_net(nx=10, ny=10)
+    form = box_form(truss, truss.load_vector(loads))
+    assert form.M.shape[0] >= SPARSE_FROM and sp.issparse(form.M)
+    a_events = truss.collapse_factor(loads)
+    a_lp = truss.collapse_factor(loads, method="lp")
+    assert abs(a_events - a_lp) <= 1e-12 * a_lp
+    res = truss.solve(loads, 0.9 * a_events)
+    assert res.verified and res.yield_state.any()

@@ -60,6 +60,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..problem import LCP
 
@@ -82,7 +83,7 @@ class BoxForm:
     units ``F`` is ``1e-8`` m/N beside ``C`` of order one).
     """
 
-    M: np.ndarray
+    M: np.ndarray | sp.csc_matrix
     q_load: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
@@ -137,6 +138,13 @@ class MultiplierForm:
         return Q, p, u
 
 
+#: rows (members + free dofs) from which the box form's M is kept sparse:
+#: below, scipy's sparse indexing costs more than the dense blocks it saves
+#: (the load paths of the tests' trusses of 5 to 30 rows took 3 times as
+#: long with a sparse M; a wire net of 160 rows a third, 504 rows a fifth)
+SPARSE_FROM = 128
+
+
 def box_form(truss, P: np.ndarray) -> BoxForm:
     """The box MLCP (see the module docstring) for free-dof loads ``P``,
     scaled as :class:`BoxForm` describes."""
@@ -146,11 +154,22 @@ def box_form(truss, P: np.ndarray) -> BoxForm:
     sQ = float(r.max())
     se = float((f * r).max())
     g = 1.0 / (1.0 + f * h)
-    GC = g[:, None] * C
-    M = np.block(
-        [[np.diag(g * f * (sQ / se)), -GC], [-GC.T, -(se / sQ) * (C.T @ ((h * g)[:, None] * C))]]
+    # sparse: a member's row of C has the 2 or 3 dofs of its two nodes, so a
+    # truss of thousands of members is factorised by the engine's sparse
+    # LU and not as a dense block of members + dofs rows
+    Cs = sp.csc_matrix(C)
+    GC = sp.diags(g) @ Cs
+    M = sp.bmat(
+        [
+            [sp.diags(g * f * (sQ / se)), -GC],
+            [-GC.T, -(se / sQ) * (Cs.T @ sp.diags(h * g) @ Cs)],
+        ],
+        format="csc",
     )
-    M = 0.5 * (M + M.T)  # exact symmetry (the blocks are symmetric up to rounding)
+    M = sp.csc_matrix(0.5 * (M + M.T))  # exact symmetry (the blocks are symmetric up to rounding)
+    M.eliminate_zeros()
+    if M.shape[0] < SPARSE_FROM:
+        M = M.toarray()  # a small truss: dense blocks are gathered faster
     lower = np.concatenate([np.where(truss.two_sided, -r / sQ, -np.inf), np.full(d, -np.inf)])
     upper = np.concatenate([r / sQ, np.full(d, np.inf)])
     free = np.concatenate([np.zeros(m, dtype=bool), np.ones(d, dtype=bool)])

@@ -27,12 +27,16 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..arrays import real_array
 from ..engine.driver import solve as engine_solve
+from ..engine.factor import FactorKernel
 from ..engine.kernel import ACTIVE, LOWER, UPPER, SingularBlock
-from ..engine.linalg import factorize
+from ..engine.linalg import Factor, factorize
+from ..engine.sparse import SparseFactor
 from ..errors import NumericalError, ParameterError, ProblemError
+from ..operators import SparseOperator
 from ..problem import LCP
 from ..solution import DEFAULT_TOL, Solution
 from ..system import BinarySystem
@@ -984,13 +988,20 @@ def _affine(M, q1, lo, up, state):
     q1``; the bounds give the constant part). Raises SingularBlock when the
     active block is singular."""
     n = M.shape[0]
-    A = np.flatnonzero(state == ACTIVE)
-    Ia = np.flatnonzero(state != ACTIVE)
+    active = state == ACTIVE
+    A = np.flatnonzero(active)
+    Ia = np.flatnonzero(~active)
     b = np.where(state == UPPER, up, np.where(state == LOWER, lo, 0.0))
-    fac = factorize(M[np.ix_(A, A)])
+    if not sp.issparse(M):
+        fac: Factor | SparseFactor = factorize(M[np.ix_(A, A)])
+    elif A.size <= FactorKernel.FRESH_MAX:  # as the engine does: small blocks dense
+        fac = factorize(M[A][:, A].toarray())
+    else:
+        fac = SparseFactor(SparseOperator(M, symmetric=True), True, np.zeros(n, dtype=bool))
+        fac.reset(active)
     zb, zq = np.zeros(n), np.zeros(n)
     zb[Ia] = b[Ia]
-    zb[A] = fac.solve(-(M[np.ix_(A, Ia)] @ b[Ia]))
+    zb[A] = fac.solve(-(M @ zb)[A])
     zq[A] = fac.solve(-q1[A])
     return zb, zq, M @ zb, M @ zq + q1
 
