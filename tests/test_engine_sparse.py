@@ -196,3 +196,31 @@ def test_a_tridiagonal_lcp_of_100000_rows():
     sol = binlin.solve(binlin.LCP(M, rng.standard_normal(n)))
     assert sol.success
     assert int(np.count_nonzero(sol.active)) > 50_000
+
+
+def test_the_singularity_tests_hold_with_every_block_sparse(monkeypatch):
+    """The dense kernels' hardest correctness families (test_engine_methods)
+    with ``M`` stored sparse and every active block given to the sparse
+    factor: PSD MLCPs succeed exactly when feasible (HiGHS decides), rank-
+    deficient blocks of spread scales are never accepted, PSD problems
+    without a solution are never solved."""
+    from test_engine_methods import _lp_feasible, _psd_without_solution, _random_psd_mlcp
+
+    monkeypatch.setattr(FactorKernel, "FRESH_MAX", 0)
+    rng = np.random.default_rng(2024)
+    for _ in range(40):
+        M, q, free = _random_psd_mlcp(rng)
+        assert binlin.solve_lcp(sp.csc_matrix(M), q, free=free).success == _lp_feasible(M, q, free)
+    for seed in range(15):
+        rng = np.random.default_rng(seed)
+        B = rng.standard_normal((30, 10)) * 10.0 ** rng.uniform(-2, 2, 10)
+        M, q = B @ B.T, rng.standard_normal(30)
+        free = np.zeros(30, bool)
+        free[rng.choice(30, (0, 1, 4)[seed % 3], replace=False)] = True
+        sol = binlin.solve_lcp(sp.csc_matrix(M), q, free=free)
+        if sol.success:
+            A = np.flatnonzero(sol.active)
+            assert np.linalg.matrix_rank(M[np.ix_(A, A)]) == A.size, seed
+    for seed in range(6):
+        M, q = _psd_without_solution(seed)
+        assert not binlin.solve_lcp(sp.csc_matrix(M), q).success, seed

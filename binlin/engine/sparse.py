@@ -47,36 +47,59 @@ EQUILIBRATION_SPREAD = 2.0
 DIAGONAL_LIMIT = 1e8
 
 
-def _row_max(S: sp.spmatrix) -> np.ndarray:
-    if S.shape[1] == 0:
-        return np.zeros(S.shape[0])
-    return np.asarray(S.max(axis=1).toarray()).ravel()
+class _Pattern:
+    """``|B|`` of a square sparse block as flat arrays (CSR order), with
+    the row of every entry and an ordering by columns: the maxima of
+    scaled rows and columns are then ``O(nnz)`` vector operations, with no
+    sparse matrix built per sweep."""
+
+    def __init__(self, B: sp.spmatrix) -> None:
+        A = sp.csr_matrix(abs(B))
+        A.sum_duplicates()
+        A.eliminate_zeros()
+        self.k = k = A.shape[0]
+        counts = np.diff(A.indptr)
+        if np.any(counts == 0) or np.any(np.bincount(A.indices, minlength=k) == 0):
+            raise SingularBlock("the block has a zero row or column")
+        self.vals, self.cols = A.data, A.indices
+        self.rows = np.repeat(np.arange(k), counts)
+        self.row_start = A.indptr[:-1]
+        self.by_col = np.argsort(self.cols, kind="stable")
+        self.col_start = np.searchsorted(self.cols[self.by_col], np.arange(k))
+        self.diag = A.diagonal()
+
+    def row_max(self, entries: np.ndarray) -> np.ndarray:
+        """Largest of ``entries`` (aligned with ``vals``) in every row."""
+        return np.maximum.reduceat(entries, self.row_start)
+
+    def col_max(self, entries: np.ndarray) -> np.ndarray:
+        """Largest of ``entries`` in every column."""
+        return np.maximum.reduceat(entries[self.by_col], self.col_start)
 
 
-def _start_scaling(A: sp.csc_matrix) -> np.ndarray:
+def _start_scaling(P: _Pattern) -> np.ndarray:
     r"""Symmetric scales ``d`` from the diagonal: ``d_i = |B_ii|^{-1/2}``
     (Jacobi, near the best diagonal scaling of a definite block), and for a
     row without a usable diagonal (an equality row: none, or one that
     leaves an entry above ``DIAGONAL_LIMIT`` among the rows so scaled),
     ``1 / max_j |B_ij| d_j`` over the rows scaled by their diagonal, which
-    puts its largest scaled entry at one. ``A = |B|``."""
-    k = A.shape[0]
-    diag = A.diagonal()
-    d = np.ones(k)
-    has = np.flatnonzero(diag > 0)
-    d[has] = 1.0 / np.sqrt(diag[has])
-    Dh = sp.diags(d[has])
-    spread = _row_max(Dh @ A[has][:, has] @ Dh)
-    has = has[spread <= DIAGONAL_LIMIT]
-    rest = np.setdiff1d(np.arange(k), has)
-    if rest.size:
-        m = _row_max(A[rest][:, has] @ sp.diags(d[has]))
-        rmax = _row_max(A[rest])
-        d[rest] = np.where(m > 0, 1.0 / np.where(m > 0, m, 1.0), 1.0 / np.sqrt(rmax))
+    puts its largest scaled entry at one."""
+    has = P.diag > 0
+    d = np.ones(P.k)
+    d[has] = 1.0 / np.sqrt(P.diag[has])
+    both = has[P.rows] & has[P.cols]
+    spread = P.row_max(np.where(both, d[P.rows] * P.vals * d[P.cols], 0.0))
+    has &= spread <= DIAGONAL_LIMIT
+    rest = ~has
+    if rest.any():
+        m = P.row_max(np.where(has[P.cols], P.vals * d[P.cols], 0.0))
+        rmax = P.row_max(P.vals)
+        d[rest] = np.where(m[rest] > 0, 1.0 / np.where(m[rest] > 0, m[rest], 1.0),
+                           1.0 / np.sqrt(rmax[rest]))  # fmt: skip
     return d
 
 
-def _equilibration(B: sp.csc_matrix, symmetric: bool) -> tuple[np.ndarray, np.ndarray]:
+def _equilibration(B: sp.spmatrix, symmetric: bool) -> tuple[np.ndarray, np.ndarray]:
     r"""Row and column scales ``(r, c)`` of ``diag(r) B diag(c)`` with the
     largest entry of every row and column near one (``r = c`` for a
     symmetric ``B``, which keeps it symmetric).
@@ -94,15 +117,13 @@ def _equilibration(B: sp.csc_matrix, symmetric: bool) -> tuple[np.ndarray, np.nd
     SingularBlock
         If a row or a column of ``B`` is zero.
     """
-    A = sp.csc_matrix(abs(B))
-    if not (np.all(A.max(axis=1).toarray() > 0) and np.all(A.max(axis=0).toarray() > 0)):
-        raise SingularBlock("the block has a zero row or column")
-    r = _start_scaling(A)
+    P = _Pattern(B)
+    r = _start_scaling(P)
     c = r.copy()
     for _ in range(EQUILIBRATION_SWEEPS):
-        S = sp.diags(r) @ A @ sp.diags(c)
-        rmax = _row_max(S)
-        cmax = rmax if symmetric else _row_max(S.T)
+        scaled = r[P.rows] * P.vals * c[P.cols]
+        rmax = P.row_max(scaled)
+        cmax = rmax if symmetric else P.col_max(scaled)
         worst = max(float(rmax.max()), float(cmax.max()), 1.0 / min(rmax.min(), cmax.min()))
         if worst <= EQUILIBRATION_SPREAD:
             break
@@ -135,7 +156,8 @@ class SparseFactor(AbstractFreshFactor):
         if A.size:
             B = sp.csc_matrix(self.op.sparse_block(A, A))
             r, c = _equilibration(B, self.symmetric)
-            Bs = sp.csc_matrix(sp.diags(r) @ B @ sp.diags(c))
+            Bs = B.copy()  # diag(r) B diag(c), entry by entry
+            Bs.data *= r[Bs.indices] * np.repeat(c, np.diff(Bs.indptr))
             # a symmetric block: an ordering of B + B' and diagonal pivots
             # unless one is ten times below its column's largest entry, so
             # that a definite block keeps the fill-in of its ordering
