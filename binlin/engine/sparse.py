@@ -14,10 +14,10 @@ The block is equilibrated first, ``B_s = D_r B D_c`` with the largest entry
 of every row and column near one (from the diagonal scaling, then Ruiz's
 iteration; a symmetric ``M`` gets a symmetric scaling ``D B D`` and
 SuperLU's symmetric mode, which keeps the diagonal pivots of a definite
-block), so a block whose rows are in
-different units (an equality row of forces beside gap rows in metres) is
-factorised and judged as well as in consistent units. The block is numerically singular when the
-reciprocal condition of ``B_s``, ``1 / (||B_s||_1 ||B_s^{-1}||_1)`` with the
+block), so a block whose rows are in different units (an equality row of
+forces beside gap rows in metres) is factorised and judged as well as in
+consistent units. The block is numerically singular when the reciprocal
+condition of ``B_s``, ``1 / (||B_s||_1 ||B_s^{-1}||_1)`` with the
 norm of the inverse estimated by Higham and Tisseur's block 1-norm
 estimator (:func:`scipy.sparse.linalg.onenormest`, a few solves), is below
 :data:`~binlin.engine.linalg.RCOND_MIN`: the dense kernels' threshold,
