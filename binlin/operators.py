@@ -67,6 +67,9 @@ class AbstractOperator(ABC):
     and columns) and may override :meth:`_matvec`, :meth:`_fast_matvec`,
     :meth:`_abs_matvec`, :meth:`_diagonal`, :meth:`_column_abs_max` and
     :meth:`_to_dense` where they can do better than the generic versions.
+    An operator whose ``M`` is sparse sets :attr:`sparse` and overrides
+    :meth:`_sparse_block` (a scipy sparse block), so that the engine
+    factorises its large active blocks as sparse matrices.
 
     Attributes
     ----------
