@@ -64,6 +64,12 @@ Implementation
   rank-one BLAS update (``dger``), ``O(N^2)``. The inverse is recomputed from
   the basis columns every ``max(REFACTOR_EVERY, N)`` pivots so that rounding
   does not accumulate (an ``O(N^3)`` step, ``O(N^2)`` per pivot amortised).
+  The noise level of an entering column's entries needs ``||B^{-1}||_inf``;
+  it is kept between two bounds updated in ``O(N)`` per pivot and measured
+  only when an entry falls between the two thresholds (since the tenth
+  session: the measurement at every pivot, with a temporary of ``|B^{-1}|``,
+  was most of a pivot; a tridiagonal LCP of ``N = 2000``, 1516 pivots, went
+  from 21.5 to 13.5 s with the same pivots).
 * The problem is equilibrated (Ruiz's row and column scaling of ``M``, then
   ``max|q| = 1``), so the pivot and tie tolerances are relative to each row's
   and column's own scale. This is Lemke's method on the original problem
@@ -105,7 +111,7 @@ from dataclasses import dataclass, replace
 from functools import partial
 
 import numpy as np
-from scipy.linalg import blas
+from scipy.linalg import blas, lapack
 
 from ..errors import ParameterError
 from ..problem import LCP
@@ -266,6 +272,10 @@ class _Tableau:
         fac = factorize(B)  # SingularBlock: this start is unusable
         self.Binv = np.asfortranarray(fac.inverse())
         self.qbar = fac.solve(q)
+        #: bounds of ||B^{-1}||_inf (equal right after a measurement)
+        self._norm_hi: float = 0.0
+        self._norm_lo: float = 0.0
+        self._measure_norm()
         # the covering vector in basis coordinates: B^{-1} d = e (weighted)
         self.e = self.restricted() * (np.ones(N) if weights is None else weights)
         self.d = B @ self.e
@@ -312,6 +322,11 @@ class _Tableau:
         self.Binv = blas.dger(-1.0, a, row, a=self.Binv, overwrite_a=True)
         self.qbar -= a * self.qbar[r]
         self.basis[r] = label
+        # bounds of ||B^{-1}||_inf after the rank-one update, in O(N): row r
+        # is one of its rows; every other row gained at most |a_i| ||row||_1
+        s = float(np.abs(row).sum())
+        self._norm_hi = max(self._norm_hi + float(np.abs(a).max(initial=0.0)) * s, s)
+        self._norm_lo = s
 
     def refactor(self) -> None:
         """Recompute ``B^{-1}`` and ``q̄`` from the basis columns (raises
@@ -319,6 +334,11 @@ class _Tableau:
         fac = factorize(self._basis_matrix())
         self.Binv = np.asfortranarray(fac.inverse())
         self.qbar = fac.solve(self.q)
+        self._measure_norm()
+
+    def _measure_norm(self) -> None:
+        """``||B^{-1}||_inf`` exactly (one pass, no temporary): both bounds."""
+        self._norm_hi = self._norm_lo = float(lapack.dlange("I", self.Binv))
 
     def lexmin(
         self, rows: np.ndarray, piv: np.ndarray, prefer: int | None, clamp: bool = True
@@ -345,9 +365,24 @@ class _Tableau:
             k += 1
         return int(cand[np.argmax(cpiv)])
 
-    def pivot_threshold(self, col: np.ndarray, label: int) -> float:
-        noise = _EPS * float(np.abs(self.Binv).sum(axis=1).max()) * self.col_norm[label]
-        return max(1e-12 * float(np.abs(col).max(initial=0.0)), noise)
+    def pivot_threshold(self, col: np.ndarray, label: int, rows: np.ndarray) -> float:
+        """The size below which an entry of the entering column ``col`` is
+        rounding noise, ``max(1e-12 max|col|, eps ||B^{-1}||_inf ||M_label||)``.
+        The norm is known between two bounds kept in ``O(N)`` per pivot; it
+        is measured (one pass over ``B^{-1}``, which was 80 % of a pivot's
+        time at N = 2000) only when an entry of ``col`` on ``rows`` lies
+        between the two thresholds, so the rows kept are those of the exact
+        norm."""
+        floor = 1e-12 * float(np.abs(col).max(initial=0.0))
+        scale = _EPS * self.col_norm[label]
+        hi = max(floor, scale * self._norm_hi)
+        if self._norm_hi > self._norm_lo:
+            lo = max(floor, scale * self._norm_lo)
+            c = col[rows]
+            if np.any((c > lo) & (c <= hi)):
+                self._measure_norm()
+                hi = max(floor, scale * self._norm_hi)
+        return hi
 
     def feasible(self) -> bool:
         """Whether every sign-constrained basic value is non-negative to
@@ -404,7 +439,8 @@ def _run(
             return "max_iter", pivots
         t0 = time.perf_counter()
         col = tab.column(entering)
-        rows = np.flatnonzero(tab.restricted() & (col > tab.pivot_threshold(col, entering)))
+        restricted = np.flatnonzero(tab.restricted())
+        rows = restricted[col[restricted] > tab.pivot_threshold(col, entering, restricted)]
         if rows.size == 0:
             return "ray", pivots
         z0_row = np.flatnonzero(tab.basis == tab.z0)
