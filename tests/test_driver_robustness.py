@@ -32,15 +32,48 @@ def test_auto_on_a_large_sparse_problem_needs_no_lemke():
     np.testing.assert_array_equal(sol.z, np.where(loaded, 1.0, 0.0))
 
 
-@pytest.mark.parametrize("method", ["resolve", "storage", "factor"])
-def test_block_step_into_a_singular_block_retreats_to_single_pivots(method):
+@pytest.mark.parametrize(
+    "method, rule", [("resolve", "single"), ("storage", "single"), ("factor", "block")]
+)
+def test_block_step_into_a_singular_block_retreats_to_a_regular_step(method, rule):
     # M is positive semidefinite and singular: reversing both zones at once
-    # reaches the singular block M itself; one zone at a time solves it
+    # reaches the singular block M itself; one zone at a time solves it. The
+    # paper's kernels retreat to a single pivot; the factor kernel names the
+    # zone its LU found dependent (the zero pivot), and the block step is
+    # taken without it
     p = binlin.LCP([[1.0, 1.0], [1.0, 1.0]], [-1.0, -1.0])
     sol = binlin.solve(p, method=method, init=np.array([False, False]))
     assert sol.success, sol.summary()
-    assert [r.rule for r in sol.trace] == ["init", "single"]
+    assert [r.rule for r in sol.trace] == ["init", rule]
+    np.testing.assert_array_equal(sol.trace[1].toggled, [0])
     np.testing.assert_allclose(sol.z, [1.0, 0.0])
+
+
+@pytest.mark.parametrize("storage", ["dense", "sparse"])
+def test_a_zone_that_only_makes_blocks_singular_is_left_out_of_block_steps(storage):
+    """An SPD M with one empty row and q < 0 (no solution: w_17 = -1 for
+    every z). Every block step contained zone 17 and was singular, and the
+    retreat added one zone a step from the empty set (879 iterations, 49 s
+    at n = 1000); now the factor names the zone and the steps go on
+    without it, until it alone is left and the solve ends SINGULAR (auto:
+    Lemke's method then proves it infeasible)."""
+    import scipy.sparse as sp
+
+    n = 300
+    rng = np.random.default_rng(9)
+    G = rng.standard_normal((n, n))
+    M = G @ G.T / n + np.eye(n)
+    M[17, :] = 0.0
+    M[:, 17] = 0.0
+    M = sp.csc_matrix(M) if storage == "sparse" else M
+    sol = binlin.solve(binlin.LCP(M, -np.ones(n)), method="factor")
+    assert sol.status is binlin.Status.SINGULAR
+    assert sol.iterations <= 10
+    q = -np.ones(n)
+    q[17] = 1.0  # now solvable, zone 17 at its bound
+    sol = binlin.solve(binlin.LCP(M, q))
+    assert sol.success and sol.method == "factor" and not sol.active[17]
+    assert sol.iterations <= 10
 
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "siconos-mlcp"

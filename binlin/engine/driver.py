@@ -292,14 +292,20 @@ class _PivotRun:
             try:
                 kernel.flip(chosen, new)
                 z, w = kernel.evaluate()
-            except SingularBlock:
+            except SingularBlock as exc:
                 if chosen.size == 1:
                     raise
                 # a block step reached a singular block (M is not P there: a
-                # mechanism, dependent equality rows): retreat and reverse one
-                # mis-specified zone at a time, the first whose block is regular
-                chosen, new, z, w = self._retreat(kernel, previous, idx, target)
-                rule = "single"
+                # mechanism, dependent equality rows): the same step without
+                # the zones the factor names as dependent, else retreat and
+                # reverse one mis-specified zone at a time, the first whose
+                # block is regular
+                step = self._without_dependent(kernel, previous, chosen, new, exc)
+                if step is None:
+                    chosen, new, z, w = self._retreat(kernel, previous, idx, target)
+                    rule = "single"
+                else:
+                    chosen, new, z, w = step
             self.iterations += 1
             idx, target = mis_specified(p, kernel.state, z, w, self.tol, self.reads)
             self.trace.append(
@@ -317,8 +323,40 @@ class _PivotRun:
             )
         return Status.SOLVED, z, w
 
-    #: single pivots tried after a singular block step before giving up
+    #: single pivots tried after a singular block step before giving up, and
+    #: zones named dependent that a block step is tried without
     RETREAT_TRIES = 8
+
+    def _without_dependent(
+        self,
+        kernel: AbstractKernel,
+        previous: np.ndarray,
+        chosen: np.ndarray,
+        new: np.ndarray,
+        exc: SingularBlock,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """The block step ``chosen`` from ``previous`` without the zones
+        that its factorisations name as dependent (``exc.zone``), up to
+        ``RETREAT_TRIES`` of them; None if a failure names no zone of the
+        step. A zone that only ever makes the block singular (an empty row
+        of ``M``) then costs one factorisation per step, where single
+        pivots from the last regular set cost one iteration per zone (an
+        SPD ``M`` of 1000 rows with one empty row: 2912 iterations and 75 s
+        before Lemke's method, which proves it has no solution)."""
+        for _ in range(self.RETREAT_TRIES):
+            keep = chosen != exc.zone
+            if exc.zone is None or keep.all() or not keep.any():
+                return None
+            chosen, new = chosen[keep], new[keep]
+            kernel.start(previous)
+            try:
+                kernel.flip(chosen, new)
+                z, w = kernel.evaluate()
+            except SingularBlock as again:
+                exc = again
+                continue
+            return chosen, new, z, w
+        return None
 
     def _retreat(
         self, kernel: AbstractKernel, previous: np.ndarray, idx: np.ndarray, target: np.ndarray
@@ -365,19 +403,31 @@ def _pivot_solve(
     )  # a given kernel: a sweep's, kept warm
     try:
         tried: list[np.ndarray] = []
+        at_bound = bound_state(problem)
+        outcome = None
         for start in _starts(problem, state):
-            if any(np.array_equal(start, t) for t in tried):
-                continue
-            tried.append(start)
-            try:
-                status, z, w = run.run(kernel, start, "init")
+            for _ in range(_PivotRun.RETREAT_TRIES):
+                if any(np.array_equal(start, t) for t in tried):
+                    break
+                tried.append(start)
+                try:
+                    outcome = run.run(kernel, start, "init")
+                    break
+                except SingularBlock as exc:
+                    if run.iterations:
+                        raise
+                    singular, kernel = exc, kernel_cls(problem)
+                    zone = exc.zone
+                    if zone is None or start[zone] != ACTIVE or problem.free[zone]:
+                        break
+                    # the same start without the zone the factor names as dependent
+                    start = start.copy()
+                    start[zone] = at_bound[zone]
+            if outcome is not None:
                 break
-            except SingularBlock as exc:
-                if run.iterations:
-                    raise
-                singular, kernel = exc, kernel_cls(problem)
-        else:
+        if outcome is None:
             raise singular
+        status, z, w = outcome
         state = kernel.state
         for _ in range(_POLISH_ROUNDS):
             if status is not Status.SOLVED:

@@ -139,7 +139,12 @@ class FreshFactor(AbstractFreshFactor):
             if self._bordered(A, np.flatnonzero(~inF), np.flatnonzero(inF)):
                 self.active, self._A = active, A
                 return
-        self._factor = factorize(self.op.block(A, A), symmetric=self.symmetric and not inF.any())
+        try:
+            self._factor = factorize(
+                self.op.block(A, A), symmetric=self.symmetric and not inF.any()
+            )
+        except SingularBlock as exc:
+            raise exc.located(A) from None
         self.active, self._A = active, A
 
     def _bordered(self, A: np.ndarray, c: np.ndarray, f: np.ndarray) -> bool:

@@ -30,7 +30,27 @@ ACTIVE, LOWER, UPPER = 0, -1, 1
 
 class SingularBlock(NumericalError):
     """The active block of ``M`` is singular (or numerically so): the active
-    set cannot be solved. Raised by kernels, handled by the driver."""
+    set cannot be solved. Raised by kernels, handled by the driver.
+
+    ``position``, when a factorisation can tell, is the place in the block
+    of a column that the others before it make exactly dependent (LU's zero
+    pivot, a zero row or column); the factor that knows the block's rows
+    sets ``zone``, that row of ``M``, so that the driver can leave that
+    zone out of a block step instead of retreating to single pivots."""
+
+    def __init__(
+        self, message: str = "", *, position: int | None = None, zone: int | None = None
+    ) -> None:
+        super().__init__(message)
+        self.position = position
+        self.zone = zone
+
+    def located(self, rows: np.ndarray) -> SingularBlock:
+        """``self`` with ``zone`` set from the block's ``rows`` (where the
+        position is known and the zone not yet)."""
+        if self.zone is None and self.position is not None and 0 <= self.position < rows.size:
+            self.zone = int(rows[self.position])
+        return self
 
 
 def nonbasic_values(problem: LCP, state: np.ndarray) -> np.ndarray:

@@ -53,7 +53,10 @@ class Factor:
                 return
         lu, piv, info = lapack.dgetrf(B)
         if info > 0:
-            raise SingularBlock(f"block is exactly singular (zero pivot at position {info - 1})")
+            raise SingularBlock(
+                f"block is exactly singular (zero pivot at position {info - 1})",
+                position=info - 1,
+            )
         rcond, _ = lapack.dgecon(lu, anorm)
         self.lu, self.piv, self.rcond = lu, piv, float(rcond)
         self._check()

@@ -59,8 +59,9 @@ class _Pattern:
         A.eliminate_zeros()
         self.k = k = A.shape[0]
         counts = np.diff(A.indptr)
-        if np.any(counts == 0) or np.any(np.bincount(A.indices, minlength=k) == 0):
-            raise SingularBlock("the block has a zero row or column")
+        empty = np.flatnonzero((counts == 0) | (np.bincount(A.indices, minlength=k) == 0))
+        if empty.size:
+            raise SingularBlock("the block has a zero row or column", position=int(empty[0]))
         self.vals, self.cols = A.data, A.indices
         self.rows = np.repeat(np.arange(k), counts)
         self.row_start = A.indptr[:-1]
@@ -155,7 +156,10 @@ class SparseFactor(AbstractFreshFactor):
         self.refactorizations += 1
         if A.size:
             B = sp.csc_matrix(self.op.sparse_block(A, A))
-            r, c = _equilibration(B, self.symmetric)
+            try:
+                r, c = _equilibration(B, self.symmetric)
+            except SingularBlock as exc:
+                raise exc.located(A) from None
             Bs = B.copy()  # diag(r) B diag(c), entry by entry
             Bs.data *= r[Bs.indices] * np.repeat(c, np.diff(Bs.indptr))
             # a symmetric block: an ordering of B + B' and diagonal pivots

@@ -221,7 +221,11 @@ class ActiveSetFactor:
         # singular: one LU of the whole active block, which is exactly the
         # plain kernel's factorisation and singularity test
         base = np.flatnonzero(self.active)
-        self._set_base("lu", base, factorize(self.op.block(base, base), symmetric=False))
+        try:
+            lu = factorize(self.op.block(base, base), symmetric=False)
+        except SingularBlock as exc:
+            raise exc.located(base) from None
+        self._set_base("lu", base, lu)
         self._sync()  # the change set is empty: nothing can fail
         self._valid = True
 
