@@ -58,10 +58,12 @@ symmetric positive semidefinite, the optimality system of
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
 
+from ..operators import AbstractOperator, as_operator
 from ..problem import LCP
 
 __all__ = ["BoxForm", "MultiplierForm", "box_form", "multiplier_form", "FORMULATIONS"]
@@ -92,9 +94,16 @@ class BoxForm:
     force_scale: float
     length_scale: float
 
+    @cached_property
+    def operator(self) -> AbstractOperator:
+        """``M`` as an operator, built (and its symmetry checked) once: the
+        engine's solves at every load factor and the load path's events
+        all use it."""
+        return as_operator(self.M, symmetric=True)
+
     def problem(self, factor: float = 1.0, name: str = "") -> LCP:
         return LCP(
-            self.M,
+            self.operator,
             factor * self.q_load,
             free=self.free,
             lower=self.lower,

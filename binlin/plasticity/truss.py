@@ -27,7 +27,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..arrays import real_array
 from ..engine.driver import solve as engine_solve
@@ -36,7 +35,6 @@ from ..engine.kernel import ACTIVE, LOWER, UPPER, SingularBlock
 from ..engine.linalg import Factor, factorize
 from ..engine.sparse import SparseFactor
 from ..errors import NumericalError, ParameterError, ProblemError
-from ..operators import SparseOperator
 from ..problem import LCP
 from ..solution import DEFAULT_TOL, Solution
 from ..system import BinarySystem
@@ -748,7 +746,7 @@ class Truss:
         form = box_form(self, P)
         m = self.n_members
         n = form.M.shape[0]
-        M, q1, lo, up = form.M, form.q_load, form.lower, form.upper
+        lo, up = form.lower, form.upper
         state = np.zeros(n, dtype=np.int8)  # every member elastic; displacement rows always active
         alpha = 0.0
         factors: list[float] = [0.0]
@@ -756,7 +754,7 @@ class Truss:
         events: list[PathEvent] = []
         for _ in range(4 * m + 8):
             try:
-                zb, zq, wb, wq = _affine(M, q1, lo, up, state)
+                zb, zq, wb, wq = _affine(form, state)
             except SingularBlock:
                 # the members still elastic, with the yielded ones at their
                 # limits, form a mechanism. Either this is collapse, or the
@@ -896,7 +894,7 @@ class Truss:
             if np.array_equal(state, prev):
                 continue
             try:
-                zb, zq, wb, wq = _affine(form.M, form.q_load, form.lower, form.upper, state)
+                zb, zq, wb, wq = _affine(form, state)
             except SingularBlock:
                 continue
             z, w = zb + alpha * zq, wb + alpha * wq
@@ -982,23 +980,23 @@ def _warm_start(template: Solution, state: np.ndarray) -> Solution:
     return dataclasses.replace(template, state=np.asarray(state, dtype=np.int8))
 
 
-def _affine(M, q1, lo, up, state):
+def _affine(form: BoxForm, state):
     """The iterate of a branch choice of the box MLCP as an affine function of
     the load factor: ``z = zb + alpha zq``, ``w = wb + alpha wq`` (``q = alpha
     q1``; the bounds give the constant part). Raises SingularBlock when the
     active block is singular."""
+    M, q1, lo, up = form.M, form.q_load, form.lower, form.upper
     n = M.shape[0]
     active = state == ACTIVE
     A = np.flatnonzero(active)
     Ia = np.flatnonzero(~active)
     b = np.where(state == UPPER, up, np.where(state == LOWER, lo, 0.0))
-    if not sp.issparse(M):
-        fac: Factor | SparseFactor = factorize(M[np.ix_(A, A)])
-    elif A.size <= FactorKernel.FRESH_MAX:  # as the engine does: small blocks dense
-        fac = factorize(M[A][:, A].toarray())
-    else:
-        fac = SparseFactor(SparseOperator(M, symmetric=True), True, np.zeros(n, dtype=bool))
+    fac: Factor | SparseFactor
+    if form.operator.sparse and A.size > FactorKernel.FRESH_MAX:  # as the engine does
+        fac = SparseFactor(form.operator, True, np.zeros(n, dtype=bool))
         fac.reset(active)
+    else:
+        fac = factorize(form.operator.block(A, A))
     zb, zq = np.zeros(n), np.zeros(n)
     zb[Ia] = b[Ia]
     zb[A] = fac.solve(-(M @ zb)[A])
