@@ -16,11 +16,14 @@ does, and uses the same product ``op.matvec``; it is given the answer's
 active set for free. binlin's time is the whole ``binlin.solve(problem)``
 call (``method="auto"``: first estimate, iterations, final re-solve with
 refinement, certificate) on a freshly built operator, so nothing cached on
-the operator helps it. Both times are the minimum over ``repeats`` rounds
-in which the two calls alternate, and more rounds while they took less than
-``PAIR_BUDGET_S`` in all (the machine is shared: a busy spell then falls on
-both sides of the ratio, and the cases of a few milliseconds get up to
-``PAIR_MAX_ROUNDS``), with ``OPENBLAS_NUM_THREADS=1`` unless set.
+the operator helps it (the problem is built before the clock starts, as the
+oracle's is: its construction checks that every entry of ``M`` is finite,
+one pass over a dense ``M``, which is not part of either solve). Both times
+are the minimum over ``repeats`` rounds in which the two calls alternate,
+and more rounds while they took less than ``PAIR_BUDGET_S`` in all (the
+machine is shared: a busy spell then falls on both sides of the ratio, and
+the cases of a few milliseconds get up to ``PAIR_MAX_ROUNDS``), with
+``OPENBLAS_NUM_THREADS=1`` unless set.
 
 Families (every case's solution is verified, and compared with the planted
 one where there is one):
@@ -228,14 +231,17 @@ def oracle(problem: binlin.LCP, active: np.ndarray) -> tuple[float, np.ndarray]:
 
 
 # -- measurement helpers ------------------------------------------------------------
-def _timed(fn, repeats: int) -> tuple[float, float, Any]:
+def _timed(fn, repeats: int, setup=None) -> tuple[float, float, Any]:
     """Minimum CPU time of this process over ``repeats`` calls (with one
     BLAS thread: the work done, whatever other processes do on the shared
-    machine), the minimum wall time, and the last result."""
+    machine), the minimum wall time, and the last result. With ``setup``,
+    each call is ``fn(setup())`` and only ``fn`` is timed (a fresh problem
+    for every call, its construction not counted)."""
     cpu, wall, out = np.inf, np.inf, None
     for _ in range(repeats):
+        args = () if setup is None else (setup(),)
         w0, c0 = time.perf_counter(), time.process_time()
-        out = fn()
+        out = fn(*args)
         cpu, wall = min(cpu, time.process_time() - c0), min(wall, time.perf_counter() - w0)
     return cpu, wall, out
 
@@ -244,8 +250,10 @@ def _timed(fn, repeats: int) -> tuple[float, float, Any]:
 PAIR_BUDGET_S, PAIR_MAX_ROUNDS = 1.0, 15
 
 
-def _timed_pair(fa, fb, repeats: int) -> tuple[tuple[float, float, Any], tuple[float, float, Any]]:
-    """:func:`_timed` of ``fa`` and of ``fb``, their calls alternated, so a
+def _timed_pair(
+    fa, fb, repeats: int, setup_a=None
+) -> tuple[tuple[float, float, Any], tuple[float, float, Any]]:
+    """:func:`_timed` of ``fa`` (with ``setup_a``) and of ``fb``, their calls alternated, so a
     busy spell of the shared machine falls on both rather than on one side
     of the ratio; at least ``repeats`` rounds, and more while the rounds so
     far took less than ``PAIR_BUDGET_S`` (up to ``PAIR_MAX_ROUNDS``): the
@@ -253,16 +261,16 @@ def _timed_pair(fa, fb, repeats: int) -> tuple[tuple[float, float, Any], tuple[f
     best = [[np.inf, np.inf, None], [np.inf, np.inf, None]]
     spent, rounds = 0.0, 0
     while rounds < repeats or (spent < PAIR_BUDGET_S and rounds < PAIR_MAX_ROUNDS):
-        for side, fn in enumerate((fa, fb)):
-            cpu, wall, out = _timed(fn, 1)
+        for side, (fn, setup) in enumerate(((fa, setup_a), (fb, None))):
+            cpu, wall, out = _timed(fn, 1, setup)
             spent += wall
             best[side] = [min(best[side][0], cpu), min(best[side][1], wall), out]
         rounds += 1
     return tuple(best[0]), tuple(best[1])  # type: ignore[return-value]
 
 
-def _min_time(fn, repeats: int) -> tuple[float, Any]:
-    cpu, _, out = _timed(fn, repeats)
+def _min_time(fn, repeats: int, setup=None) -> tuple[float, Any]:
+    cpu, _, out = _timed(fn, repeats, setup)
     return cpu, out
 
 
@@ -394,7 +402,7 @@ def run_case(
     problem = build()
     active = sol.state == ACTIVE
     (t_bin, wall_bin, sol), (t_orc, wall_orc, z_orc) = _timed_pair(
-        lambda: binlin.solve(build()), lambda: oracle(problem, active), repeats
+        binlin.solve, lambda: oracle(problem, active), repeats, setup_a=build
     )
     z_orc = z_orc[1]
     scale = max(1.0, float(np.abs(sol.z).max()))
@@ -420,12 +428,12 @@ def run_case(
     }
     # the default first estimate alone (the paper's rule on the contact form
     # reads all of a dense W): a floor under the ratio that no iteration moves
-    t_start, _ = _min_time(lambda: default_state(build()), repeats)
+    t_start, _ = _min_time(default_state, repeats, setup=build)
     row["start_s"], row["start_over_oracle"] = t_start, t_start / t_orc
     row["time_split"], row["peak_mb_binlin"] = where_time_goes(build)
     row["peak_mb_oracle"] = _peak_mb(lambda: oracle(problem, active))
     if n <= resolve_max:
-        t_res, s_res = _min_time(lambda: binlin.solve(build(), method="resolve"), 1)
+        t_res, s_res = _min_time(lambda p: binlin.solve(p, method="resolve"), 1, setup=build)
         row["resolve_s"], row["resolve_over_binlin"] = t_res, t_res / t_bin
         row["resolve_over_oracle"] = t_res / t_orc
         row["resolve_same_active"] = bool(np.array_equal(s_res.active, sol.active))
@@ -526,7 +534,7 @@ def markdown(report: dict) -> str:
         f"than {PAIR_BUDGET_S} s; wall-clock ratios "
         "are in the JSON, inflated by the other processes on the machine), "
         f"OPENBLAS_NUM_THREADS={report['threads']}. binlin = the whole `binlin.solve(problem)` "
-        "on a freshly built operator. "
+        "on a freshly built operator (built before the clock starts, as the oracle's). "
         "oracle = Cholesky of the final active block (border eliminated) "
         "+ one solve + one product for w (for a non-symmetric M: LU of the active block).",
         "",

@@ -313,18 +313,14 @@ def _print_table(report: dict[str, Any]) -> None:
 def _one_blas_thread() -> tuple[contextlib.AbstractContextManager, str]:
     """Run the timings on one BLAS thread, as the paper's were: on a busy
     machine a threaded BLAS on 300 x 300 blocks spends its time contending
-    for cores (measured here: 45 s against 3 s for the whole command). Uses
-    threadpoolctl when it is installed; an explicit ``OPENBLAS_NUM_THREADS``
-    (or ``OMP_NUM_THREADS``) is respected."""
+    for cores (measured here: 45 s against 3 s for the whole command). The
+    default kernel does so of itself (:mod:`binlin.engine.threads`), the
+    paper's kernels do not; an explicit ``OPENBLAS_NUM_THREADS`` (or
+    ``OMP_NUM_THREADS``) is respected."""
     if any(v in os.environ for v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")):
         return contextlib.nullcontext(), "BLAS threads as set in the environment"
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        return contextlib.nullcontext(), (
-            "BLAS threads: library default (on a busy machine run with OPENBLAS_NUM_THREADS=1, "
-            "or install threadpoolctl)"
-        )
+    from threadpoolctl import threadpool_limits
+
     return threadpool_limits(limits=1, user_api="blas"), "BLAS threads: 1 (threadpoolctl)"
 
 

@@ -26,6 +26,8 @@ import ctypes
 import numpy as np
 from scipy.linalg import cython_blas, cython_lapack
 
+from .threads import parallel
+
 __all__ = ["lansy", "potrf", "pocon", "syrk", "trsm", "trsv"]
 
 _ptr = ctypes.c_void_p
@@ -93,8 +95,9 @@ def trsm(U: np.ndarray, B: np.ndarray, trans: bool) -> None:
     if m == 1:  # OpenBLAS's dtrsm takes 2-3 times dtrsv's time on one column
         _dtrsv(_C["U"], _C["T" if trans else "N"], _C["N"], _int(k), a, lda, b, _INT_ONE)
         return
-    _dtrsm(_C["L"], _C["U"], _C["T" if trans else "N"], _C["N"], _int(k), _int(m),
-           _ONE, a, lda, b, ldb)  # fmt: skip
+    with parallel(float(k) * k * m):
+        _dtrsm(_C["L"], _C["U"], _C["T" if trans else "N"], _C["N"], _int(k), _int(m),
+               _ONE, a, lda, b, ldb)  # fmt: skip
 
 
 def trsv(U: np.ndarray, x: np.ndarray, trans: bool) -> None:
@@ -119,7 +122,8 @@ def syrk(C: np.ndarray, X: np.ndarray) -> None:
         return
     x, ldx = _matrix(X)
     c, ldc = _matrix(C)
-    _dsyrk(_C["U"], _C["T"], _int(m), _int(k), _MINUS_ONE, x, ldx, _ONE, c, ldc)
+    with parallel(float(k) * m * m):
+        _dsyrk(_C["U"], _C["T"], _int(m), _int(k), _MINUS_ONE, x, ldx, _ONE, c, ldc)
 
 
 def potrf(C: np.ndarray) -> int:
@@ -132,7 +136,8 @@ def potrf(C: np.ndarray) -> int:
         return 0
     c, ldc = _matrix(C)
     info = ctypes.c_int(0)
-    _dpotrf(_C["U"], _int(m), c, ldc, _ref(info))
+    with parallel(float(m) ** 3 / 3.0):
+        _dpotrf(_C["U"], _int(m), c, ldc, _ref(info))
     return info.value
 
 

@@ -29,6 +29,7 @@ and certified. Only a certified solution has ``success=True``.
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 from typing import Any
 
 import numpy as np
@@ -44,6 +45,7 @@ from .policies import AbstractPolicy, make_policy
 from .resolve import ResolveKernel
 from .schur import SchurKernel
 from .storage import StorageKernel
+from .threads import serial
 
 __all__ = ["solve", "solve_lcp", "KERNELS", "METHODS"]
 
@@ -551,12 +553,17 @@ def solve(
     if method == "lemke":
         sol = Solution.certified(problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start)
     else:
-        state = default_state(problem) if init is None else state_from_init(problem, init)
         kernel_cls = KERNELS["factor" if method == "auto" else method]
-        status, z, w, state, trace, its = _pivot_solve(problem, kernel_cls, state, tol, n_iter, pol)
-        sol = Solution.certified(
-            problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start, w=w
-        )
+        # the default kernel's many mid-sized BLAS calls run on one thread
+        # (the paper's kernels, whose work is dense products of n x n, keep them)
+        with serial() if kernel_cls is FactorKernel else nullcontext():
+            state = default_state(problem) if init is None else state_from_init(problem, init)
+            status, z, w, state, trace, its = _pivot_solve(
+                problem, kernel_cls, state, tol, n_iter, pol
+            )
+            sol = Solution.certified(
+                problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start, w=w
+            )
         if method == "auto" and not sol.success and problem.n <= LEMKE_MAX_N:
             fallback = Solution.certified(
                 problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start

@@ -12,6 +12,7 @@ import numpy as np
 from scipy.linalg import lapack
 
 from .kernel import SingularBlock
+from .threads import parallel
 
 __all__ = ["Factor", "cancels", "factorize", "refine", "RCOND_MIN"]
 
@@ -45,13 +46,15 @@ class Factor:
             raise SingularBlock("the terms of the block are not finite")
         anorm = own if anorm is None else max(own, float(anorm))
         if symmetric:
-            c, info = lapack.dpotrf(B, lower=False, clean=True)
+            with parallel(float(self.k) ** 3 / 3.0):
+                c, info = lapack.dpotrf(B, lower=False, clean=True)
             if info == 0:
                 rcond, _ = lapack.dpocon(c, anorm)
                 self.kind, self.c, self.rcond = "cholesky", c, float(rcond)
                 self._check()
                 return
-        lu, piv, info = lapack.dgetrf(B)
+        with parallel(2.0 * float(self.k) ** 3 / 3.0):
+            lu, piv, info = lapack.dgetrf(B)
         if info > 0:
             raise SingularBlock(
                 f"block is exactly singular (zero pivot at position {info - 1})",

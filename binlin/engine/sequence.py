@@ -30,6 +30,7 @@ from .driver import _default_max_iter, _pivot_solve, checked_options, solve
 from .factor import FactorKernel
 from .initial import default_state, state_from_init
 from .policies import make_policy
+from .threads import serial
 
 __all__ = ["Sweep"]
 
@@ -104,21 +105,22 @@ class Sweep:
         pol = make_policy(self.policy, self.max_stall)
         n_iter = _default_max_iter(p.n) if self.max_iter is None else int(self.max_iter)
         t0 = time.perf_counter()
-        status, z, w, state, trace, its = _pivot_solve(
-            p, FactorKernel, state, self.tol, n_iter, pol, kernel=self.kernel
-        )
-        sol = Solution.certified(
-            p,
-            status,
-            z,
-            np.array(state, dtype=np.int8),
-            trace,
-            its,
-            FactorKernel.name,
-            self.tol,
-            t0,
-            w=w,
-        )
+        with serial():
+            status, z, w, state, trace, its = _pivot_solve(
+                p, FactorKernel, state, self.tol, n_iter, pol, kernel=self.kernel
+            )
+            sol = Solution.certified(
+                p,
+                status,
+                z,
+                np.array(state, dtype=np.int8),
+                trace,
+                its,
+                FactorKernel.name,
+                self.tol,
+                t0,
+                w=w,
+            )
         if not sol.success:
             sol = solve(
                 p,

@@ -1,0 +1,127 @@
+r"""BLAS threads during a solve of the default kernel.
+
+The default kernel makes many BLAS and LAPACK calls on blocks of a few
+hundred zones (appends to a factor, triangular solves, products with the
+active columns). A threaded BLAS wakes and joins its threads at every call,
+which costs more than such a call's work; on a shared machine, where the
+threads wait for cores, much more. Measured with OpenBLAS's default of two
+threads on a machine of two shared cores: a bordered contact of 1000 zones
+(half in contact) took 28 ms against 11 ms single-threaded, one of 2000
+zones 118 against 58 ms (the well-known OpenBLAS issue #4387: threading
+thresholds below what pays). Large factorisations do gain from threads
+(a Cholesky factor of order 1500: 1.6 times faster on two threads).
+
+So :func:`serial` runs a solve with one BLAS thread, and :func:`parallel`
+gives a single call of at least ``PARALLEL_FROM`` multiply-adds (or entries
+read, for a product) back the threads that were in force when the solve
+began. Threads are controlled through :mod:`threadpoolctl` (a dependency of
+binlin, as of scikit-learn), which knows the BLAS that numpy and scipy each
+load. Nothing is changed when a thread variable (``OPENBLAS_NUM_THREADS``,
+``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``, ``BLIS_NUM_THREADS``) was set when
+binlin was imported: the user has chosen; nor when :data:`ENABLED` is False
+or threadpoolctl is not installed.
+
+The thread count of a BLAS library is global to the process: concurrent
+solves in several Python threads share one serial region (counted), and a
+large call of one of them lets the others' calls run threaded for its
+duration, which is only slower.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+__all__ = ["ENABLED", "PARALLEL_FROM", "parallel", "serial"]
+
+#: set False to leave the BLAS threads as they are during solves
+ENABLED = True
+#: multiply-adds (or entries read) of one call from which it runs with the
+#: threads in force before the solve: about 3 ms of work single-threaded,
+#: against the 10-30 microseconds of switching the thread count twice
+PARALLEL_FROM = 1e8
+
+_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
+_USER_CHOSE = any(v in os.environ for v in _THREAD_VARS)
+
+_lock = threading.Lock()
+_depth = 0  # serial regions open in this process
+_saved: list[int] = []  # the libraries' thread counts before the outermost region
+_controller: Any = None  # threadpoolctl's controller of the BLAS libraries found
+_modules = -1  # len(sys.modules) when they were looked for
+_region: Any = None  # the controller of the open serial region
+
+
+def _blas() -> Any:
+    """threadpoolctl's controller of the loaded BLAS libraries, or None
+    without threadpoolctl. Finding them costs about a millisecond, so they
+    are looked for again only after an import (a module that loads another
+    BLAS, as some QP solvers' do, comes with one); outside a solve, so that
+    a serial region ends on the libraries it began with."""
+    global _controller, _modules
+    if _controller is False:
+        return None
+    if _depth == 0 and len(sys.modules) != _modules:
+        try:
+            from threadpoolctl import ThreadpoolController
+        except ImportError:
+            _controller = False
+            return None
+        _controller = ThreadpoolController().select(user_api="blas")
+        _modules = len(sys.modules)
+    return _controller
+
+
+def _set(counts: list[int]) -> None:
+    """Thread counts of the libraries of the open serial region."""
+    for lib, k in zip(_region.lib_controllers, counts, strict=True):
+        lib.set_num_threads(k)
+
+
+@contextmanager
+def serial() -> Iterator[None]:
+    """Run the body with one BLAS thread (see the module docstring); a
+    no-op where the threads are the user's choice or cannot be controlled,
+    or where they are one already."""
+    global _depth, _saved, _region
+    if not ENABLED or _USER_CHOSE:
+        yield
+        return
+    with _lock:
+        if _depth == 0:
+            _region = _blas()
+            _saved = (
+                [] if _region is None else [k.get_num_threads() for k in _region.lib_controllers]
+            )
+            if max(_saved, default=1) > 1:
+                _set([1] * len(_saved))
+        _depth += 1
+    try:
+        yield
+    finally:
+        with _lock:
+            _depth -= 1
+            if _depth == 0 and max(_saved, default=1) > 1:
+                _set(_saved)
+
+
+@contextmanager
+def parallel(work: float) -> Iterator[None]:
+    """Inside :func:`serial`, run the body (one large BLAS call) with the
+    threads in force before the solve when ``work`` (multiply-adds, or
+    entries read) is at least :data:`PARALLEL_FROM`; otherwise a no-op."""
+    if work < PARALLEL_FROM or _depth == 0 or max(_saved, default=1) <= 1:
+        yield
+        return
+    with _lock:
+        _set(_saved)
+    try:
+        yield
+    finally:
+        with _lock:
+            if _depth:
+                _set([1] * len(_saved))

@@ -1,0 +1,117 @@
+"""BLAS threads during solves (binlin.engine.threads): the default kernel runs
+on one thread, large calls get the caller's threads back, and everything is
+restored afterwards; the user's choice (a thread variable) is left alone."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+from threadpoolctl import threadpool_info, threadpool_limits
+
+import binlin
+from binlin import testing
+from binlin.engine import blas, threads
+
+
+def _blas_threads() -> list[int]:
+    return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+
+
+@pytest.fixture
+def two_threads(monkeypatch):
+    """The policy active (whatever the environment of the test run) with two
+    BLAS threads in force outside it; returns the thread counts then in
+    force (a BLAS built single-threaded, as some packages load, stays at 1)."""
+    if threads._blas() is None or not _blas_threads():
+        pytest.skip("no BLAS library that threadpoolctl can control")
+    monkeypatch.setattr(threads, "_USER_CHOSE", False)
+    monkeypatch.setattr(threads, "ENABLED", True)
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = _blas_threads()
+        if max(before) < 2:
+            pytest.skip("no BLAS library here runs threaded")
+        yield before
+
+
+def test_serial_runs_on_one_thread_and_restores(two_threads):
+    with threads.serial():
+        assert set(_blas_threads()) == {1}
+        with threads.serial():  # nested: still one thread, and not restored early
+            assert set(_blas_threads()) == {1}
+        assert set(_blas_threads()) == {1}
+    assert _blas_threads() == two_threads
+
+
+def test_parallel_gives_large_calls_the_threads_back(two_threads):
+    with threads.serial():
+        with threads.parallel(threads.PARALLEL_FROM / 10):
+            assert set(_blas_threads()) == {1}
+        with threads.parallel(threads.PARALLEL_FROM):
+            assert _blas_threads() == two_threads
+        assert set(_blas_threads()) == {1}
+    with threads.parallel(threads.PARALLEL_FROM):  # outside a solve: untouched
+        assert _blas_threads() == two_threads
+
+
+def test_restored_after_an_exception(two_threads):
+    with pytest.raises(RuntimeError), threads.serial():
+        raise RuntimeError("inside")
+    assert _blas_threads() == two_threads
+
+
+@pytest.mark.parametrize("attribute", ["_USER_CHOSE", "ENABLED"])
+def test_user_choice_and_switch_leave_threads_alone(two_threads, monkeypatch, attribute):
+    monkeypatch.setattr(threads, attribute, attribute == "_USER_CHOSE")
+    with threads.serial():
+        assert _blas_threads() == two_threads
+
+
+def test_solve_is_serial_inside_and_restores(two_threads, monkeypatch):
+    seen: list[list[int]] = []
+    potrf = blas.potrf
+
+    def spy(C):
+        seen.append(_blas_threads())
+        return potrf(C)
+
+    monkeypatch.setattr(blas, "potrf", spy)
+    p = testing.bordered_contact(400, np.random.default_rng(3), fraction=0.6)
+    sol = binlin.solve(p)
+    assert sol.success
+    assert seen and all(set(s) == {1} for s in seen)  # blocks of a few hundred zones
+    assert _blas_threads() == two_threads
+
+
+def test_paper_kernels_keep_the_threads(two_threads, monkeypatch):
+    seen: list[list[int]] = []
+    factorize = binlin.engine.resolve.factorize
+
+    def spy(*args, **kwargs):
+        seen.append(_blas_threads())
+        return factorize(*args, **kwargs)
+
+    monkeypatch.setattr(binlin.engine.resolve, "factorize", spy)
+    p = testing.random_spd(60, np.random.default_rng(4), cond=1e3)
+    assert binlin.solve(p, method="resolve").success
+    assert seen and all(s == two_threads for s in seen)
+
+
+def test_concurrent_solves_share_one_serial_region(two_threads):
+    """Solves in several Python threads: the count is restored once, after
+    the last of them, and every solve is verified."""
+    problems = [testing.random_spd(200, np.random.default_rng(k), cond=1e3) for k in range(4)]
+    results: list[bool] = []
+
+    def run(p):
+        results.append(binlin.solve(p).success)
+
+    workers = [threading.Thread(target=run, args=(p,)) for p in problems]
+    for t in workers:
+        t.start()
+    for t in workers:
+        t.join()
+    assert results == [True] * 4
+    assert threads._depth == 0
+    assert _blas_threads() == two_threads
