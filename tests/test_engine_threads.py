@@ -84,18 +84,26 @@ def test_solve_is_serial_inside_and_restores(two_threads, monkeypatch):
     assert _blas_threads() == two_threads
 
 
-def test_paper_kernels_keep_the_threads(two_threads, monkeypatch):
+@pytest.mark.parametrize("method", binlin.METHODS)
+def test_every_method_is_serial(two_threads, monkeypatch, method):
+    """The paper's kernels and Lemke's method too: their products and
+    pivots on blocks of order n lose more to thread switching than they
+    gain (Lemke at n = 1000: 5.5 s with OpenBLAS's two threads, 0.5 s)."""
+    from binlin.engine import driver
+
     seen: list[list[int]] = []
-    factorize = binlin.engine.resolve.factorize
+    for name in ("_pivot_solve", "_lemke"):
+        inner = getattr(driver, name)
 
-    def spy(*args, **kwargs):
-        seen.append(_blas_threads())
-        return factorize(*args, **kwargs)
+        def spy(*args, _inner=inner, **kwargs):
+            seen.append(_blas_threads())
+            return _inner(*args, **kwargs)
 
-    monkeypatch.setattr(binlin.engine.resolve, "factorize", spy)
+        monkeypatch.setattr(driver, name, spy)
     p = testing.random_spd(60, np.random.default_rng(4), cond=1e3)
-    assert binlin.solve(p, method="resolve").success
-    assert seen and all(s == two_threads for s in seen)
+    assert binlin.solve(p, method=method).success
+    assert seen and all(set(s) == {1} for s in seen)
+    assert _blas_threads() == two_threads
 
 
 def test_concurrent_solves_share_one_serial_region(two_threads):

@@ -1,4 +1,4 @@
-r"""BLAS threads: the default solver with the BLAS library's own threading,
+r"""BLAS threads: binlin's solvers with the BLAS library's own threading,
 with binlin's thread policy (:mod:`binlin.engine.threads`, the default), and
 with ``OPENBLAS_NUM_THREADS=1``.
 
@@ -14,11 +14,13 @@ reads its thread variables when it is loaded):
   (the setting of the other benchmarks).
 
 Problems: the families of :mod:`validation.bench_oracle` (``--cases
-family:n:fraction``). Each process solves its problem once to warm up,
-then ``--repeats`` times, and reports the minimum wall-clock time (CPU time
-would count every thread); the configurations alternate over ``--rounds``
-rounds and the minimum over rounds is kept, so that a busy spell of the
-shared machine falls on all of them. Quote the ratios, not the times.
+family:n:fraction[:method]``, the method ``auto`` unless given: the paper's
+kernels and Lemke's method are under the policy too). Each process solves
+its problem once to warm up, then ``--repeats`` times, and reports the
+minimum wall-clock time (CPU time would count every thread); the
+configurations alternate over ``--rounds`` rounds and the minimum over
+rounds is kept, so that a busy spell of the shared machine falls on all of
+them. Quote the ratios, not the times.
 
 Run: ``python -m validation.bench_threads`` (``--quick`` for a smoke run).
 Writes ``validation/out/bench_threads/{bench_threads.json, bench_threads.md}``.
@@ -45,6 +47,8 @@ DEFAULT_CASES = (
     "spd:2000:0.3",
     "contact:5000:0.6",
     "line:5000:0.9",
+    "contact:1000:0.6:storage",
+    "spd:1000:0.3:lemke",
 )
 QUICK_CASES = ("contact:400:0.6",)
 
@@ -60,14 +64,14 @@ def child(config: str, case: str, repeats: int) -> dict:
     threads.ENABLED = config != "library"
     from .bench_oracle import FAMILIES
 
-    family, n, fraction = case.split(":")
-    build, _ = FAMILIES[family](int(n), float(fraction), 0)
+    family, n, fraction, method = _parts(case)
+    build, _ = FAMILIES[family](n, fraction, 0)
     problem = build()
-    sol = binlin.solve(problem)
+    sol = binlin.solve(problem, method=method)
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()
-        sol = binlin.solve(problem)
+        sol = binlin.solve(problem, method=method)
         best = min(best, time.perf_counter() - t0)
     blas = sorted({lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"})
     return {
@@ -76,6 +80,12 @@ def child(config: str, case: str, repeats: int) -> dict:
         "success": bool(sol.success),
         "blas_threads": blas,
     }
+
+
+def _parts(case: str) -> tuple[str, int, float, str]:
+    """``family:n:fraction[:method]`` as its parts."""
+    family, n, fraction, *method = case.split(":")
+    return family, int(n), float(fraction), method[0] if method else "auto"
 
 
 def _run_child(config: str, case: str, repeats: int) -> dict:
@@ -103,8 +113,8 @@ def run(cases: list[str], repeats: int, rounds: int) -> list[dict]:
                 r = _run_child(config, case, repeats)
                 if config not in best or r["seconds"] < best[config]["seconds"]:
                     best[config] = r
-        family, n, fraction = case.split(":")
-        row = {"family": family, "n": int(n), "fraction": float(fraction)}
+        family, n, fraction, method = _parts(case)
+        row = {"family": family, "n": n, "fraction": fraction, "method": method}
         for config in CONFIGS:
             row[f"{config}_s"] = best[config]["seconds"]
             row[f"{config}_success"] = best[config]["success"]
@@ -130,14 +140,15 @@ def markdown(rows: list[dict], meta: dict) -> str:
         f"per process and {meta['rounds']} rounds of alternating processes. Ratios above 1: "
         "binlin's policy is faster.",
         "",
-        "| family | n | fraction | iterations | library / binlin | one thread / binlin "
-        "| all verified |",
-        "|---|---|---|---|---|---|---|",
+        "| family | n | fraction | method | iterations | library / binlin "
+        "| one thread / binlin | all verified |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         ok = all(r[f"{c}_success"] for c in CONFIGS)
         out.append(
-            f"| {r['family']} | {r['n']} | {r['fraction']} | {r['binlin_iterations']} "
+            f"| {r['family']} | {r['n']} | {r['fraction']} | {r['method']} "
+            f"| {r['binlin_iterations']} "
             f"| **{r['library_over_binlin']:.2f}** | {r['one_over_binlin']:.2f} | {ok} |"
         )
     return "\n".join(out) + "\n"

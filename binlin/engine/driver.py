@@ -29,7 +29,6 @@ and certified. Only a certified solution has ``success=True``.
 from __future__ import annotations
 
 import time
-from contextlib import nullcontext
 from typing import Any
 
 import numpy as np
@@ -550,28 +549,38 @@ def solve(
             f"method: 'lemke' keeps a dense tableau of {problem.n} x {problem.n} "
             f"({8e-9 * problem.n**2:.0f} GB); use a principal pivoting method ('auto', 'factor')"
         )
-    if method == "lemke":
-        sol = Solution.certified(problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start)
-    else:
-        kernel_cls = KERNELS["factor" if method == "auto" else method]
-        # the default kernel's many mid-sized BLAS calls run on one thread
-        # (the paper's kernels, whose work is dense products of n x n, keep them)
-        with serial() if kernel_cls is FactorKernel else nullcontext():
-            state = default_state(problem) if init is None else state_from_init(problem, init)
-            status, z, w, state, trace, its = _pivot_solve(
-                problem, kernel_cls, state, tol, n_iter, pol
-            )
-            sol = Solution.certified(
-                problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start, w=w
-            )
-        if method == "auto" and not sol.success and problem.n <= LEMKE_MAX_N:
-            fallback = Solution.certified(
-                problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start
-            )
-            if fallback.success or fallback.status is Status.INFEASIBLE:
-                sol = fallback
+    with serial():  # one BLAS thread but for large calls (binlin.engine.threads)
+        sol = _solve_checked(problem, method, init, tol, max_iter, n_iter, pol, t_start)
     if throw and not sol.success:
         raise SolveError(f"binlin.solve failed: {sol.status}", solution=sol)
+    return sol
+
+
+def _solve_checked(
+    problem: LCP,
+    method: str,
+    init: Any,
+    tol: float,
+    max_iter: int | None,
+    n_iter: int,
+    pol: AbstractPolicy,
+    t_start: float,
+) -> Solution:
+    """:func:`solve` once its arguments are checked."""
+    if method == "lemke":
+        return Solution.certified(problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start)
+    kernel_cls = KERNELS["factor" if method == "auto" else method]
+    state = default_state(problem) if init is None else state_from_init(problem, init)
+    status, z, w, state, trace, its = _pivot_solve(problem, kernel_cls, state, tol, n_iter, pol)
+    sol = Solution.certified(
+        problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start, w=w
+    )
+    if method == "auto" and not sol.success and problem.n <= LEMKE_MAX_N:
+        fallback = Solution.certified(
+            problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start
+        )
+        if fallback.success or fallback.status is Status.INFEASIBLE:
+            sol = fallback
     return sol
 
 

@@ -82,10 +82,11 @@ class Factor:
 
     def inverse(self) -> np.ndarray:
         """``B^{-1}`` (for the paper's kernels, which store inverses)."""
-        if self.kind == "cholesky":
-            inv, _ = lapack.dpotri(self.c, lower=False)
-            return np.triu(inv) + np.triu(inv, 1).T
-        return self.solve(np.eye(self.k))
+        with parallel(float(self.k) ** 3):
+            if self.kind == "cholesky":
+                inv, _ = lapack.dpotri(self.c, lower=False)
+                return np.triu(inv) + np.triu(inv, 1).T
+            return self.solve(np.eye(self.k))
 
 
 def cancels(pivots: np.ndarray, terms: np.ndarray) -> bool:

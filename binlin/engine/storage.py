@@ -34,6 +34,7 @@ from scipy.linalg import blas
 
 from .kernel import ACTIVE, AbstractKernel, nonbasic_values
 from .linalg import factorize
+from .threads import parallel
 
 __all__ = ["StorageKernel"]
 
@@ -67,7 +68,8 @@ class StorageKernel(AbstractKernel):
             # columns it also touches are overwritten below
             P = S[:, beta] @ Sbb_inv  # S(:, b) S(b, b)^-1
             Q = S[beta, :].copy()  # old S(b, :)
-            self.S = S = blas.dgemm(-1.0, P, Q, beta=1.0, c=S, overwrite_c=True)
+            with parallel(float(n) * n * beta.size):
+                self.S = S = blas.dgemm(-1.0, P, Q, beta=1.0, c=S, overwrite_c=True)
             S[:, beta] = -P  # step 2
             S[beta, :] = Sbb_inv @ Q  # step 4
         else:
@@ -78,7 +80,8 @@ class StorageKernel(AbstractKernel):
             bc = np.flatnonzero(keep)
             P = S[np.ix_(bc, beta)] @ Sbb_inv  # -(new S(bc, b))
             Q = S[np.ix_(beta, bc)]  # old S(b, bc)
-            S[np.ix_(bc, bc)] -= P @ Q  # step 3
+            with parallel(float(bc.size) ** 2 * beta.size):
+                S[np.ix_(bc, bc)] -= P @ Q  # step 3
             S[np.ix_(bc, beta)] = -P  # step 2
             S[np.ix_(beta, bc)] = Sbb_inv @ Q  # step 4
         S[np.ix_(beta, beta)] = Sbb_inv  # step 1

@@ -1,25 +1,28 @@
-r"""BLAS threads during a solve of the default kernel.
+r"""BLAS threads during a solve.
 
-The default kernel makes many BLAS and LAPACK calls on blocks of a few
-hundred zones (appends to a factor, triangular solves, products with the
-active columns). A threaded BLAS wakes and joins its threads at every call,
-which costs more than such a call's work; on a shared machine, where the
-threads wait for cores, much more. Measured with OpenBLAS's default of two
-threads on a machine of two shared cores: a bordered contact of 1000 zones
-(half in contact) took 28 ms against 11 ms single-threaded, one of 2000
-zones 118 against 58 ms (the well-known OpenBLAS issue #4387: threading
-thresholds below what pays). Large factorisations do gain from threads
-(a Cholesky factor of order 1500: 1.6 times faster on two threads).
+The pivot methods make many BLAS and LAPACK calls of modest size: the
+default kernel's appends to a factor, triangular solves and products with
+the active columns on blocks of a few hundred zones, the storage matrix's
+rank-``k`` updates, Lemke's pivots. A threaded BLAS wakes and joins its
+threads at every call, which costs more than such a call's work; on a
+shared machine, where the threads wait for cores, much more. Measured with
+OpenBLAS's default of two threads on a machine of two shared cores: a
+bordered contact of 1000 zones (half in contact) took 28 ms against 11 ms
+single-threaded, one of 2000 zones 118 against 58 ms, Lemke's method on an
+SPD problem of 1000 rows 5.5 against 0.5 s (the well-known OpenBLAS issue
+#4387: threading thresholds below what pays). Large factorisations do gain
+from threads (a Cholesky factor of order 1500: 1.6 times faster on two).
 
-So :func:`serial` runs a solve with one BLAS thread, and :func:`parallel`
-gives a single call of at least ``PARALLEL_FROM`` multiply-adds (or entries
-read, for a product) back the threads that were in force when the solve
-began. Threads are controlled through :mod:`threadpoolctl` (a dependency of
-binlin, as of scikit-learn), which knows the BLAS that numpy and scipy each
-load. Nothing is changed when a thread variable (``OPENBLAS_NUM_THREADS``,
-``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``, ``BLIS_NUM_THREADS``) was set when
-binlin was imported: the user has chosen; nor when :data:`ENABLED` is False
-or threadpoolctl is not installed.
+So :func:`binlin.solve` runs with one BLAS thread (:func:`serial`), and
+:func:`parallel` gives a single call of at least ``PARALLEL_FROM``
+multiply-adds (or entries read, for a product) back the threads that were
+in force when the solve began. Threads are controlled through
+:mod:`threadpoolctl` (a dependency of binlin, as of scikit-learn), which
+knows the BLAS that numpy and scipy each load. Nothing is changed when a
+thread variable (``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``,
+``MKL_NUM_THREADS``, ``BLIS_NUM_THREADS``) was set when binlin was
+imported: the user has chosen; nor when :data:`ENABLED` is False or
+threadpoolctl is not installed.
 
 The thread count of a BLAS library is global to the process: concurrent
 solves in several Python threads share one serial region (counted), and a
