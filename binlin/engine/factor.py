@@ -37,7 +37,6 @@ from ..scale import row_scales
 from .fresh import FreshFactor
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, nonbasic_values
 from .sparse import SparseFactor
-from .threads import parallel
 from .updating import ActiveSetFactor
 
 __all__ = ["FactorKernel", "solve_active_set", "ITERATE_RTOL"]
@@ -98,7 +97,7 @@ def _solve_with(
         base = q + op.matvec(z) if np.any(z) else q
         if A.size:
             z[A] = factor.solve(-base[A])
-        w = _product(op, z) + q
+        w = op.matvec(z) + q
     else:
         z, w = start[0].copy(), start[1]
     rel = float("nan")
@@ -110,16 +109,8 @@ def _solve_with(
         if step == refine_steps:
             break
         z[A] += factor.solve(-w[A])
-        w = _product(op, z) + q
+        w = op.matvec(z) + q
     return z, w, rel
-
-
-def _product(op, z: np.ndarray) -> np.ndarray:
-    """``M z``, with the BLAS threads of :func:`~binlin.engine.threads.parallel`
-    when it reads enough of a stored ``M`` (``n`` entries per non-zero of
-    ``z`` at most)."""
-    with parallel(float(op.n) * np.count_nonzero(z)):
-        return op.matvec(z)
 
 
 def _zero_active(state: np.ndarray, w: np.ndarray) -> np.ndarray:

@@ -14,15 +14,14 @@ SPD problem of 1000 rows 5.5 against 0.5 s (the well-known OpenBLAS issue
 from threads (a Cholesky factor of order 1500: 1.6 times faster on two).
 
 So :func:`binlin.solve` runs with one BLAS thread (:func:`serial`), and
-:func:`parallel` gives a single call of at least ``PARALLEL_FROM``
-multiply-adds (or entries read, for a product) back the threads that were
-in force when the solve began. Threads are controlled through
-:mod:`threadpoolctl` (a dependency of binlin, as of scikit-learn), which
-knows the BLAS that numpy and scipy each load. Nothing is changed when a
-thread variable (``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``,
-``MKL_NUM_THREADS``, ``BLIS_NUM_THREADS``) was set when binlin was
-imported: the user has chosen; nor when :data:`ENABLED` is False or
-threadpoolctl is not installed.
+:func:`parallel` gives a single factorisation or update of at least
+``PARALLEL_FROM`` multiply-adds back the threads that were in force when the
+solve began. Threads are controlled through :mod:`threadpoolctl` (a
+dependency of binlin, as of scikit-learn), which knows the BLAS that numpy
+and scipy each load. Nothing is changed when a thread variable
+(``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS``,
+``BLIS_NUM_THREADS``) was set when binlin was imported: the user has chosen;
+nor when :data:`ENABLED` is False or threadpoolctl is not installed.
 
 The thread count of a BLAS library is global to the process: concurrent
 solves in several Python threads share one serial region (counted), and a
@@ -43,9 +42,12 @@ __all__ = ["ENABLED", "PARALLEL_FROM", "parallel", "serial"]
 
 #: set False to leave the BLAS threads as they are during solves
 ENABLED = True
-#: multiply-adds (or entries read) of one call from which it runs with the
-#: threads in force before the solve: about 3 ms of work single-threaded,
-#: against the 10-30 microseconds of switching the thread count twice
+#: multiply-adds of one call from which it runs with the threads in force
+#: before the solve: about 3 ms of work single-threaded, against the 10-30
+#: microseconds of switching the thread count twice. Products with ``M`` are
+#: not given threads: the operators gather rows in slabs and multiply each
+#: (calls of a fraction of a millisecond), and with threads from ``1e7``
+#: entries a contact problem of n = 5000 lost a fifth of its time
 PARALLEL_FROM = 1e8
 
 _THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS")
@@ -115,8 +117,8 @@ def serial() -> Iterator[None]:
 @contextmanager
 def parallel(work: float) -> Iterator[None]:
     """Inside :func:`serial`, run the body (one large BLAS call) with the
-    threads in force before the solve when ``work`` (multiply-adds, or
-    entries read) is at least :data:`PARALLEL_FROM`; otherwise a no-op."""
+    threads in force before the solve when ``work`` (multiply-adds) is at
+    least :data:`PARALLEL_FROM`; otherwise a no-op."""
     if work < PARALLEL_FROM or _depth == 0 or max(_saved, default=1) <= 1:
         yield
         return
