@@ -123,3 +123,47 @@ def test_concurrent_solves_share_one_serial_region(two_threads):
     assert results == [True] * 4
     assert threads._depth == 0
     assert _blas_threads() == two_threads
+
+
+class _Refusing:
+    """A BLAS library whose thread count cannot be set."""
+
+    def get_num_threads(self):
+        return 2
+
+    def set_num_threads(self, k):
+        raise OSError("cannot set the thread count")
+
+
+class _Controller:
+    lib_controllers = [_Refusing()]
+
+
+def test_a_library_that_refuses_turns_the_policy_off(monkeypatch):
+    import sys
+
+    monkeypatch.setattr(threads, "_USER_CHOSE", False)
+    monkeypatch.setattr(threads, "ENABLED", True)
+    monkeypatch.setattr(threads, "_controller", _Controller())
+    monkeypatch.setattr(threads, "_modules", len(sys.modules))
+    p = testing.random_spd(30, np.random.default_rng(5), cond=1e3)
+    assert binlin.solve(p).success
+    assert threads._controller is False and threads._depth == 0
+    assert binlin.solve(p).success  # and stays off
+
+
+def test_a_library_that_cannot_say_its_count_is_left_alone(monkeypatch):
+    class Silent(_Refusing):
+        def get_num_threads(self):
+            return None
+
+    class Ctl:
+        lib_controllers = [Silent()]
+
+        def select(self, **kwargs):
+            return self
+
+    monkeypatch.setattr(threads, "_controller", None)
+    monkeypatch.setattr(threads, "_modules", -1)
+    monkeypatch.setattr("threadpoolctl.ThreadpoolController", Ctl)
+    assert threads._blas() is None and threads._controller is False

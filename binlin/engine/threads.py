@@ -73,18 +73,29 @@ def _blas() -> Any:
     if _depth == 0 and len(sys.modules) != _modules:
         try:
             from threadpoolctl import ThreadpoolController
-        except ImportError:
+
+            controller = ThreadpoolController().select(user_api="blas")
+            counts = [lib.get_num_threads() for lib in controller.lib_controllers]
+        except Exception:  # noqa: BLE001 - missing or failing: leave the threads alone
             _controller = False
             return None
-        _controller = ThreadpoolController().select(user_api="blas")
-        _modules = len(sys.modules)
+        if not all(isinstance(k, int) and k >= 1 for k in counts):
+            _controller = False  # a library that cannot say its count: not ours to change
+            return None
+        _controller, _modules = controller, len(sys.modules)
     return _controller
 
 
 def _set(counts: list[int]) -> None:
-    """Thread counts of the libraries of the open serial region."""
-    for lib, k in zip(_region.lib_controllers, counts, strict=True):
-        lib.set_num_threads(k)
+    """Thread counts of the libraries of the open serial region; a library
+    that refuses turns the policy off for the process (a solve is never
+    stopped by it)."""
+    global _controller
+    try:
+        for lib, k in zip(_region.lib_controllers, counts, strict=True):
+            lib.set_num_threads(k)
+    except Exception:  # noqa: BLE001
+        _controller = False
 
 
 @contextmanager
