@@ -520,6 +520,15 @@ def solve(
         Frozen; ``success`` is True only if the certificate from the original
         ``M`` and ``q`` holds.
 
+    Notes
+    -----
+    The solve runs with one BLAS thread, and factorisations of ``1e8``
+    multiply-adds or more with the threads in force before it
+    (:mod:`binlin.engine.threads`): the pivot methods' many mid-sized calls
+    lose more to starting threads than they gain. A thread variable such as
+    ``OPENBLAS_NUM_THREADS``, set before binlin is imported, is obeyed
+    instead.
+
     Examples
     --------
     >>> import binlin
