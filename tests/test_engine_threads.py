@@ -1,5 +1,5 @@
-"""BLAS threads during solves (binlin.engine.threads): the default kernel runs
-on one thread, large calls get the caller's threads back, and everything is
+"""BLAS threads during solves (binlin.engine.threads): every method runs on
+one thread, large calls get the caller's threads back, and everything is
 restored afterwards; the user's choice (a thread variable) is left alone."""
 
 from __future__ import annotations
@@ -17,6 +17,21 @@ from binlin.engine import blas, threads
 
 def _blas_threads() -> list[int]:
     return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+
+
+def _threads_seen_by(monkeypatch, module, *names) -> list[list[int]]:
+    """The BLAS thread counts at every call of ``module``'s functions
+    ``names`` (the list fills as they are called)."""
+    seen: list[list[int]] = []
+    for name in names:
+        inner = getattr(module, name)
+
+        def spy(*args, _inner=inner, **kwargs):
+            seen.append(_blas_threads())
+            return _inner(*args, **kwargs)
+
+        monkeypatch.setattr(module, name, spy)
+    return seen
 
 
 @pytest.fixture
@@ -69,14 +84,7 @@ def test_user_choice_and_switch_leave_threads_alone(two_threads, monkeypatch, at
 
 
 def test_solve_is_serial_inside_and_restores(two_threads, monkeypatch):
-    seen: list[list[int]] = []
-    potrf = blas.potrf
-
-    def spy(C):
-        seen.append(_blas_threads())
-        return potrf(C)
-
-    monkeypatch.setattr(blas, "potrf", spy)
+    seen = _threads_seen_by(monkeypatch, blas, "potrf")
     p = testing.bordered_contact(400, np.random.default_rng(3), fraction=0.6)
     sol = binlin.solve(p)
     assert sol.success
@@ -91,18 +99,21 @@ def test_every_method_is_serial(two_threads, monkeypatch, method):
     gain (Lemke at n = 1000: 5.5 s with OpenBLAS's two threads, 0.5 s)."""
     from binlin.engine import driver
 
-    seen: list[list[int]] = []
-    for name in ("_pivot_solve", "_lemke"):
-        inner = getattr(driver, name)
-
-        def spy(*args, _inner=inner, **kwargs):
-            seen.append(_blas_threads())
-            return _inner(*args, **kwargs)
-
-        monkeypatch.setattr(driver, name, spy)
+    seen = _threads_seen_by(monkeypatch, driver, "_pivot_solve", "_lemke")
     p = testing.random_spd(60, np.random.default_rng(4), cond=1e3)
     assert binlin.solve(p, method=method).success
     assert seen and all(set(s) == {1} for s in seen)
+    assert _blas_threads() == two_threads
+
+
+def test_sweep_steps_are_serial(two_threads, monkeypatch):
+    from binlin.engine import sequence
+
+    seen = _threads_seen_by(monkeypatch, sequence, "default_state", "_pivot_solve")
+    p = testing.random_spd(60, np.random.default_rng(6), cond=1e3)
+    sweep = sequence.Sweep(p)
+    assert all(sweep.solve(q=s * p.q).success for s in (1.0, 0.5))
+    assert len(seen) == 3 and all(set(s) == {1} for s in seen)  # first estimate once
     assert _blas_threads() == two_threads
 
 

@@ -313,10 +313,12 @@ def _print_table(report: dict[str, Any]) -> None:
 def _one_blas_thread() -> tuple[contextlib.AbstractContextManager, str]:
     """Run the timings on one BLAS thread, as the paper's were: on a busy
     machine a threaded BLAS on 300 x 300 blocks spends its time contending
-    for cores (measured here: 45 s against 3 s for the whole command). The
-    default kernel does so of itself (:mod:`binlin.engine.threads`), the
-    paper's kernels do not; an explicit ``OPENBLAS_NUM_THREADS`` (or
-    ``OMP_NUM_THREADS``) is respected."""
+    for cores (measured here: 45 s against 3 s for the whole command).
+    :func:`binlin.solve` does so of itself (:mod:`binlin.engine.threads`)
+    but gives large factorisations the threads back; this holds the whole
+    command, problem set-up included, on one thread and says so in the
+    report. An explicit ``OPENBLAS_NUM_THREADS`` (or ``OMP_NUM_THREADS``)
+    is respected."""
     if any(v in os.environ for v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")):
         return contextlib.nullcontext(), "BLAS threads as set in the environment"
     from threadpoolctl import threadpool_limits

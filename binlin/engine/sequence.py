@@ -101,11 +101,11 @@ class Sweep:
         p = self.problem.with_q(q) if problem is None else problem
         self.kernel.rebind(p)
         start = init if init is not None else self.previous
-        state = default_state(p) if start is None else state_from_init(p, start)
         pol = make_policy(self.policy, self.max_stall)
         n_iter = _default_max_iter(p.n) if self.max_iter is None else int(self.max_iter)
         t0 = time.perf_counter()
-        with serial():
+        with serial():  # as binlin.solve: the first estimate's products too
+            state = default_state(p) if start is None else state_from_init(p, start)
             status, z, w, state, trace, its = _pivot_solve(
                 p, FactorKernel, state, self.tol, n_iter, pol, kernel=self.kernel
             )
