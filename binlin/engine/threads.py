@@ -102,7 +102,21 @@ def _set(counts: list[int]) -> None:
 def serial() -> Iterator[None]:
     """Run the body with one BLAS thread (see the module docstring); a
     no-op where the threads are the user's choice or cannot be controlled,
-    or where they are one already."""
+    or where they are one already.
+
+    Regions nest and may be open in several Python threads at once: the
+    thread counts are restored when the last one closes, also after an
+    exception.
+
+    Examples
+    --------
+    >>> import numpy as np, binlin
+    >>> from binlin.engine.threads import serial
+    >>> with serial():
+    ...     sol = binlin.solve_lcp(np.eye(2), [-1.0, 1.0])
+    >>> sol.z.tolist()
+    [1.0, 0.0]
+    """
     global _depth, _saved, _region
     if not ENABLED or _USER_CHOSE:
         yield
@@ -128,8 +142,15 @@ def serial() -> Iterator[None]:
 @contextmanager
 def parallel(work: float) -> Iterator[None]:
     """Inside :func:`serial`, run the body (one large BLAS call) with the
-    threads in force before the solve when ``work`` (multiply-adds) is at
-    least :data:`PARALLEL_FROM`; otherwise a no-op."""
+    threads in force before the solve when its work is at least
+    :data:`PARALLEL_FROM`; otherwise a no-op.
+
+    Parameters
+    ----------
+    work : float
+        Multiply-adds of the call (``k^3 / 3`` for a Cholesky factor of
+        order ``k``, ``k^2 m`` for a triangular solve with ``m`` columns).
+    """
     if work < PARALLEL_FROM or _depth == 0 or max(_saved, default=1) <= 1:
         yield
         return
