@@ -51,6 +51,12 @@ def _vector(x: Any, n: int, name: str) -> np.ndarray:
     return arr
 
 
+def _bound(x: Any, n: int, name: str) -> np.ndarray:
+    """A bound vector; a scalar is the same bound for every zone."""
+    arr = real_array(x, name, "a number or a vector of floats")
+    return np.full(n, float(arr)) if arr.ndim == 0 else _vector(arr, n, name)
+
+
 def _free_mask(free: Any, n: int) -> np.ndarray:
     mask = np.zeros(n, dtype=bool)
     if free is None:
@@ -74,9 +80,10 @@ class LCP:
         The constant vector.
     free : sequence of int or bool mask, optional
         Equality rows: ``z_i`` free and ``w_i = 0`` (the MLCP form).
-    lower, upper : array_like, shape (n,), optional
-        Bounds for three-branch zones; default ``0`` and ``+inf`` (the plain
-        LCP). Rows in ``free`` get ``-inf`` and ``+inf`` whatever is given.
+    lower, upper : float or array_like, shape (n,), optional
+        Bounds for three-branch zones (a number: the same bound for every
+        zone); default ``0`` and ``+inf`` (the plain LCP). Rows in ``free``
+        get ``-inf`` and ``+inf`` whatever is given.
     symmetric : bool, optional
         Declare whether ``M`` is symmetric; detected when omitted.
     name : str, optional
@@ -115,8 +122,8 @@ class LCP:
         if not np.all(np.isfinite(q)):
             raise ProblemError("q: contains NaN or infinite entries; every entry must be finite")
         free = _free_mask(self.free, n)
-        lower = np.zeros(n) if self.lower is None else _vector(self.lower, n, "lower")
-        upper = np.full(n, np.inf) if self.upper is None else _vector(self.upper, n, "upper")
+        lower = np.zeros(n) if self.lower is None else _bound(self.lower, n, "lower")
+        upper = np.full(n, np.inf) if self.upper is None else _bound(self.upper, n, "upper")
         if np.isnan(lower).any() or np.isnan(upper).any():
             raise ProblemError("lower/upper: bounds must not be NaN (use -inf/+inf for no bound)")
         lower[free] = -np.inf

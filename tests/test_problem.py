@@ -74,6 +74,24 @@ def test_complex_data_with_zero_imaginary_part_is_taken():
 def test_non_operator_problem_argument():
     with pytest.raises(ProblemError, match="expected a binlin.LCP or BinarySystem"):
         binlin.solve("not a problem")
+    # a matrix where the problem belongs: the message names the two ways in
+    with pytest.raises(ProblemError, match=r"binlin.solve_lcp\(M, q\)"):
+        binlin.solve(np.eye(3), [1.0, -1.0, 2.0])
+
+
+def test_a_number_as_a_bound_is_the_bound_of_every_zone():
+    scalar = binlin.LCP(2.0 * I3, [-5.0, 1.0, 6.0], lower=-1, upper=1.0)
+    vector = binlin.LCP(2.0 * I3, [-5.0, 1.0, 6.0], lower=-np.ones(3), upper=np.ones(3))
+    np.testing.assert_array_equal(scalar.lower, vector.lower)
+    np.testing.assert_array_equal(scalar.upper, vector.upper)
+    sol = binlin.solve(scalar)
+    assert sol.success
+    np.testing.assert_allclose(sol.z, [1.0, -0.5, -1.0])
+    # a scalar bound still meets the checks of the vectors
+    with pytest.raises(ProblemError, match="lower < upper"):
+        binlin.LCP(I3, Q3, lower=2.0, upper=1.0)
+    with pytest.raises(ProblemError, match="must not be NaN"):
+        binlin.LCP(I3, Q3, upper=np.nan)
 
 
 @pytest.mark.parametrize(

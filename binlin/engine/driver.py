@@ -544,6 +544,8 @@ def solve(
     if not isinstance(problem, LCP):
         raise ProblemError(
             f"problem: expected a binlin.LCP or BinarySystem, got {type(problem).__name__}"
+            " (for a matrix M and a vector q: binlin.solve_lcp(M, q), or"
+            " binlin.solve(binlin.LCP(M, q)))"
         )
     if unknown:  # options passed on by solve_lcp and the domain modules arrive here
         raise ParameterError(
