@@ -340,6 +340,10 @@ class DenseOperator(AbstractOperator):
         return self.M[:, cols]
 
     def _matvec(self, x: np.ndarray) -> np.ndarray:
+        if self.M.size <= _GATHER_SMALL:
+            # the whole product costs less than looking at the support (a
+            # circuit's few rows, solved at every time step)
+            return self.M @ x
         # only the part of M that meets the support of x is read (an active
         # set of a few contiguous runs, as a contact band is, costs k n)
         nz = np.flatnonzero(x)
@@ -347,7 +351,8 @@ class DenseOperator(AbstractOperator):
             return np.zeros(self.n)
         cut = np.flatnonzero(np.diff(nz) != 1)
         if cut.size < 16 and nz.size < self.n:
-            starts, ends = np.r_[nz[0], nz[cut + 1]], np.r_[nz[cut] + 1, nz[-1] + 1]
+            starts = np.concatenate((nz[:1], nz[cut + 1]))
+            ends = np.concatenate((nz[cut] + 1, nz[-1:] + 1))
             if self.symmetric:  # M x = M' x: slices of whole rows, no copies
                 runs = [x[a:b] @ self.M[a:b] for a, b in zip(starts, ends, strict=True)]
             else:
@@ -402,6 +407,8 @@ class DenseOperator(AbstractOperator):
                 yield r, np.abs(piece, out=piece)
 
     def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
+        if self.M.size <= _GATHER_SMALL:
+            return np.abs(self.M) @ x  # x is |x| already (abs_matvec)
         if not self.symmetric:
             if 8 * np.count_nonzero(x) < self.n:
                 return super()._abs_matvec(x)  # the support's columns

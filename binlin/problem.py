@@ -28,6 +28,7 @@ free.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -49,6 +50,13 @@ def _vector(x: Any, n: int, name: str) -> np.ndarray:
             f"{name}: expected a vector of length {n} (the size of M), got shape {arr.shape}"
         )
     return arr
+
+
+def _checked_q(x: Any, n: int) -> np.ndarray:
+    q = _vector(x, n, "q")
+    if not np.all(np.isfinite(q)):
+        raise ProblemError("q: contains NaN or infinite entries; every entry must be finite")
+    return q
 
 
 def _bound(x: Any, n: int, name: str) -> np.ndarray:
@@ -118,9 +126,7 @@ class LCP:
         n = op.n
         if n == 0:
             raise ProblemError("M: the problem is empty (0 x 0); give at least one zone")
-        q = _vector(self.q, n, "q")
-        if not np.all(np.isfinite(q)):
-            raise ProblemError("q: contains NaN or infinite entries; every entry must be finite")
+        q = _checked_q(self.q, n)
         free = _free_mask(self.free, n)
         lower = np.zeros(n) if self.lower is None else _bound(self.lower, n, "lower")
         upper = np.full(n, np.inf) if self.upper is None else _bound(self.upper, n, "upper")
@@ -165,10 +171,13 @@ class LCP:
 
     def with_q(self, q: Any) -> LCP:
         """The same problem with a new right-hand side (for sweeps: the
-        operator is shared, not copied)."""
-        return LCP(
-            self.operator, q, free=self.free, lower=self.lower, upper=self.upper, name=self.name
-        )
+        operator, equality rows and bounds are shared, not copied or checked
+        again; only ``q`` is checked)."""
+        new = copy.copy(self)
+        q = _checked_q(q, self.n)
+        q.setflags(write=False)
+        object.__setattr__(new, "q", q)
+        return new
 
     def __repr__(self) -> str:
         kind = "box LCP" if self.is_box else ("MLCP" if self.free.any() else "LCP")

@@ -136,3 +136,30 @@ def test_progress_default_is_quiet_off_a_terminal(capsys: pytest.CaptureFixture[
     # 120 steps would show the bar on a terminal; captured stderr is not one
     lib.half_wave_rectifier().dc_sweep("V1", np.linspace(-1, 1, 120))
     assert capsys.readouterr().err == ""
+
+
+def test_steps_share_one_factorisation_while_the_diodes_keep_their_states(monkeypatch) -> None:
+    from binlin.engine.fresh import FreshFactor
+    from binlin.engine.updating import ActiveSetFactor
+
+    made = []
+    for cls in (FreshFactor, ActiveSetFactor):
+        original = cls.reset
+        monkeypatch.setattr(
+            cls, "reset", lambda self, active, _o=original: (made.append(1), _o(self, active))[1]
+        )
+    c = lib.bridge_rectifier(vf=0.7, ron=0.05)
+    values = np.linspace(-10, 10, 41)
+    sweep = c.dc_sweep("V1", values)
+    states = np.array([sweep.diode_states[d] for d in ("D1", "D2", "D3", "D4")])
+    changes = int(np.count_nonzero((states[:, 1:] != states[:, :-1]).any(axis=0)))
+    # one factorisation to begin, one per pivot, one per step that starts
+    # from new states: none for the steps in between
+    assert 0 < changes and len(made) <= 1 + int(sweep.iterations.sum()) + changes < values.size // 2
+    # a method other than "auto" solves every step on its own, to the same answer
+    made.clear()
+    alone = c.dc_sweep("V1", values, method="factor")
+    assert len(made) >= values.size
+    np.testing.assert_allclose(alone.currents["RL"], sweep.currents["RL"], atol=1e-12)
+    with pytest.raises(ParameterError, match="colour"):
+        c.dc_sweep("V1", values, colour="red")

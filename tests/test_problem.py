@@ -201,6 +201,15 @@ def test_with_q_shares_the_operator_and_keeps_the_structure():
     assert r.name == "x"
     with pytest.raises(ProblemError, match="q: expected a vector of length 3"):
         p.with_q([1.0])
+    with pytest.raises(ProblemError, match="q: contains NaN"):
+        p.with_q([1.0, np.inf, 3.0])
+    # the new q is its own read-only copy, the old problem untouched
+    q = np.array([4.0, 5.0, 6.0])
+    r = p.with_q(q)
+    q[0] = 0.0
+    assert r.q.tolist() == [4.0, 5.0, 6.0] and not r.q.flags.writeable
+    np.testing.assert_array_equal(p.q, Q3)
+    assert type(r) is type(p) and binlin.solve(r).success
 
 
 def test_repr_names_the_kind():

@@ -431,12 +431,19 @@ class Circuit(BinarySystem):
         what: str,
         overrides: dict[str, float] | None = None,
         options: dict[str, Any] | None = None,
+        solver: Any = None,
     ) -> OperatingPoint:
+        """Solve ``problem`` (this circuit's, or one with another ``q``) from
+        ``init``, by :func:`binlin.solve` or by ``solver(problem, init)``
+        (a sweep's warm kernel), and interpret the solution."""
         if isinstance(init, OperatingPoint):
             init = init.solution
         if init is None:
             init = self.initial_estimate(problem.q)
-        sol = _solve(problem, method=method, init=init, tol=tol, **(options or {}))
+        if solver is None:
+            sol = _solve(problem, method=method, init=init, tol=tol, **(options or {}))
+        else:
+            sol = solver(problem, init)
         if throw and not sol.success:
             raise SolveError(
                 f"{what}: no verified operating point for circuit {self.title or '(untitled)'}: "

@@ -4,9 +4,11 @@ Sweeping a source changes only ``q`` of the MLCP, affinely:
 ``q(x) = q_0 + (x - x_0) \, \partial q / \partial x`` (a voltage source's
 entry in the source rows, a current source's injections in the node rows).
 The operator is shared by every step (``LCP.with_q``), and each step starts
-from the branch choice of the previous one (``binlin.solve(..., init=
-previous_solution)``): between close source values few diodes change state,
-so most steps need no pivot at all, the pivot method's strength.
+from the branch choice of the previous one (``init=previous_solution``):
+between close source values few diodes change state, so most steps need no
+pivot at all, the pivot method's strength. With the default method the steps
+also share one factor kernel (:class:`binlin.Sweep`), so a step that does not
+pivot does not factorise either.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from typing import IO, TYPE_CHECKING, Any
 import numpy as np
 
 from ..arrays import real_array
+from ..engine.sequence import Sweep
 from ..errors import ParameterError, ProblemError
 from .circuit import NameMap, OperatingPoint
 from .elements import CurrentSource, VoltageSource
@@ -30,6 +33,9 @@ __all__ = ["DCSweep", "dc_sweep", "ProgressBar"]
 
 #: sweeps at least this long show a progress bar by default when stderr is a terminal
 PROGRESS_MIN_STEPS = 100
+#: the options of binlin.solve that a warm Sweep takes too: with only these
+#: (and method "auto"), the steps share one factor kernel
+SWEEP_OPTIONS = frozenset({"max_iter", "policy", "max_stall"})
 
 
 class ProgressBar:
@@ -181,6 +187,12 @@ def dc_sweep(
         else (sys.stderr.isatty() and xs.size >= PROGRESS_MIN_STEPS)
     )
     bar = ProgressBar(xs.size, f"dc_sweep {element.name}") if show else None
+    solver = None
+    if method == "auto" and set(options) <= SWEEP_OPTIONS:
+        # one factor kernel for every step: a step whose diodes keep their
+        # states reuses the factorisation of the step before
+        sweep = Sweep(problem, tol=tol, **options)
+        solver = lambda p, init: sweep.solve(problem=p, init=init)  # noqa: E731
     points: list[OperatingPoint] = []
     previous = None
     try:
@@ -196,6 +208,7 @@ def dc_sweep(
                 what,
                 {element.name: float(x)},
                 options,
+                solver,
             )
             points.append(op)
             previous = op.solution
