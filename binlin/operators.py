@@ -169,6 +169,21 @@ class AbstractOperator(ABC):
             value = self.__dict__["_norm_inf_value"] = float(self._norm_inf())
         return value
 
+    def column_sum(self, cols: Any) -> np.ndarray:
+        """``M 1_cols``, the sum of the columns ``cols`` (the deformation
+        under a unit load on each of them: the paper's first estimate), by
+        :meth:`fast_matvec`. The last one asked for is kept (operators are
+        not modified after construction), so repeated solves with one
+        operator and new ``q`` pay for it once."""
+        c = np.unique(_as_index(cols, self.n, "cols"))
+        key = c.tobytes()
+        kept = self.__dict__.get("_column_sum")
+        if kept is None or kept[0] != key:
+            ones = np.zeros(self.n)
+            ones[c] = 1.0
+            kept = self.__dict__["_column_sum"] = (key, self.fast_matvec(ones))
+        return kept[1].copy()
+
     def known_norm_inf(self) -> float | None:
         """:meth:`norm_inf` if it was computed already, else None (no work)."""
         return self.__dict__.get("_norm_inf_value")

@@ -258,6 +258,34 @@ def test_diagonal_is_computed_once_and_handed_out_as_a_copy():
     assert len(calls) == 1
 
 
+@pytest.mark.parametrize("kind", ["dense", "toeplitz", "bordered"])
+def test_column_sum_is_the_sum_of_the_columns_and_kept_for_the_last_set(kind):
+    from binlin.contact import ToeplitzOperator
+
+    rng = np.random.default_rng(3)
+    n = 12
+    W = T.spd_matrix(n, rng)
+    op = {
+        "dense": DenseOperator(W),
+        "toeplitz": ToeplitzOperator(rng.standard_normal(n)),
+        "bordered": BorderedOperator(DenseOperator(W), np.ones((n, 1))),
+    }[kind]
+    M = op.to_dense()
+    calls = []
+    fast = op.fast_matvec
+    op.fast_matvec = lambda x: (calls.append(1), fast(x))[1]
+    C = np.array([0, 3, 4, 9])
+    u = op.column_sum(C)
+    np.testing.assert_allclose(u, M[:, C].sum(axis=1), rtol=1e-12, atol=1e-12)
+    u[:] = 0.0  # a copy: the kept value is unchanged
+    np.testing.assert_allclose(op.column_sum(C[::-1]), M[:, C].sum(axis=1), rtol=1e-12)
+    assert len(calls) == 1  # the same set, in any order, is not summed again
+    np.testing.assert_allclose(op.column_sum([1]), M[:, 1], rtol=1e-12, atol=1e-12)
+    assert len(calls) == 2
+    with pytest.raises(binlin.ProblemError, match="cols"):
+        op.column_sum([op.n])
+
+
 def _lazy_operators(rng):
     from binlin.contact import ToeplitzOperator
     from binlin.contact.block_toeplitz import BlockToeplitzOperator

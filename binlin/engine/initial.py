@@ -99,9 +99,7 @@ def _paper_rule(problem: LCP, state: np.ndarray, F: np.ndarray, C: np.ndarray) -
     first = C[np.argmin(qC)]
     if ss > 0:
         t = -float(s @ q[F]) / ss
-        e = np.zeros(problem.n)
-        e[C] = t
-        u = op.fast_matvec(e)[C]  # a threshold only: the cheapest product
+        u = t * op.column_sum(C)[C]  # a threshold only: the cheapest product, kept
         if t > 0:
             state[C[(qC - qC.min()) < (u - u.min())]] = ACTIVE
     state[first] = ACTIVE
