@@ -51,8 +51,10 @@ _MESSAGES = {
     Status.SINGULAR: (
         "a principal block of M was singular for an active set the pivoting reached: M is "
         "not a P-matrix, or an equality row is dependent on the others or empty (a solution, "
-        "if there is one, is then not unique in those rows); use method='lemke' or 'auto' "
-        "(from 'auto', Lemke's method has failed too)"
+        "if there is one, is then not unique in those rows: binlin retries without the "
+        "equality rows that are combinations of the others, so either that failed too or "
+        "their q contradicts the rows they combine); use method='lemke' or 'auto' (from "
+        "'auto', Lemke's method has failed too)"
     ),
     Status.INFEASIBLE: (
         "no solution found: complementary pivoting ended on a secondary ray; for a "
@@ -333,6 +335,12 @@ class Solution:
         Wall time of the solve, verification included.
     certificate : Certificate
         The residuals computed when the solution was built.
+    dependent : tuple of int
+        Equality rows found to be combinations of the others and dropped
+        (:mod:`binlin.engine.redundant`); empty unless the problem needed
+        that. The solution then satisfies them too (the certificate covers
+        every row), but is one of many in the free variables they leave
+        undetermined, which are at 0.
     """
 
     z: np.ndarray
@@ -347,6 +355,7 @@ class Solution:
     seconds: float
     certificate: Certificate
     problem: Any = field(repr=False, compare=False, default=None)
+    dependent: tuple[int, ...] = ()
 
     @classmethod
     def certified(
@@ -362,6 +371,7 @@ class Solution:
         t_start: float,
         *,
         w: np.ndarray | None = None,
+        dependent: Any = (),
     ) -> Solution:
         """Build the frozen Solution of an iterate, certified from the original
         data: ``w = M z + q`` is computed (or taken from ``w``, which must be
@@ -405,12 +415,21 @@ class Solution:
             seconds=time.perf_counter() - t_start,
             certificate=cert,
             problem=problem,
+            dependent=tuple(int(i) for i in dependent),
         )
 
     @property
     def message(self) -> str:
         """Human-readable account of the outcome."""
-        return self.status.message
+        if not self.dependent:
+            return self.status.message
+        rows = ", ".join(map(str, self.dependent[:10]))
+        rows += ", ..." if len(self.dependent) > 10 else ""
+        return (
+            f"{self.status.message}; equality rows {rows} are combinations of the others and were "
+            "dropped: the solution satisfies them, but is one of many in the free variables they "
+            "leave undetermined (set to 0)"
+        )
 
     def residuals(self, tol: float | None = None) -> Certificate:
         """Recompute the certificate from the original problem data."""
@@ -428,6 +447,7 @@ class Solution:
             f"method: {self.method}, iterations: {self.iterations}, seconds: {self.seconds:.4g}\n"
             f"active rows: {int(self.active.sum())} of {self.active.size}\n"
             f"residuals: {self.certificate}"
+            + (f"\ndependent equality rows dropped: {list(self.dependent)}" * bool(self.dependent))
         )
 
     def __repr__(self) -> str:

@@ -542,7 +542,10 @@ def no_or_many_solutions(n: int = 40, seed: int = 6) -> dict[str, Any]:
       negative ``q``;
     * many solutions: ``M = [[1, 1], [1, 1]]``, ``q = (-1, -1)`` (every
       ``z >= 0`` with ``z_1 + z_2 = 1``): any one is correct, and the
-      certificate is the check.
+      certificate is the check; a contact problem with its equilibrium row
+      stated twice (two approaches whose sum is the answer's: the solve
+      drops one row, ``Solution.dependent``, and the pressures are the
+      single row's).
     """
     rng = np.random.default_rng(seed)
     pl = testing.bordered_contact_planted(n, rng, fraction=0.5)
@@ -557,6 +560,15 @@ def no_or_many_solutions(n: int = 40, seed: int = 6) -> dict[str, Any]:
             binlin.LCP([[1.0, 1.0], [1.0, 1.0]], [-1.0, -1.0]),
             "many",
         ),
+        (
+            "contact, equilibrium row twice",
+            binlin.LCP(
+                BorderedOperator(DenseOperator(pl.problem.operator.A.M), np.ones((n, 2))),
+                np.concatenate([pl.problem.q[:n], [pl.problem.q[n]] * 2]),
+                free=[n, n + 1],
+            ),
+            "many",
+        ),
     ]
     rows = []
     ok = True
@@ -567,7 +579,8 @@ def no_or_many_solutions(n: int = 40, seed: int = 6) -> dict[str, Any]:
             "expected": expect,
             "status": sol.status.value,
             "success": bool(sol.success),
-            "message": sol.status.message,
+            "message": sol.message,
+            "dependent": list(sol.dependent),
             "z": sol.z.tolist() if p.n <= 4 else None,
             "peers": _peers(p, None),
         }

@@ -23,7 +23,9 @@ Then the final branch choice is re-solved once from the original data with
 a step of iterative refinement (the reported solution does not carry the
 rounding of however many storage-matrix updates; the default kernel, whose
 factor is of that very block, refines its last iterate instead), re-checked,
-and certified. Only a certified solution has ``success=True``.
+and certified. Only a certified solution has ``success=True``. A problem
+with equality rows that fails is tried once more without the equality rows
+that are combinations of the others (:mod:`binlin.engine.redundant`).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from .factor import FactorKernel, solve_active_set
 from .initial import bound_state, default_state, regular_state, state_from_init
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
 from .policies import AbstractPolicy, make_policy
+from .redundant import without_dependent_rows
 from .resolve import ResolveKernel
 from .schur import SchurKernel
 from .storage import StorageKernel
@@ -579,20 +582,62 @@ def _solve_checked(
 ) -> Solution:
     """:func:`solve` once its arguments are checked."""
     if method == "lemke":
-        return Solution.certified(problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start)
-    kernel_cls = KERNELS["factor" if method == "auto" else method]
-    state = default_state(problem) if init is None else state_from_init(problem, init)
-    status, z, w, state, trace, its = _pivot_solve(problem, kernel_cls, state, tol, n_iter, pol)
-    sol = Solution.certified(
-        problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start, w=w
-    )
-    if method == "auto" and not sol.success and problem.n <= LEMKE_MAX_N:
-        fallback = Solution.certified(
-            problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start
+        sol = Solution.certified(problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start)
+    else:
+        kernel_cls = KERNELS["factor" if method == "auto" else method]
+        state = default_state(problem) if init is None else state_from_init(problem, init)
+        status, z, w, state, trace, its = _pivot_solve(problem, kernel_cls, state, tol, n_iter, pol)
+        sol = Solution.certified(
+            problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start, w=w
         )
-        if fallback.success or fallback.status is Status.INFEASIBLE:
-            sol = fallback
+        if method == "auto" and not sol.success and problem.n <= LEMKE_MAX_N:
+            fallback = Solution.certified(
+                problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start
+            )
+            if fallback.success or fallback.status is Status.INFEASIBLE:
+                sol = fallback
+    if not sol.success and problem.free.any():
+        sol = _without_dependent(problem, sol, method, tol, max_iter, n_iter, pol, t_start)
     return sol
+
+
+def _without_dependent(
+    problem: LCP,
+    sol: Solution,
+    method: str,
+    tol: float,
+    max_iter: int | None,
+    n_iter: int,
+    pol: AbstractPolicy,
+    t_start: float,
+) -> Solution:
+    """``sol``, a failed solve of a problem with equality rows, or, where
+    some of those rows are combinations of the others, the solve of the
+    problem without them (:mod:`binlin.engine.redundant`, from its own
+    default first estimate) if it passes the certificate of the original
+    problem, every row included."""
+    red = without_dependent_rows(problem)
+    if red is None:
+        return sol
+    inner = _solve_checked(red.problem, method, None, tol, max_iter, n_iter, pol, t_start)
+    if not inner.success:
+        return sol
+    k = int(np.count_nonzero(~problem.free))
+    state = np.full(problem.n, ACTIVE, dtype=np.int8)
+    state[red.rows[:k]] = inner.state[:k]
+    out = Solution.certified(
+        problem,
+        Status.SOLVED,
+        red.expand(inner.z),
+        state,
+        inner.trace,
+        inner.iterations,
+        inner.method,
+        tol,
+        t_start,
+        dependent=red.dropped_rows,
+    )
+    return out if out.success else sol
 
 
 def solve_lcp(
