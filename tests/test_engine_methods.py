@@ -322,6 +322,40 @@ def test_auto_falls_back_to_lemke_when_pivoting_fails():
     assert_matches(sol, T.exponential_solution(8, "upper"), rtol=1e-12)
 
 
+def test_auto_gives_way_to_lemke_once_pivoting_stops_setting_new_lows(monkeypatch):
+    # a symmetric indefinite M (not P): block pivoting wanders; with no
+    # max_iter, "auto" stops it after n iterations without a new lowest count
+    # of mis-specified zones, where it used to spend the whole 20 n budget
+    need("lemke")
+    from binlin.engine import driver
+
+    runs = []
+    pivot = driver._pivot_solve
+    monkeypatch.setattr(
+        driver,
+        "_pivot_solve",
+        lambda *a, **k: (lambda out: (runs.append((out[0], out[5], k["stall_limit"])), out)[1])(
+            pivot(*a, **k)
+        ),
+    )
+    n = 100
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((n, n))
+    sol = binlin.solve_lcp((A + A.T) / 2, rng.standard_normal(n))
+    assert sol.method == "lemke" and sol.status is binlin.Status.INFEASIBLE
+    status, iterations, stall = runs[0]
+    assert stall == n and status is binlin.Status.MAX_ITERATIONS
+    assert n <= iterations < 3 * n < driver._default_max_iter(n)
+    # a max_iter of the user's is the budget, spent whole
+    runs.clear()
+    binlin.solve_lcp((A + A.T) / 2, rng.standard_normal(n), max_iter=4 * n)
+    assert runs[0][2] is None and runs[0][1] == 4 * n
+    # and a P-matrix whose count stalls for long stretches still ends in the pivoting
+    runs.clear()
+    sol = binlin.solve(T.murty(200, "lower"))
+    assert sol.method == "factor" and sol.success and runs[0][1] > 100
+
+
 def test_singular_status_for_a_non_p_matrix():
     # M(A, A) = 0 for A = {0}: the pivot methods must say singular, not guess
     M = np.array([[0.0, 1.0], [1.0, 0.0]])

@@ -243,16 +243,35 @@ def _record(
 
 class _PivotRun:
     """State of one principal-pivoting run (kept in one place so that the
-    polish step can resume it with a fresh kernel)."""
+    polish step can resume it with a fresh kernel). With ``stall_limit``,
+    the run also ends (``MAX_ITERATIONS``) once its count of mis-specified
+    zones has not reached a new lowest for that many iterations."""
 
-    def __init__(self, problem: LCP, tol: float, max_iter: int, policy: AbstractPolicy) -> None:
+    def __init__(
+        self,
+        problem: LCP,
+        tol: float,
+        max_iter: int,
+        policy: AbstractPolicy,
+        stall_limit: int | None = None,
+    ) -> None:
         self.problem = problem
         self.tol = tol
         self.max_iter = max_iter
         self.policy = policy
+        self.stall_limit = stall_limit
         self.trace: list[IterationRecord] = []
         self.iterations = 0
         self.reads = ScaleReads()
+        self._lowest, self._lowest_at = np.inf, 0
+
+    def _stalled(self, count: int) -> bool:
+        """Record ``count`` mis-specified zones at this iteration; whether
+        the stall limit is reached."""
+        if count < self._lowest:
+            self._lowest, self._lowest_at = count, self.iterations
+        limit = self.stall_limit
+        return limit is not None and self.iterations - self._lowest_at >= limit
 
     def run(
         self, kernel: AbstractKernel, state: np.ndarray, rule0: str
@@ -280,7 +299,7 @@ class _PivotRun:
         )
         self.policy.reset()
         while idx.size:
-            if self.iterations >= self.max_iter:
+            if self.iterations >= self.max_iter or self._stalled(idx.size):
                 return Status.MAX_ITERATIONS, z, w
             t0 = time.perf_counter()
             violation = violation_size(p, idx, z, w, p.operator.diagonal())
@@ -396,12 +415,13 @@ def _pivot_solve(
     max_iter: int,
     policy: AbstractPolicy,
     kernel: AbstractKernel | None = None,
+    stall_limit: int | None = None,
 ) -> tuple[Status, np.ndarray, np.ndarray | None, np.ndarray, list[IterationRecord], int]:
     """Principal pivoting from ``state``, then the final re-solve. Returns
     ``(status, z, w, state, trace, iterations)``; ``w = M z + q`` as the
     final re-solve computed it from the original data (None when there was
     none to use: the certificate computes it)."""
-    run = _PivotRun(problem, tol, max_iter, policy)
+    run = _PivotRun(problem, tol, max_iter, policy, stall_limit)
     kernel = (
         kernel_cls(problem) if kernel is None else kernel
     )  # a given kernel: a sweep's, kept warm
@@ -454,6 +474,15 @@ def _pivot_solve(
 #: Lemke's method keeps a dense tableau of about n x n: above this size (2 GB)
 #: ``auto`` does not fall back to it and ``method="lemke"`` is refused
 LEMKE_MAX_N = 16_000
+#: with ``method="auto"`` and no ``max_iter``, principal pivoting gives way to
+#: Lemke's method once its count of mis-specified zones has not reached a new
+#: lowest for ``max(AUTO_STALL_MIN, n)`` iterations: on a matrix that is not
+#: P (a symmetric indefinite one, n = 500) the pivoting wandered for the whole
+#: ``20 n`` budget, 14 s, before Lemke's method settled it in 0.14 s, while
+#: the P-matrices measured set new lows at least every 0.65 n iterations
+#: (Murty's and Fathi's examples to n = 600; the random families every one
+#: or two) and Lemke's method solves any P-matrix problem anyway
+AUTO_STALL_MIN = 50
 
 
 def _lemke(
@@ -491,7 +520,10 @@ def solve(
         of ``M`` it needs. ``"lemke"``: complementary pivoting, for matrices
         where principal pivoting is not guaranteed (not P). ``"auto"``
         (default): ``"factor"``, falling back to ``"lemke"`` when principal
-        pivoting fails (for ``n <= LEMKE_MAX_N``: Lemke's tableau is dense).
+        pivoting fails (for ``n <= LEMKE_MAX_N``: Lemke's tableau is dense),
+        or, with no ``max_iter`` given, once it has gone ``max(50, n)``
+        iterations without a new lowest count of mis-specified zones
+        (``AUTO_STALL_MIN``: a matrix that is not P).
     init : bool mask, index list or Solution, optional
         Rows assumed active at the start (``z`` basic, ``w = 0``); equality
         rows are always active. A previous Solution warm-starts from its
@@ -502,7 +534,8 @@ def solve(
         mis-specified and for the certificate; relative to the problem's
         scale (see :class:`~binlin.Certificate`).
     max_iter : int, optional
-        Iteration limit (default ``max(200, 20 n)``).
+        Iteration limit (default ``max(200, 20 n)``; ``"auto"`` without it
+        also stops pivoting that makes no progress, see ``method``).
     throw : bool
         Raise :class:`~binlin.SolveError` instead of returning an
         unsuccessful Solution.
@@ -586,11 +619,15 @@ def _solve_checked(
     else:
         kernel_cls = KERNELS["factor" if method == "auto" else method]
         state = default_state(problem) if init is None else state_from_init(problem, init)
-        status, z, w, state, trace, its = _pivot_solve(problem, kernel_cls, state, tol, n_iter, pol)
+        lemke_next = method == "auto" and problem.n <= LEMKE_MAX_N
+        stall = max(AUTO_STALL_MIN, problem.n) if lemke_next and max_iter is None else None
+        status, z, w, state, trace, its = _pivot_solve(
+            problem, kernel_cls, state, tol, n_iter, pol, stall_limit=stall
+        )
         sol = Solution.certified(
             problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start, w=w
         )
-        if method == "auto" and not sol.success and problem.n <= LEMKE_MAX_N:
+        if lemke_next and not sol.success:
             fallback = Solution.certified(
                 problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start
             )
