@@ -334,7 +334,7 @@ def test_auto_gives_way_to_lemke_once_pivoting_stops_setting_new_lows(monkeypatc
     monkeypatch.setattr(
         driver,
         "_pivot_solve",
-        lambda *a, **k: (lambda out: (runs.append((out[0], out[5], k["stall_limit"])), out)[1])(
+        lambda *a, **k: (lambda out: (runs.append((out[0], out[5], k.get("handover"))), out)[1])(
             pivot(*a, **k)
         ),
     )
@@ -343,8 +343,8 @@ def test_auto_gives_way_to_lemke_once_pivoting_stops_setting_new_lows(monkeypatc
     A = rng.standard_normal((n, n))
     sol = binlin.solve_lcp((A + A.T) / 2, rng.standard_normal(n))
     assert sol.method == "lemke" and sol.status is binlin.Status.INFEASIBLE
-    status, iterations, stall = runs[0]
-    assert stall == n and status is binlin.Status.MAX_ITERATIONS
+    status, iterations, handover = runs[0]
+    assert handover == (n, 32) and status is binlin.Status.MAX_ITERATIONS
     assert n <= iterations < 3 * n < driver._default_max_iter(n)
     # a max_iter of the user's is the budget, spent whole
     runs.clear()
@@ -354,6 +354,46 @@ def test_auto_gives_way_to_lemke_once_pivoting_stops_setting_new_lows(monkeypatc
     runs.clear()
     sol = binlin.solve(T.murty(200, "lower"))
     assert sol.method == "factor" and sol.success and runs[0][1] > 100
+
+
+def test_auto_hands_over_after_many_retreats_from_singular_blocks():
+    # a rank-deficient PSD M without a solution: every block step meets a
+    # singular block and retreats to a single pivot
+    need("lemke")
+    from binlin.engine import driver
+    from binlin.engine.policies import make_policy
+
+    rng = np.random.default_rng(2)
+    n = 200
+    B = rng.standard_normal((n, n // 10))
+    p = binlin.LCP(B @ B.T, rng.standard_normal(n))
+
+    def singles(handover):
+        state = driver.default_state(p)
+        out = driver._pivot_solve(
+            p, driver.FactorKernel, state, 1e-9, 20 * n, make_policy(None), handover=handover
+        )
+        return out[0], sum(r.rule == "single" for r in out[4])
+
+    assert singles(None) == (binlin.Status.SINGULAR, 120)  # the whole way
+    status, count = singles(driver._auto_handover(n))  # 32 retreats, and the safeguard's
+    assert status is binlin.Status.MAX_ITERATIONS and 32 <= count < 40
+    sol = binlin.solve(p)
+    assert sol.method == "lemke" and sol.status is binlin.Status.INFEASIBLE
+
+
+def test_a_handed_over_pivoting_resumes_when_lemke_fails(monkeypatch):
+    from binlin.engine import driver
+
+    monkeypatch.setattr(driver, "_auto_handover", lambda n: (1, 1))
+    monkeypatch.setattr(
+        driver,
+        "_lemke",
+        lambda p, tol, max_iter: (binlin.Status.MAX_ITERATIONS, np.zeros(p.n), None, [], 0),
+    )
+    sol = binlin.solve(T.murty(40, "lower"))
+    assert sol.success and sol.method == "factor"
+    assert_matches(sol, T.exponential_solution(40, "lower"), rtol=1e-12)
 
 
 def test_singular_status_for_a_non_p_matrix():

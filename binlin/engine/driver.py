@@ -243,9 +243,12 @@ def _record(
 
 class _PivotRun:
     """State of one principal-pivoting run (kept in one place so that the
-    polish step can resume it with a fresh kernel). With ``stall_limit``,
-    the run also ends (``MAX_ITERATIONS``) once its count of mis-specified
-    zones has not reached a new lowest for that many iterations."""
+    polish step can resume it with a fresh kernel). With ``handover =
+    (stall, retreats)`` the run also ends (``MAX_ITERATIONS``) once its
+    count of mis-specified zones has not reached a new lowest for ``stall``
+    iterations, or once ``retreats`` steps have met a singular block and
+    fallen back to a single pivot (which no P-matrix makes): the signs that
+    Lemke's method should take over."""
 
     def __init__(
         self,
@@ -253,25 +256,28 @@ class _PivotRun:
         tol: float,
         max_iter: int,
         policy: AbstractPolicy,
-        stall_limit: int | None = None,
+        handover: tuple[int, int] | None = None,
     ) -> None:
         self.problem = problem
         self.tol = tol
         self.max_iter = max_iter
         self.policy = policy
-        self.stall_limit = stall_limit
+        self.handover = handover
         self.trace: list[IterationRecord] = []
         self.iterations = 0
+        self.retreats = 0
         self.reads = ScaleReads()
         self._lowest, self._lowest_at = np.inf, 0
 
-    def _stalled(self, count: int) -> bool:
+    def _hand_over(self, count: int) -> bool:
         """Record ``count`` mis-specified zones at this iteration; whether
-        the stall limit is reached."""
+        the run should end for Lemke's method (see the class docstring)."""
         if count < self._lowest:
             self._lowest, self._lowest_at = count, self.iterations
-        limit = self.stall_limit
-        return limit is not None and self.iterations - self._lowest_at >= limit
+        if self.handover is None:
+            return False
+        stall, retreats = self.handover
+        return self.iterations - self._lowest_at >= stall or self.retreats >= retreats
 
     def run(
         self, kernel: AbstractKernel, state: np.ndarray, rule0: str
@@ -299,7 +305,7 @@ class _PivotRun:
         )
         self.policy.reset()
         while idx.size:
-            if self.iterations >= self.max_iter or self._stalled(idx.size):
+            if self.iterations >= self.max_iter or self._hand_over(idx.size):
                 return Status.MAX_ITERATIONS, z, w
             t0 = time.perf_counter()
             violation = violation_size(p, idx, z, w, p.operator.diagonal())
@@ -327,6 +333,7 @@ class _PivotRun:
                 if step is None:
                     chosen, new, z, w = self._retreat(kernel, previous, idx, target)
                     rule = "single"
+                    self.retreats += 1
                 else:
                     chosen, new, z, w = step
             self.iterations += 1
@@ -415,13 +422,13 @@ def _pivot_solve(
     max_iter: int,
     policy: AbstractPolicy,
     kernel: AbstractKernel | None = None,
-    stall_limit: int | None = None,
+    handover: tuple[int, int] | None = None,
 ) -> tuple[Status, np.ndarray, np.ndarray | None, np.ndarray, list[IterationRecord], int]:
     """Principal pivoting from ``state``, then the final re-solve. Returns
     ``(status, z, w, state, trace, iterations)``; ``w = M z + q`` as the
     final re-solve computed it from the original data (None when there was
     none to use: the certificate computes it)."""
-    run = _PivotRun(problem, tol, max_iter, policy, stall_limit)
+    run = _PivotRun(problem, tol, max_iter, policy, handover)
     kernel = (
         kernel_cls(problem) if kernel is None else kernel
     )  # a given kernel: a sweep's, kept warm
@@ -483,6 +490,18 @@ LEMKE_MAX_N = 16_000
 #: (Murty's and Fathi's examples to n = 600; the random families every one
 #: or two) and Lemke's method solves any P-matrix problem anyway
 AUTO_STALL_MIN = 50
+#: ... or once ``max(AUTO_RETREAT_MIN, n // 8)`` block steps have met a
+#: singular block and retreated to a single pivot (a rank-deficient PSD
+#: problem without a solution, n = 1000: 1130 such steps, 5.3 s, before
+#: the pivoting gave up; feasible PSD problems of n <= 40 solved by the
+#: pivoting took at most 28)
+AUTO_RETREAT_MIN = 32
+
+
+def _auto_handover(n: int) -> tuple[int, int]:
+    """When ``auto``'s pivoting hands over to Lemke's method: ``(iterations
+    without a new lowest count, retreats to a single pivot)``."""
+    return max(AUTO_STALL_MIN, n), max(AUTO_RETREAT_MIN, n // 8)
 
 
 def _lemke(
@@ -522,8 +541,10 @@ def solve(
         (default): ``"factor"``, falling back to ``"lemke"`` when principal
         pivoting fails (for ``n <= LEMKE_MAX_N``: Lemke's tableau is dense),
         or, with no ``max_iter`` given, once it has gone ``max(50, n)``
-        iterations without a new lowest count of mis-specified zones
-        (``AUTO_STALL_MIN``: a matrix that is not P).
+        iterations without a new lowest count of mis-specified zones or met
+        ``max(32, n // 8)`` singular blocks (``AUTO_STALL_MIN``,
+        ``AUTO_RETREAT_MIN``: a matrix that is not P; if Lemke's method
+        fails, the pivoting resumes).
     init : bool mask, index list or Solution, optional
         Rows assumed active at the start (``z`` basic, ``w = 0``); equality
         rows are always active. A previous Solution warm-starts from its
@@ -620,9 +641,9 @@ def _solve_checked(
         kernel_cls = KERNELS["factor" if method == "auto" else method]
         state = default_state(problem) if init is None else state_from_init(problem, init)
         lemke_next = method == "auto" and problem.n <= LEMKE_MAX_N
-        stall = max(AUTO_STALL_MIN, problem.n) if lemke_next and max_iter is None else None
+        handover = _auto_handover(problem.n) if lemke_next and max_iter is None else None
         status, z, w, state, trace, its = _pivot_solve(
-            problem, kernel_cls, state, tol, n_iter, pol, stall_limit=stall
+            problem, kernel_cls, state, tol, n_iter, pol, handover=handover
         )
         sol = Solution.certified(
             problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start, w=w
@@ -633,6 +654,16 @@ def _solve_checked(
             )
             if fallback.success or fallback.status is Status.INFEASIBLE:
                 sol = fallback
+            elif status is Status.MAX_ITERATIONS and its < n_iter:
+                # handed over, and Lemke's method failed: the pivoting goes on
+                # from where it stopped, with the rest of its budget
+                status, z, w, state, more, its2 = _pivot_solve(
+                    problem, kernel_cls, state, tol, n_iter - its, pol
+                )
+                sol = Solution.certified(
+                    problem, status, z, state.copy(), trace + more, its + its2,
+                    kernel_cls.name, tol, t_start, w=w,
+                )  # fmt: skip
     if not sol.success and problem.free.any():
         sol = _without_dependent(problem, sol, method, tol, max_iter, n_iter, pol, t_start)
     return sol
