@@ -330,7 +330,8 @@ class Solution:
         One record per iteration (iteration 0 is the initial estimate).
     method : str
         The method that produced this solution (for ``"auto"``, the one that
-        succeeded, e.g. ``"factor"`` or ``"lemke"``).
+        succeeded: ``"factor"``, ``"lemke"``, or ``"exhaustive"`` for a small
+        problem solved by trying every branch choice).
     seconds : float
         Wall time of the solve, verification included.
     certificate : Certificate

@@ -39,6 +39,7 @@ from ..errors import ParameterError, ProblemError, SolveError
 from ..problem import LCP
 from ..scale import row_scale_bound, row_scales, violation_size, zone_scale
 from ..solution import IterationRecord, Solution, Status, checked_tol
+from .exhaustive import MAX_CHOICES, choices, consistent_choices, positive_semidefinite
 from .factor import FactorKernel, solve_active_set
 from .initial import bound_state, default_state, regular_state, state_from_init
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
@@ -544,7 +545,9 @@ def solve(
         iterations without a new lowest count of mis-specified zones or met
         ``max(32, n // 8)`` singular blocks (``AUTO_STALL_MIN``,
         ``AUTO_RETREAT_MIN``: a matrix that is not P; if Lemke's method
-        fails, the pivoting resumes).
+        fails, the pivoting resumes); a problem of at most 4096 branch
+        choices whose ``M`` is not positive semidefinite is then enumerated
+        (:mod:`binlin.engine.exhaustive`).
     init : bool mask, index list or Solution, optional
         Rows assumed active at the start (``z`` basic, ``w = 0``); equality
         rows are always active. A previous Solution warm-starts from its
@@ -664,12 +667,38 @@ def _solve_checked(
                     problem, status, z, state.copy(), trace + more, its + its2,
                     kernel_cls.name, tol, t_start, w=w,
                 )  # fmt: skip
+            if not sol.success and choices(problem) <= MAX_CHOICES:
+                sol = _exhaustive(problem, sol, tol, t_start)
     if not sol.success and problem.free.any():
-        sol = _without_dependent(problem, sol, method, tol, max_iter, n_iter, pol, t_start)
+        sol = _solve_without_dependent_rows(
+            problem, sol, method, tol, max_iter, n_iter, pol, t_start
+        )
     return sol
 
 
-def _without_dependent(
+def _exhaustive(problem: LCP, sol: Solution, tol: float, t_start: float) -> Solution:
+    """``sol``, a failed solve of a small problem, or the first branch choice
+    of :func:`~binlin.engine.exhaustive.consistent_choices` that passes the
+    certificate, unless ``M`` is positive semidefinite (Lemke's ray is then
+    a proof that there is none)."""
+    if positive_semidefinite(problem):
+        return sol
+    t0 = time.perf_counter()
+    for tried, (z, state) in enumerate(consistent_choices(problem, tol), start=1):
+        w = problem.operator.matvec(z) + problem.q
+        record = _record(
+            problem, tried, np.flatnonzero(state == ACTIVE), 0, state, z, w, "exhaustive",
+            time.perf_counter() - t0,
+        )  # fmt: skip
+        found = Solution.certified(
+            problem, Status.SOLVED, z, state, [record], tried, "exhaustive", tol, t_start, w=w
+        )
+        if found.success:
+            return found
+    return sol
+
+
+def _solve_without_dependent_rows(
     problem: LCP,
     sol: Solution,
     method: str,

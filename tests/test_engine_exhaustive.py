@@ -1,0 +1,107 @@
+"""Small problems whose M is neither P nor copositive-plus: after principal
+pivoting and Lemke's method, "auto" tries every branch choice
+(binlin.engine.exhaustive), and finds every solution an independent brute
+force finds."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+import binlin
+from binlin.engine import driver, exhaustive
+from binlin.engine.exhaustive import choices, consistent_choices, positive_semidefinite
+
+
+def brute_force_solvable(M: np.ndarray, q: np.ndarray) -> bool:
+    """Whether some complementary basis of ``w = M z + q`` is feasible (an
+    independent search over every support, with numpy's solver)."""
+    n = q.size
+    for mask in itertools.product([False, True], repeat=n):
+        a = np.array(mask)
+        z = np.zeros(n)
+        if a.any():
+            try:
+                z[a] = np.linalg.solve(M[np.ix_(a, a)], -q[a])
+            except np.linalg.LinAlgError:
+                continue
+        w = M @ z + q
+        if (z >= -1e-10).all() and (w >= -1e-10).all() and abs(z @ w) < 1e-8:
+            return True
+    return False
+
+
+def test_every_small_problem_with_a_solution_is_solved():
+    rng = np.random.default_rng(5)
+    solvable, by_exhaustion = 0, 0
+    for k in range(160):
+        n = int(rng.integers(2, 9))
+        A = rng.standard_normal((n, n))
+        M = (A + A.T) / 2 if k % 2 else A  # symmetric indefinite, or any
+        q = rng.standard_normal(n)
+        sol = binlin.solve_lcp(M, q)
+        assert sol.success == sol.residuals().ok
+        if brute_force_solvable(M, q):
+            solvable += 1
+            assert sol.success, (k, sol.status)
+            by_exhaustion += sol.method == "exhaustive"
+    # both kinds occur, and the enumeration is what found some of them
+    assert 40 <= solvable <= 120 and by_exhaustion >= 3
+
+
+def test_a_psd_matrix_keeps_lemkes_proof(monkeypatch):
+    # M = [[1, -1], [-1, 1]] (PSD) with q = (-1, -1): no solution, and the
+    # enumeration must not even be tried (Lemke's ray is a proof)
+    def refuse(*args, **kwargs):
+        raise AssertionError("enumerated a PSD problem")
+
+    monkeypatch.setattr(driver, "consistent_choices", refuse)
+    sol = binlin.solve_lcp([[1.0, -1.0], [-1.0, 1.0]], [-1.0, -1.0])
+    assert sol.status is binlin.Status.INFEASIBLE
+    assert positive_semidefinite(binlin.LCP([[1.0, -1.0], [-1.0, 1.0]], [-1.0, -1.0]))
+    assert not positive_semidefinite(binlin.LCP([[0.0, 1.0], [1.0, 0.0]], [1.0, 1.0]))
+
+
+def test_box_zones_and_equality_rows_are_enumerated_with_their_branches():
+    p_box = binlin.LCP(np.eye(3), np.zeros(3), lower=-1.0, upper=2.0)
+    p_free = binlin.LCP(np.eye(3), np.zeros(3), free=[0])
+    assert choices(p_box) == 27 and choices(p_free) == 4
+    assert choices(binlin.LCP(np.eye(30), np.zeros(30))) > exhaustive.MAX_CHOICES
+    # a symmetric indefinite box problem: every consistent choice is a solution
+    rng = np.random.default_rng(1)
+    A = rng.standard_normal((4, 4))
+    p = binlin.LCP((A + A.T) / 2, rng.standard_normal(4), lower=-1.0, upper=1.0)
+    found = list(consistent_choices(p, 1e-9))
+    assert found
+    for z, state in found:
+        assert binlin.check_lcp(p, p.q, z).ok
+        # zones at a bound sit exactly there
+        np.testing.assert_array_equal(z[state == -1], -1.0)
+        np.testing.assert_array_equal(z[state == 1], 1.0)
+    assert binlin.solve(p).success
+
+
+def test_fewest_active_zones_first():
+    # w = M z + q with z = 0 already consistent: the empty choice comes first
+    M = np.array([[0.0, 1.0], [1.0, 0.0]])
+    z, state = next(consistent_choices(binlin.LCP(M, [1.0, 1.0]), 1e-9))
+    assert not z.any() and (state != 0).all()
+
+
+def test_problems_beyond_the_limit_are_not_enumerated(monkeypatch):
+    monkeypatch.setattr(driver, "MAX_CHOICES", 1)
+    rng = np.random.default_rng(5)
+    for _ in range(200):  # the first problem that only the enumeration solves
+        n = int(rng.integers(2, 9))
+        A = rng.standard_normal((n, n))
+        q = rng.standard_normal(n)
+        monkeypatch.setattr(driver, "MAX_CHOICES", 1)
+        limited = binlin.solve_lcp(A, q)
+        monkeypatch.setattr(driver, "MAX_CHOICES", exhaustive.MAX_CHOICES)
+        full = binlin.solve_lcp(A, q)
+        if full.method == "exhaustive":
+            assert full.success and not limited.success
+            return
+    pytest.fail("no problem needed the enumeration")
