@@ -31,6 +31,9 @@ __all__ = ["row_scales", "row_scale_bound", "zone_scale", "violation_size"]
 
 _TINY = np.finfo(float).tiny
 _EPS = np.finfo(float).eps
+#: operators of at most this many rows give the scales of some rows from one
+#: product over all of them
+_WHOLE_PRODUCT_N = 64
 
 
 def row_scales(problem, z: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
@@ -39,7 +42,9 @@ def row_scales(problem, z: np.ndarray, rows: np.ndarray | None = None) -> np.nda
     op, q = problem.operator, problem.q
     if rows is None:
         s = op.abs_matvec(z) + np.abs(q)
-    elif op.sparse:  # one sparse product, O(nnz), where dense blocks cost rows x support
+    elif op.sparse or op.n <= _WHOLE_PRODUCT_N:
+        # one product: O(nnz) for a sparse M, where dense blocks cost rows x
+        # support; for a small M, less than gathering its block
         rows = np.asarray(rows, dtype=np.int64)
         s = op.abs_matvec(z)[rows] + np.abs(q[rows])
     else:
