@@ -325,7 +325,8 @@ class Solution:
     status : Status
         What happened; ``status.message`` says what to do.
     iterations : int
-        Iterations of the pivot engine (pivots for Lemke).
+        Iterations of the pivot engine (pivots for Lemke, branch choices
+        tried for ``"exhaustive"``).
     trace : tuple of IterationRecord
         One record per iteration (iteration 0 is the initial estimate).
     method : str

@@ -75,7 +75,7 @@ def test_box_zones_and_equality_rows_are_enumerated_with_their_branches():
     p = binlin.LCP((A + A.T) / 2, rng.standard_normal(4), lower=-1.0, upper=1.0)
     found = list(consistent_choices(p, 1e-9))
     assert found
-    for z, state in found:
+    for z, state, _ in found:
         assert binlin.check_lcp(p, p.q, z).ok
         # zones at a bound sit exactly there
         np.testing.assert_array_equal(z[state == -1], -1.0)
@@ -86,8 +86,8 @@ def test_box_zones_and_equality_rows_are_enumerated_with_their_branches():
 def test_fewest_active_zones_first():
     # w = M z + q with z = 0 already consistent: the empty choice comes first
     M = np.array([[0.0, 1.0], [1.0, 0.0]])
-    z, state = next(consistent_choices(binlin.LCP(M, [1.0, 1.0]), 1e-9))
-    assert not z.any() and (state != 0).all()
+    z, state, tried = next(consistent_choices(binlin.LCP(M, [1.0, 1.0]), 1e-9))
+    assert not z.any() and (state != 0).all() and tried == 1
 
 
 def test_problems_beyond_the_limit_are_not_enumerated(monkeypatch):

@@ -684,7 +684,7 @@ def _exhaustive(problem: LCP, sol: Solution, tol: float, t_start: float) -> Solu
     if positive_semidefinite(problem):
         return sol
     t0 = time.perf_counter()
-    for tried, (z, state) in enumerate(consistent_choices(problem, tol), start=1):
+    for z, state, tried in consistent_choices(problem, tol):
         w = problem.operator.matvec(z) + problem.q
         record = _record(
             problem, tried, np.flatnonzero(state == ACTIVE), 0, state, z, w, "exhaustive",

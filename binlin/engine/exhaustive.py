@@ -74,16 +74,17 @@ def positive_semidefinite(problem: LCP) -> bool:
     return bool(ev[0] >= -problem.n * np.finfo(float).eps * max(abs(ev[0]), abs(ev[-1])))
 
 
-def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """``(z, state)`` of every consistent branch choice, fewest active zones
-    first (choices whose active block is singular are skipped). ``tol`` is
-    relative: ``z`` on the scale ``max(1, max|z|)``, ``w_i`` on its row's
-    terms ``(|M||z|)_i + |q_i|``."""
+def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, np.ndarray, int]]:
+    """``(z, state, tried)`` of every consistent branch choice, fewest
+    active zones first (choices whose active block is singular are
+    skipped), with the number of choices tried so far. ``tol`` is relative:
+    ``z`` on the scale ``max(1, max|z|)``, ``w_i`` on its row's terms
+    ``(|M||z|)_i + |q_i|``."""
     M = problem.operator.to_dense()
     q, lo, up = problem.q, problem.lower, problem.upper
     absM = np.abs(M)
     every = sorted(itertools.product(*_options(problem)), key=lambda s: s.count(ACTIVE))
-    for choice in every:
+    for tried, choice in enumerate(every, start=1):
         state = np.array(choice, dtype=np.int8)
         A = state == ACTIVE
         z = np.where(state == LOWER, lo, np.where(state == UPPER, up, 0.0))
@@ -104,4 +105,4 @@ def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, n
             and np.all(w[low] >= -s[low])
             and np.all(w[high] <= s[high])
         ):
-            yield z, state
+            yield z, state, tried
