@@ -346,6 +346,12 @@ def test_auto_gives_way_to_lemke_once_pivoting_stops_setting_new_lows(monkeypatc
     status, iterations, handover = runs[0]
     assert handover == (n, 32) and status is binlin.Status.MAX_ITERATIONS
     assert n <= iterations < 3 * n < driver._default_max_iter(n)
+    # so is the budget of a problem too large for a cheap Lemke
+    runs.clear()
+    monkeypatch.setattr(driver, "AUTO_HANDOVER_MAX_N", n - 1)
+    binlin.solve_lcp((A + A.T) / 2, rng.standard_normal(n))
+    assert runs[0][2] is None and runs[0][1] == driver._default_max_iter(n)
+    monkeypatch.setattr(driver, "AUTO_HANDOVER_MAX_N", 2000)
     # a max_iter of the user's is the budget, spent whole
     runs.clear()
     binlin.solve_lcp((A + A.T) / 2, rng.standard_normal(n), max_iter=4 * n)

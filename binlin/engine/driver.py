@@ -491,6 +491,10 @@ LEMKE_MAX_N = 16_000
 #: (Murty's and Fathi's examples to n = 600; the random families every one
 #: or two) and Lemke's method solves any P-matrix problem anyway
 AUTO_STALL_MIN = 50
+#: ... for problems of at most this many rows, where Lemke's dense tableau
+#: costs a few milliseconds per pivot (beyond, a hand-over could trade
+#: pivoting that would still succeed for hours of Lemke's method)
+AUTO_HANDOVER_MAX_N = 2000
 #: ... or once ``max(AUTO_RETREAT_MIN, n // 8)`` block steps have met a
 #: singular block and retreated to a single pivot (a rank-deficient PSD
 #: problem without a solution, n = 1000: 1130 such steps, 5.3 s, before
@@ -541,7 +545,7 @@ def solve(
         where principal pivoting is not guaranteed (not P). ``"auto"``
         (default): ``"factor"``, falling back to ``"lemke"`` when principal
         pivoting fails (for ``n <= LEMKE_MAX_N``: Lemke's tableau is dense),
-        or, with no ``max_iter`` given, once it has gone ``max(50, n)``
+        or, with no ``max_iter`` given and ``n <= 2000``, once it has gone ``max(50, n)``
         iterations without a new lowest count of mis-specified zones or met
         ``max(32, n // 8)`` singular blocks (``AUTO_STALL_MIN``,
         ``AUTO_RETREAT_MIN``: a matrix that is not P; if Lemke's method
@@ -644,7 +648,11 @@ def _solve_checked(
         kernel_cls = KERNELS["factor" if method == "auto" else method]
         state = default_state(problem) if init is None else state_from_init(problem, init)
         lemke_next = method == "auto" and problem.n <= LEMKE_MAX_N
-        handover = _auto_handover(problem.n) if lemke_next and max_iter is None else None
+        handover = (
+            _auto_handover(problem.n)
+            if lemke_next and max_iter is None and problem.n <= AUTO_HANDOVER_MAX_N
+            else None
+        )
         status, z, w, state, trace, its = _pivot_solve(
             problem, kernel_cls, state, tol, n_iter, pol, handover=handover
         )
