@@ -99,6 +99,8 @@ def test_block_twins_equal_dense(path):
 #: singular block and Lemke's answer has a zone force of -0.9 max|z|; an
 #: earlier normwise certificate passed a candidate with an equality residual
 #: of 968 on a row whose terms are ~1e3, which the componentwise one rejects.
+#: Its equality block M(F, F) has full rank (no dependent rows to drop), and
+#: Siconos's own MLCP test collection has this file commented out.
 MLCP_UNSOLVED = {"deltasigma_mlcp"}
 
 
