@@ -345,7 +345,14 @@ def test_auto_gives_way_to_lemke_once_pivoting_stops_setting_new_lows(monkeypatc
     assert sol.method == "lemke" and sol.status is binlin.Status.INFEASIBLE
     status, iterations, handover = runs[0]
     assert handover == (n, 32) and status is binlin.Status.MAX_ITERATIONS
-    assert n <= iterations < 3 * n < driver._default_max_iter(n)
+    # a block that is not positive definite proved M is not P: 50 iterations
+    # without a new lowest are enough
+    assert driver.AUTO_STALL_MIN <= iterations < n
+    # a non-symmetric M gives no such proof: n iterations
+    runs.clear()
+    sol = binlin.solve_lcp(A, rng.standard_normal(n))
+    assert sol.method == "lemke" and runs[0][0] is binlin.Status.MAX_ITERATIONS
+    assert n <= runs[0][1] < 3 * n < driver._default_max_iter(n)
     # so is the budget of a problem too large for a cheap Lemke
     runs.clear()
     monkeypatch.setattr(driver, "AUTO_HANDOVER_MAX_N", n - 1)
@@ -360,6 +367,29 @@ def test_auto_gives_way_to_lemke_once_pivoting_stops_setting_new_lows(monkeypatc
     runs.clear()
     sol = binlin.solve(T.murty(200, "lower"))
     assert sol.method == "factor" and sol.success and runs[0][1] > 100
+
+
+@pytest.mark.parametrize("fresh_max", [128, 0])
+def test_the_factor_kernel_notes_a_block_that_is_not_positive_definite(fresh_max, monkeypatch):
+    from binlin.engine.factor import FactorKernel
+    from binlin.engine.kernel import ACTIVE, LOWER
+
+    monkeypatch.setattr(FactorKernel, "FRESH_MAX", fresh_max)  # fresh, then updated factors
+
+    def seen(problem, active):
+        kernel = FactorKernel(problem)
+        state = np.full(problem.n, LOWER, dtype=np.int8)
+        state[active] = ACTIVE
+        state[problem.free] = ACTIVE
+        kernel.start(state)
+        return kernel.indefinite_seen
+
+    indefinite = binlin.LCP([[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [-1.0] * 3)
+    assert seen(indefinite, [0, 1])  # eigenvalues 3 and -1
+    assert not seen(indefinite, [0, 2])
+    contact = T.bordered_contact(30, np.random.default_rng(0))
+    assert not seen(contact, np.arange(10, 20))  # the bordered block is indefinite by design
+    assert not seen(T.random_p_pd_nonsym(12, np.random.default_rng(1)), np.arange(6))
 
 
 def test_auto_hands_over_after_many_retreats_from_singular_blocks():

@@ -270,14 +270,19 @@ class _PivotRun:
         self.reads = ScaleReads()
         self._lowest, self._lowest_at = np.inf, 0
 
-    def _hand_over(self, count: int) -> bool:
+    def _hand_over(self, count: int, kernel: AbstractKernel) -> bool:
         """Record ``count`` mis-specified zones at this iteration; whether
-        the run should end for Lemke's method (see the class docstring)."""
+        the run should end for Lemke's method (see the class docstring). A
+        kernel that has seen a block of a symmetric ``M`` that is not
+        positive definite (so ``M`` is not P) stalls for ``AUTO_STALL_MIN``
+        iterations only."""
         if count < self._lowest:
             self._lowest, self._lowest_at = count, self.iterations
         if self.handover is None:
             return False
         stall, retreats = self.handover
+        if kernel.indefinite_seen:
+            stall = min(stall, AUTO_STALL_MIN)
         return self.iterations - self._lowest_at >= stall or self.retreats >= retreats
 
     def run(
@@ -306,7 +311,7 @@ class _PivotRun:
         )
         self.policy.reset()
         while idx.size:
-            if self.iterations >= self.max_iter or self._hand_over(idx.size):
+            if self.iterations >= self.max_iter or self._hand_over(idx.size, kernel):
                 return Status.MAX_ITERATIONS, z, w
             t0 = time.perf_counter()
             violation = violation_size(p, idx, z, w, p.operator.diagonal())

@@ -378,6 +378,8 @@ class FactorKernel(AbstractKernel):
         else:
             self.factor = self._updated if self._sparse is None else self._sparse
         self.factor.update(active)
+        if getattr(self.factor, "zones_definite", None) is False:
+            self.indefinite_seen = True
 
     def _evaluate(self) -> tuple[np.ndarray, np.ndarray]:
         z, w, rel = _solve_with(self.problem, self.factor, self.state, 1, ITERATE_RTOL)

@@ -65,6 +65,10 @@ class AbstractFreshFactor(ABC):
         self.free = np.asarray(free, dtype=bool)
         self.active = np.zeros(operator.n, dtype=bool)
         self.refactorizations = 0
+        #: whether the zones' block of the last factorisation of a symmetric
+        #: ``M`` was positive definite (False: ``M`` is not P); None when
+        #: unknown (no zones, a singular block, a non-symmetric ``M``)
+        self.zones_definite: bool | None = None
         self._A = np.empty(0, np.int64)
         self._diag: np.ndarray | None = None
 
@@ -145,6 +149,8 @@ class FreshFactor(AbstractFreshFactor):
             )
         except SingularBlock as exc:
             raise exc.located(A) from None
+        if self.symmetric and not inF.any() and A.size:
+            self.zones_definite = self._factor.kind == "cholesky"
         self.active, self._A = active, A
 
     def _bordered(self, A: np.ndarray, c: np.ndarray, f: np.ndarray) -> bool:
@@ -182,6 +188,7 @@ class FreshFactor(AbstractFreshFactor):
             cc = factorize(self.op.block(C, C), symmetric=True)
         except SingularBlock:
             return False
+        self.zones_definite = cc.kind == "cholesky"
         if cc.kind != "cholesky":
             return False
         MCF = self.op.block(C, F)

@@ -74,6 +74,10 @@ class AbstractKernel(ABC):
     #: whether the kernel needs the full dense ``M`` (lazy operators are
     #: materialised for it)
     needs_dense: ClassVar[bool] = False
+    #: set when an active block of a symmetric ``M`` turned out not positive
+    #: definite, which proves ``M`` is not P (kernels that cannot tell leave
+    #: it False)
+    indefinite_seen: bool = False
 
     def __init__(self, problem: LCP) -> None:
         self.problem = problem

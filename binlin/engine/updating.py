@@ -127,6 +127,9 @@ class ActiveSetFactor:
         #: in contact) come first and those at the edges of the active set,
         #: which are the ones that change, come last
         self.priority: np.ndarray | None = None
+        #: whether the zones' block of the last reset of a symmetric ``M`` was
+        #: positive definite (False: ``M`` is not P); None before one
+        self.zones_definite: bool | None = None
         self._diag: np.ndarray | None = None
         #: columns of ``U^{-T} P'`` for single zones, kept for
         #: :meth:`inverse_block` until the active set changes: (column of
@@ -211,7 +214,10 @@ class ActiveSetFactor:
         if self.symmetric:
             self._set_base("cholesky", np.empty(0, np.int64), None)
             base = self._ordered(np.flatnonzero(self.active & ~self.free))
-            if base.size == 0 or self._extend(base):
+            definite = base.size == 0 or self._extend(base)
+            if base.size:
+                self.zones_definite = definite
+            if definite:
                 # scale of the multiplier rows: the mean of diag(M_BB)
                 self._alpha = float(self.diagonal[base].mean()) if base.size else 1.0
                 if self._sync():
