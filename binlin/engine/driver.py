@@ -494,7 +494,9 @@ LEMKE_MAX_N = 16_000
 #: ``20 n`` budget, 14 s, before Lemke's method settled it in 0.14 s, while
 #: the P-matrices measured set new lows at least every 0.65 n iterations
 #: (Murty's and Fathi's examples to n = 600; the random families every one
-#: or two) and Lemke's method solves any P-matrix problem anyway
+#: or two) and Lemke's method solves any P-matrix problem anyway; once the
+#: kernel has found a block of a symmetric ``M`` that is not positive
+#: definite (``M`` is then not P), ``AUTO_STALL_MIN`` iterations suffice
 AUTO_STALL_MIN = 50
 #: ... for problems of at most this many rows, where Lemke's dense tableau
 #: costs a few milliseconds per pivot (beyond, a hand-over could trade
