@@ -6,9 +6,10 @@ For a matrix that is not P, principal pivoting is not guaranteed to end.
 Lemke's method once the pivoting stops setting new lows
 (:data:`binlin.engine.driver.AUTO_STALL_MIN`, ``AUTO_RETREAT_MIN``); with
 ``max_iter=max(200, 20 n)`` given, the same solve spends the whole budget
-first (what ``auto`` did before the hand-over). Both then run Lemke's
-method, and a small problem neither can solve is enumerated
-(:mod:`binlin.engine.exhaustive`).
+first (what ``auto`` did before the hand-over, but for Lemke's pivot
+budget: ``max_iter`` gives it ``20 n`` where its default is ``50 n + 100``).
+Both then run Lemke's method, and a small problem neither can solve is
+enumerated (:mod:`binlin.engine.exhaustive`).
 
 Families (seeded, ``q`` standard normal):
 
