@@ -111,6 +111,7 @@ def _report(sol: Any, path: Path, with_solution: bool) -> dict[str, Any]:
         "iterations": sol.iterations,
         "seconds": sol.seconds,
         "n_active": int(sol.active.sum()),
+        "dependent": list(sol.dependent),
         "residuals": sol.certificate.as_dict(),
     }
     if with_solution:

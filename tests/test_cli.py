@@ -47,6 +47,17 @@ def test_solve_text_and_solution(capsys):
     assert rep["active"] == np.flatnonzero(sol.active).tolist()
 
 
+def test_json_names_dependent_equality_rows(tmp_path, capsys):
+    f = tmp_path / "twice.npz"
+    M = np.array([[2.0, 2.0, 1.0], [2.0, 2.0, 1.0], [1.0, 1.0, 3.0]])
+    io.save_npz(f, binlin.LCP(M, [-2.0, -2.0, -5.0], free=[0, 1]))
+    rc, out, _ = _run(capsys, "solve", str(f), "--json")
+    rep = json.loads(out)
+    assert rc == 0 and rep["success"] is True and rep["dependent"] == [1]
+    rc, out, _ = _run(capsys, "solve", str(f))
+    assert "dependent equality rows dropped: [1]" in out
+
+
 def test_unsuccessful_solve_exits_1(tmp_path, capsys):
     f = tmp_path / "infeasible.npz"
     io.save_npz(f, binlin.LCP(-np.eye(3), -np.ones(3)))
