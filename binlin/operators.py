@@ -36,10 +36,10 @@ __all__ = [
 SYMMETRY_RTOL = 1e-12
 #: blocks of fewer entries are gathered in one fancy-indexing pass (cheaper to set up)
 _GATHER_SMALL = 4096
-#: a dense matrix of at most this many entries takes whole products (cheaper
-#: than finding the support of the vector: a circuit's few rows, solved at
-#: every step of a sweep)
-_WHOLE_PRODUCT = 4096
+#: an operator of at most this many entries takes whole products (cheaper
+#: than finding the support of the vector, or gathering a block for some
+#: rows' scales: a circuit's few rows, solved at every step of a sweep)
+WHOLE_PRODUCT = 4096
 #: entries of ``M`` (1 MB) that callers filling a large block or scale read
 #: at a time: a block gathered whole goes through temporaries as large as
 #: itself in fresh pages, which cost several times a read of the same memory,
@@ -359,7 +359,7 @@ class DenseOperator(AbstractOperator):
         return self.M[:, cols]
 
     def _matvec(self, x: np.ndarray) -> np.ndarray:
-        if self.M.size <= _WHOLE_PRODUCT:
+        if self.M.size <= WHOLE_PRODUCT:
             return self.M @ x
         # only the part of M that meets the support of x is read (an active
         # set of a few contiguous runs, as a contact band is, costs k n)
@@ -424,7 +424,7 @@ class DenseOperator(AbstractOperator):
                 yield r, np.abs(piece, out=piece)
 
     def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
-        if self.M.size <= _WHOLE_PRODUCT:
+        if self.M.size <= WHOLE_PRODUCT:
             return np.abs(self.M) @ x  # x is |x| already (abs_matvec)
         if not self.symmetric:
             if 8 * np.count_nonzero(x) < self.n:

@@ -25,15 +25,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .operators import GATHER_PIECE
+from .operators import GATHER_PIECE, WHOLE_PRODUCT
 
 __all__ = ["row_scales", "row_scale_bound", "zone_scale", "violation_size"]
 
 _TINY = np.finfo(float).tiny
 _EPS = np.finfo(float).eps
-#: operators of at most this many rows give the scales of some rows from one
-#: product over all of them
-_WHOLE_PRODUCT_N = 64
 
 
 def row_scales(problem, z: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
@@ -42,7 +39,7 @@ def row_scales(problem, z: np.ndarray, rows: np.ndarray | None = None) -> np.nda
     op, q = problem.operator, problem.q
     if rows is None:
         s = op.abs_matvec(z) + np.abs(q)
-    elif op.sparse or op.n <= _WHOLE_PRODUCT_N:
+    elif op.sparse or op.n**2 <= WHOLE_PRODUCT:
         # one product: O(nnz) for a sparse M, where dense blocks cost rows x
         # support; for a small M, less than gathering its block
         rows = np.asarray(rows, dtype=np.int64)

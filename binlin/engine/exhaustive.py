@@ -16,7 +16,8 @@ the others, to the driver's tolerance. The driver tries it only for
 (for a PSD ``M``, a ray of Lemke's method proves there is no solution), and
 certifies the answer against the original data like any other.
 
-A choice whose active block is singular is skipped, so a solution whose
+A choice whose active block is singular (to the kernels' test,
+:func:`~binlin.engine.linalg.factorize`) is skipped, so a solution whose
 every complementary basis is singular (a degenerate one) is not found:
 finding none is no proof that none exists, and the driver then keeps
 Lemke's status.
@@ -30,7 +31,8 @@ from collections.abc import Iterator
 import numpy as np
 
 from ..problem import LCP
-from .kernel import ACTIVE, LOWER, UPPER
+from .kernel import ACTIVE, LOWER, UPPER, SingularBlock
+from .linalg import factorize
 
 __all__ = ["MAX_CHOICES", "choices", "consistent_choices", "positive_semidefinite"]
 
@@ -91,10 +93,8 @@ def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, n
         if A.any():
             rhs = -(q[A] + M[np.ix_(A, ~A)] @ z[~A])
             try:
-                z[A] = np.linalg.solve(M[np.ix_(A, A)], rhs)
-            except np.linalg.LinAlgError:
-                continue
-            if not np.all(np.isfinite(z)):
+                z[A] = factorize(M[np.ix_(A, A)]).solve(rhs)
+            except SingularBlock:
                 continue
         w = M @ z + q
         tz = tol * max(1.0, float(np.abs(z).max(initial=0.0)))

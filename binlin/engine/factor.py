@@ -378,7 +378,7 @@ class FactorKernel(AbstractKernel):
         else:
             self.factor = self._updated if self._sparse is None else self._sparse
         self.factor.update(active)
-        if getattr(self.factor, "zones_definite", None) is False:
+        if self.factor.zones_definite is False:
             self.indefinite_seen = True
 
     def _evaluate(self) -> tuple[np.ndarray, np.ndarray]:
