@@ -77,11 +77,27 @@ def positive_semidefinite(problem: LCP) -> bool:
 
 
 def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, np.ndarray, int]]:
-    """``(z, state, tried)`` of every consistent branch choice, fewest
-    active zones first (choices whose active block is singular are
-    skipped), with the number of choices tried so far. ``tol`` is relative:
-    ``z`` on the scale ``max(1, max|z|)``, ``w_i`` on its row's terms
-    ``(|M||z|)_i + |q_i|``."""
+    """Every consistent branch choice, fewest active zones first (choices
+    whose active block is singular are skipped).
+
+    Parameters
+    ----------
+    problem : LCP
+        A problem of at most ``MAX_CHOICES`` choices (:func:`choices`): its
+        ``M`` is made dense.
+    tol : float
+        Relative tolerance: ``z`` on the scale ``max(1, max|z|)``, ``w_i`` on
+        its row's terms ``(|M||z|)_i + |q_i|``.
+
+    Yields
+    ------
+    z : ndarray
+        The choice's iterate (bounds on the rows not active).
+    state : ndarray of int8
+        The choice (``ACTIVE``, ``LOWER``, ``UPPER`` per row).
+    tried : int
+        Choices tried so far, this one included.
+    """
     M = problem.operator.to_dense()
     q, lo, up = problem.q, problem.lower, problem.upper
     absM = np.abs(M)

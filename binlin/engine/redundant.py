@@ -108,9 +108,20 @@ def _dependent(A: np.ndarray) -> np.ndarray:
 def without_dependent_rows(problem: LCP) -> Reduction | None:
     """The problem without the equality rows that depend on the others and
     as many free variables, those they leave undetermined (see the module
-    docstring); None if no equality row is dependent, if more free
-    variables than that are undetermined, or if the factorisations would
-    cost more than ``MAX_WORK``."""
+    docstring).
+
+    Parameters
+    ----------
+    problem : LCP
+        A problem with equality rows (``problem.free``).
+
+    Returns
+    -------
+    Reduction or None
+        None if no equality row is dependent, if more free variables than
+        that are undetermined, or if the factorisations would cost more
+        than ``MAX_WORK``.
+    """
     F = np.flatnonzero(problem.free)
     n = problem.n
     if F.size == 0 or float(F.size) ** 2 * n > MAX_WORK:
