@@ -22,6 +22,7 @@ from .errors import (
     ProblemError,
     SolveError,
 )
+from .farkas import Infeasibility, check_infeasibility, find_infeasibility
 from .operators import (
     AbstractOperator,
     BorderedOperator,
@@ -55,6 +56,9 @@ __all__ = [
     "solve_lcp",
     "Sweep",
     "check_lcp",
+    "Infeasibility",
+    "check_infeasibility",
+    "find_infeasibility",
     "METHODS",
     "Solution",
     "Status",

@@ -112,6 +112,13 @@ def _report(sol: Any, path: Path, with_solution: bool) -> dict[str, Any]:
         "seconds": sol.seconds,
         "n_active": int(sol.active.sum()),
         "dependent": list(sol.dependent),
+        "infeasibility": None
+        if sol.infeasibility is None
+        else {
+            "value": sol.infeasibility.value,
+            "violation": sol.infeasibility.violation,
+            "y": sol.infeasibility.y.tolist(),
+        },
         "residuals": sol.certificate.as_dict(),
     }
     if with_solution:

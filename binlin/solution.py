@@ -16,6 +16,7 @@ import numpy as np
 
 from .arrays import real_array
 from .errors import ParameterError, ProblemError
+from .farkas import Infeasibility
 from .scale import row_scales, zone_scale
 
 __all__ = ["Status", "IterationRecord", "Certificate", "Solution", "check_lcp", "DEFAULT_TOL"]
@@ -60,8 +61,9 @@ _MESSAGES = {
         "no solution found: complementary pivoting ended on a secondary ray; for a "
         "copositive-plus M (for instance positive semidefinite) this proves the problem has no "
         "solution in exact arithmetic (one within rounding of having none, whose solution "
-        "would be huge, can end here too), so check the data (signs of q, missing supports or "
-        "sources)"
+        "would be huge, can end here too); solution.infeasibility holds a Farkas certificate, "
+        "a proof for any M, when one was found (binlin.farkas); check the data (signs of q, "
+        "missing supports or sources)"
     ),
     Status.NOT_VERIFIED: (
         "the final iterate fails the certificate against the original data (see "
@@ -343,6 +345,10 @@ class Solution:
         that. The solution then satisfies them too (the certificate covers
         every row), but is one of many in the free variables they leave
         undetermined, which are at 0.
+    infeasibility : Infeasibility or None
+        For an ``INFEASIBLE`` status proved so: a Farkas certificate that
+        passed its check against the original data (:mod:`binlin.farkas`),
+        which shows that the problem has no solution; None otherwise.
     """
 
     z: np.ndarray
@@ -358,6 +364,7 @@ class Solution:
     certificate: Certificate
     problem: Any = field(repr=False, compare=False, default=None)
     dependent: tuple[int, ...] = ()
+    infeasibility: Infeasibility | None = None
 
     @classmethod
     def certified(
@@ -423,6 +430,13 @@ class Solution:
     @property
     def message(self) -> str:
         """Human-readable account of the outcome."""
+        if self.infeasibility is not None:
+            return (
+                "no solution: a Farkas certificate proves it (solution.infeasibility, checked "
+                "against the original data: multipliers y of the rows with y'(M z + q) >= 0 for "
+                "every z that meets the rows' sign conditions, which is < 0 for every z within "
+                "the bounds); check the data (signs of q, missing supports or sources)"
+            )
         if not self.dependent:
             return self.status.message
         rows = ", ".join(map(str, self.dependent[:10]))
@@ -450,6 +464,7 @@ class Solution:
             f"active rows: {int(self.active.sum())} of {self.active.size}\n"
             f"residuals: {self.certificate}"
             + (f"\ndependent equality rows dropped: {list(self.dependent)}" * bool(self.dependent))
+            + (f"\n{self.infeasibility}" if self.infeasibility is not None else "")
         )
 
     def __repr__(self) -> str:

@@ -55,8 +55,9 @@ def test_a_zone_that_only_makes_blocks_singular_is_left_out_of_block_steps(stora
     every z). Every block step contained zone 17 and was singular, and the
     retreat added one zone a step from the empty set (879 iterations, 49 s
     at n = 1000); now the factor names the zone and the steps go on
-    without it, until it alone is left and the solve ends SINGULAR (auto:
-    Lemke's method then proves it infeasible)."""
+    without it, until it alone is left and the pivoting ends on a singular
+    block; the Farkas certificate ``y = e_17`` then proves that there is no
+    solution."""
     import scipy.sparse as sp
 
     n = 300
@@ -67,8 +68,9 @@ def test_a_zone_that_only_makes_blocks_singular_is_left_out_of_block_steps(stora
     M[:, 17] = 0.0
     M = sp.csc_matrix(M) if storage == "sparse" else M
     sol = binlin.solve(binlin.LCP(M, -np.ones(n)), method="factor")
-    assert sol.status is binlin.Status.SINGULAR
-    assert sol.iterations <= 10
+    assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility.ok
+    assert sol.method == "factor" and sol.iterations <= 10
+    assert np.flatnonzero(sol.infeasibility.y).tolist() == [17]
     q = -np.ones(n)
     q[17] = 1.0  # now solvable, zone 17 at its bound
     sol = binlin.solve(binlin.LCP(M, q))

@@ -222,8 +222,9 @@ def test_singular_active_set_reported(method):
     Z = np.zeros((2, 2))
     sol = binlin.solve_lcp(Z, [-1.0, -1.0], method=method)
     assert not sol.success
-    if method == "factor":
-        assert sol.status is binlin.Status.SINGULAR
+    # the pivoting meets only singular blocks; y = (1, 1) then proves that
+    # there is no solution (M' y = 0, q' y < 0), whichever method ran
+    assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility.ok
 
 
 @pytest.mark.parametrize("family", ["spd", "bordered", "bordered-SI", "nonsymmetric", "indefinite"])

@@ -42,7 +42,8 @@ def test_no_solution_status_is_infeasible():
     rec = hard_cases.no_or_many_solutions(n=20)
     for r in rec["rows"]:
         if r["expected"] == "none":
-            assert r["status"] == "infeasible" and not r["success"]
+            assert r["status"] == "infeasible" and not r["success"] and r["proved"]
+    assert rec["ok"]
 
 
 def test_mixed_units_rescaled_is_correct():

@@ -539,7 +539,9 @@ def no_or_many_solutions(n: int = 40, seed: int = 6) -> dict[str, Any]:
     * no solution: ``M = [[1, -1], [-1, 1]]``, ``q = (-1, -1)`` (PSD,
       infeasible); a contact problem pulled apart (``F < 0``: no
       non-negative force sums to a tensile load); a zero matrix with a
-      negative ``q``;
+      negative ``q``. Each must end ``INFEASIBLE`` with a Farkas
+      certificate that passes its check (``Solution.infeasibility``,
+      :mod:`binlin.farkas`);
     * many solutions: ``M = [[1, 1], [1, 1]]``, ``q = (-1, -1)`` (every
       ``z >= 0`` with ``z_1 + z_2 = 1``): any one is correct, and the
       certificate is the check; a contact problem with its equilibrium row
@@ -581,11 +583,12 @@ def no_or_many_solutions(n: int = 40, seed: int = 6) -> dict[str, Any]:
             "success": bool(sol.success),
             "message": sol.message,
             "dependent": list(sol.dependent),
+            "proved": sol.infeasibility is not None and sol.infeasibility.ok,
             "z": sol.z.tolist() if p.n <= 4 else None,
             "peers": _peers(p, None),
         }
         if expect == "none":
-            ok &= (not sol.success) and sol.status is binlin.Status.INFEASIBLE
+            ok &= (not sol.success) and sol.status is binlin.Status.INFEASIBLE and rec["proved"]
         else:
             ok &= sol.success
         rows.append(rec)
@@ -595,7 +598,9 @@ def no_or_many_solutions(n: int = 40, seed: int = 6) -> dict[str, Any]:
         "description": no_or_many_solutions.__doc__,
         "rows": rows,
         "ok": bool(ok),
-        "verdict": "; ".join(f"{r['case']}: {r['status']}" for r in rows),
+        "verdict": "; ".join(
+            f"{r['case']}: {r['status']}" + (" (proved)" if r["proved"] else "") for r in rows
+        ),
     }
 
 

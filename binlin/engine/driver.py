@@ -31,11 +31,13 @@ that are combinations of the others (:mod:`binlin.engine.redundant`).
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from ..errors import ParameterError, ProblemError, SolveError
+from ..farkas import find_infeasibility
 from ..problem import LCP
 from ..scale import row_scale_bound, row_scales, violation_size, zone_scale
 from ..solution import IterationRecord, Solution, Status, checked_tol
@@ -633,6 +635,8 @@ def solve(
         )
     with serial():  # one BLAS thread but for large calls (binlin.engine.threads)
         sol = _solve_checked(problem, method, init, tol, max_iter, n_iter, pol, t_start)
+    if not sol.success:
+        sol = _proved_infeasible(problem, sol, tol, t_start)
     if throw and not sol.success:
         raise SolveError(f"binlin.solve failed: {sol.status}", solution=sol)
     return sol
@@ -689,6 +693,18 @@ def _solve_checked(
             problem, sol, method, tol, max_iter, n_iter, pol, t_start
         )
     return sol
+
+
+def _proved_infeasible(problem: LCP, sol: Solution, tol: float, t_start: float) -> Solution:
+    """``sol``, a failed solve, with the status ``INFEASIBLE`` and a Farkas
+    certificate (:mod:`binlin.farkas`) if one is found and passes its check
+    from the original data; else ``sol`` as it is."""
+    cert = find_infeasibility(problem, tol)
+    if cert is None:
+        return sol
+    return replace(
+        sol, status=Status.INFEASIBLE, infeasibility=cert, seconds=time.perf_counter() - t_start
+    )
 
 
 def _exhaustive(problem: LCP, sol: Solution, tol: float, t_start: float) -> Solution:

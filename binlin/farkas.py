@@ -1,0 +1,232 @@
+r"""A proof that a problem has no solution: a Farkas certificate.
+
+Every solution ``z`` (with ``w = M z + q``) satisfies ``l <= z <= u`` on the
+zones and the sign conditions of its rows: ``w_i = 0`` on an equality row
+and on a zone with no finite bound, ``w_i >= 0`` on a zone whose upper
+bound is infinite (``z_i`` at its lower bound, or ``w_i = 0``), ``w_i <= 0``
+on one whose lower bound is infinite, no sign on a zone with both bounds
+finite. Multipliers ``y`` of the rows with the same signs (``y_i >= 0``,
+``<= 0``, free, and ``0`` for the zones with both bounds finite) give
+``y' w >= 0``. With ``v = M' y``,
+
+.. math::
+
+    y' w = v' z + q' y \le \varphi(y) = q' y + \sum_i \max(v_i l_i,\, v_i u_i),
+
+provided ``v_i <= 0`` where ``u_i`` is infinite, ``v_i >= 0`` where ``l_i``
+is, and ``v_i = 0`` on the equality rows and the zones with no finite bound
+(terms with ``v_i = 0`` count 0). So ``phi(y) < 0`` proves that the problem
+has no solution: Farkas' lemma for the linear system that every solution
+satisfies. For the plain LCP the conditions read ``y >= 0``, ``M' y <= 0``,
+``q' y < 0``.
+
+For a symmetric positive semidefinite ``M`` such a ``y`` exists whenever
+there is no solution: the problem is then the optimality condition of the
+convex QP ``min 1/2 z'Mz + q'z`` over the box, which has no minimiser only
+if it is unbounded below along a direction ``d`` of the box's recession
+cone with ``M d = 0`` and ``q' d < 0`` (Frank and Wolfe), and ``y = d``
+satisfies every condition above. For other matrices a problem can have no
+solution and no such ``y``: finding none proves nothing.
+
+:func:`find_infeasibility` looks for ``y`` by linear programming (scipy's
+HiGHS): minimise ``phi(y)`` over ``-1 <= y <= 1`` with the conditions as
+constraints. The LP holds all of ``M``, so it is tried only up to
+``MAX_ENTRIES`` entries. Its answer is kept only if
+:func:`check_infeasibility`, recomputed from the original data, passes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .arrays import real_array
+from .errors import ProblemError
+
+__all__ = ["Infeasibility", "check_infeasibility", "find_infeasibility", "MAX_ENTRIES"]
+
+#: entries of ``M`` (``n^2`` for a dense operator, the stored ones for a
+#: sparse one) up to which :func:`find_infeasibility` builds its LP: HiGHS
+#: took 0.9 s on a dense ``M`` of 500 rows and 10 s on one of 1000
+MAX_ENTRIES = 250_000
+
+
+@dataclass(frozen=True)
+class Infeasibility:
+    r"""A Farkas certificate ``y`` and its check against the original data.
+
+    Attributes
+    ----------
+    y : ndarray
+        Multipliers of the rows (see the module docstring for their signs).
+    value : float
+        ``phi(y)`` divided by the sum of the sizes of its terms,
+        ``|q|'|y| + sum_i |v_i| max(|l_i|, |u_i|)`` over the finite bounds:
+        in ``[-1, 0)`` for a certificate.
+    violation : float
+        The largest violation of a sign condition on ``v = M' y``, each
+        relative to ``(|M|' |y|)_i``, the size of the terms of ``v_i`` (what
+        rounding leaves there is a few machine epsilons of it).
+    tol : float
+        The tolerance of the check.
+
+    Notes
+    -----
+    ``ok``: ``value < -tol`` and ``violation <= tol``. A certificate within
+    the tolerance proves, to that tolerance, that no solution exists: a
+    ``v_i`` that is positive by rounding would allow a solution with ``z_i``
+    of about ``1 / violation`` times the data's scale.
+    """
+
+    y: np.ndarray
+    value: float
+    violation: float
+    tol: float
+
+    @property
+    def ok(self) -> bool:
+        """Whether the certificate proves that there is no solution."""
+        return bool(self.value < -self.tol and self.violation <= self.tol)
+
+    def __str__(self) -> str:
+        verdict = "proves there is no solution" if self.ok else "does not hold"
+        return (
+            f"Farkas certificate ({verdict}): phi(y) = {self.value:.2e} of its terms, "
+            f"sign violation {self.violation:.2e} (tol {self.tol:.0e})"
+        )
+
+
+def _row_signs(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Masks of the rows whose ``w`` is ``>= 0`` (upper bound infinite), ``<= 0``
+    (lower bound infinite), ``= 0`` (equality rows, zones with no finite
+    bound) and of any sign (both bounds finite)."""
+    lo = np.where(problem.free, -np.inf, problem.lower)
+    up = np.where(problem.free, np.inf, problem.upper)
+    fin_lo, fin_up = np.isfinite(lo), np.isfinite(up)
+    return fin_lo & ~fin_up, ~fin_lo & fin_up, ~fin_lo & ~fin_up, fin_lo & fin_up
+
+
+def _matrix(problem):
+    """``M`` whole: a scipy CSR matrix for a sparse operator, else dense."""
+    op, every = problem.operator, np.arange(problem.n)
+    return op.sparse_block(every, every).tocsr() if op.sparse else op.to_dense()
+
+
+def _check(problem, M, y: np.ndarray, tol: float) -> Infeasibility:
+    ge, le, eq, box = _row_signs(problem)
+    v = np.asarray(M.T @ y).ravel()
+    terms = np.asarray(abs(M).T @ np.abs(y)).ravel()
+    wrong = np.zeros(problem.n)
+    wrong[ge] = np.maximum(v[ge], 0.0)
+    wrong[le] = np.maximum(-v[le], 0.0)
+    wrong[eq] = np.abs(v[eq])
+    sign_y = (y[ge] >= 0).all() and (y[le] <= 0).all() and (y[box] == 0).all()
+    tiny = np.finfo(float).tiny
+    violation = float((wrong / np.maximum(terms, tiny)).max(initial=0.0)) if sign_y else np.inf
+    lo, up, vb = problem.lower[box], problem.upper[box], v[box]
+    phi = float(problem.q @ y + np.maximum(vb * lo, vb * up).sum())
+    size = float(np.abs(problem.q) @ np.abs(y) + (np.abs(vb) * np.maximum(-lo, up)).sum())
+    value = phi / size if size > 0 else 0.0
+    return Infeasibility(y=y, value=value, violation=violation, tol=float(tol))
+
+
+def check_infeasibility(problem, y, tol: float = 1e-9) -> Infeasibility:
+    """Check a Farkas certificate ``y`` against the original data.
+
+    Parameters
+    ----------
+    problem : LCP
+    y : array_like, shape (n,)
+        Multipliers of the rows.
+    tol : float
+        Relative tolerance of the check (see :class:`Infeasibility`).
+
+    Returns
+    -------
+    Infeasibility
+        Its ``ok`` says whether ``y`` proves that there is no solution.
+    """
+    yy = real_array(y, "y", "a vector of floats").ravel()
+    if yy.shape != (problem.n,):
+        raise ProblemError(f"y: expected a vector of length {problem.n}, got shape {yy.shape}")
+    yy.setflags(write=False)
+    return _check(problem, _matrix(problem), yy, tol)
+
+
+def find_infeasibility(problem, tol: float = 1e-9) -> Infeasibility | None:
+    r"""Look for a Farkas certificate by linear programming.
+
+    Minimises ``phi(y)`` over ``-1 <= y <= 1`` and the sign conditions of the
+    module docstring, with ``t_i >= v_i l_i``, ``t_i >= v_i u_i`` standing for
+    the terms of the zones with both bounds finite, by scipy's HiGHS.
+
+    Parameters
+    ----------
+    problem : LCP
+    tol : float
+        Tolerance of the check the answer must pass.
+
+    Returns
+    -------
+    Infeasibility or None
+        A certificate that passes :func:`check_infeasibility` from the
+        original data, or None: none found (for a symmetric positive
+        semidefinite ``M``, the problem then has a solution, to rounding),
+        or ``M`` has more than ``MAX_ENTRIES`` entries.
+    """
+    from scipy.optimize import linprog
+
+    n = problem.n
+    ge, le, eq, box = _row_signs(problem)
+    if not (ge.any() or le.any() or eq.any()):
+        return None  # every zone bounded on both sides: a solution exists
+    if not problem.operator.sparse and n * n > MAX_ENTRIES:
+        return None
+    M = _matrix(problem)
+    if sp.issparse(M) and M.nnz > MAX_ENTRIES:
+        return None
+    Mt = sp.csr_matrix(M.T)
+    b = np.flatnonzero(box)
+    m2 = b.size
+
+    def rows(mask: np.ndarray, factor: np.ndarray | float) -> sp.csr_matrix:
+        return sp.diags(np.broadcast_to(factor, (int(mask.sum()),))) @ Mt[mask]
+
+    A_ub = sp.vstack(
+        [
+            sp.hstack([rows(ge, 1.0), sp.csr_matrix((int(ge.sum()), m2))]),
+            sp.hstack([rows(le, -1.0), sp.csr_matrix((int(le.sum()), m2))]),
+            sp.hstack([rows(box, problem.upper[b]), -sp.identity(m2)]),
+            sp.hstack([rows(box, problem.lower[b]), -sp.identity(m2)]),
+        ]
+        if m2
+        else [rows(ge, 1.0), rows(le, -1.0)],
+        format="csr",
+    )
+    A_eq = sp.hstack([Mt[eq], sp.csr_matrix((int(eq.sum()), m2))]) if eq.any() else None
+    bounds = np.empty((n + m2, 2))
+    bounds[:n, 0] = np.where(le | eq, -1.0, 0.0)  # the normalisation -1 <= y <= 1
+    bounds[:n, 1] = np.where(ge | eq, 1.0, 0.0)
+    bounds[n:] = (-np.inf, np.inf)
+    res = linprog(
+        np.concatenate([problem.q, np.ones(m2)]),
+        A_ub=A_ub if A_ub.shape[0] else None,
+        b_ub=np.zeros(A_ub.shape[0]) if A_ub.shape[0] else None,
+        A_eq=A_eq,
+        b_eq=np.zeros(A_eq.shape[0]) if A_eq is not None else None,
+        bounds=bounds,
+        method="highs",
+        options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
+    )
+    if res.status != 0 or not res.fun < 0:
+        return None
+    y = np.asarray(res.x[:n], dtype=np.float64)
+    # the signs the LP held to its own tolerance, held exactly
+    y[ge] = np.maximum(y[ge], 0.0)
+    y[le] = np.minimum(y[le], 0.0)
+    y[box] = 0.0
+    y.setflags(write=False)
+    cert = _check(problem, M, y, tol)
+    return cert if cert.ok else None

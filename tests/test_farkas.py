@@ -1,0 +1,144 @@
+"""Farkas certificates: a proof that a problem has no solution (binlin.farkas)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_engine_methods import _lp_feasible, _psd_without_solution, _random_psd_mlcp
+
+import binlin
+from binlin import farkas, testing
+from binlin.errors import ProblemError
+
+
+def test_plain_lcp_without_solution():
+    # w = -z - 1 < 0 for every z >= 0
+    p = binlin.LCP(-np.eye(4), -np.ones(4))
+    cert = binlin.find_infeasibility(p)
+    assert cert is not None and cert.ok
+    assert np.all(cert.y >= 0) and cert.y @ p.q < 0
+    assert binlin.check_infeasibility(p, cert.y).ok
+    assert "proves there is no solution" in str(cert)
+
+
+@pytest.mark.parametrize("method", binlin.METHODS)
+def test_every_method_reports_the_proof(method):
+    sol = binlin.solve_lcp(*_psd_without_solution(3), method=method)
+    assert not sol.success and sol.status is binlin.Status.INFEASIBLE
+    assert sol.infeasibility is not None and sol.infeasibility.ok
+    assert "Farkas certificate proves it" in sol.message
+    assert "Farkas certificate" in sol.summary()
+    # the certificate is checked again, independently of the solve
+    assert binlin.check_infeasibility(sol.problem, sol.infeasibility.y).ok
+
+
+def test_a_solvable_problem_has_none_and_a_success_carries_none():
+    p = testing.planted(
+        binlin.DenseOperator(testing.spd_matrix(30, np.random.default_rng(1))),
+        np.random.default_rng(2),
+    ).problem
+    assert binlin.find_infeasibility(p) is None
+    sol = binlin.solve(p)
+    assert sol.success and sol.infeasibility is None
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_psd_mlcps_a_certificate_exactly_when_there_is_no_solution(seed):
+    # for a symmetric PSD M, no solution <=> the LP relaxation is infeasible
+    # (an independent check: HiGHS on the primal system) <=> a certificate
+    M, q, free = _random_psd_mlcp(np.random.default_rng(1000 + seed))
+    p = binlin.LCP(M, q, free=free)
+    cert = binlin.find_infeasibility(p)
+    try:
+        feasible = _lp_feasible(M, q, free)
+    except AssertionError:  # HiGHS could not decide the primal system
+        pytest.skip("the independent check is undecided")
+    assert (cert is None) == feasible
+    sol = binlin.solve(p)
+    assert sol.success == feasible
+    if not feasible:
+        assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility.ok
+
+
+def test_the_transpose_of_a_nonsymmetric_m():
+    # w_1 = -1 for every z: y = e_1, with M' y = 0 (while M y = e_2 is not <= 0)
+    M = np.array([[0.0, 0.0], [1.0, 0.0]])
+    p = binlin.LCP(M, [-1.0, 0.0])
+    assert binlin.check_infeasibility(p, [1.0, 0.0]).ok
+    cert = binlin.find_infeasibility(p)
+    assert cert is not None and cert.ok
+
+
+def test_bounds_of_either_side():
+    # lower = -inf, upper = 0: w = 1 should be <= 0 (z at its upper bound) or 0
+    p = binlin.LCP(np.zeros((1, 1)), [1.0], lower=-np.inf, upper=0.0)
+    cert = binlin.find_infeasibility(p)
+    assert cert is not None and cert.ok and cert.y[0] < 0
+    sol = binlin.solve(p)
+    assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility is not None
+    # a box LCP (every bound finite) always has a solution: nothing to look for
+    box = binlin.LCP(-np.eye(3), -np.ones(3), lower=-1.0, upper=1.0)
+    assert binlin.find_infeasibility(box) is None
+    assert binlin.solve(box).success
+
+
+def test_box_zones_beside_an_inconsistent_equality_row():
+    # z_0 + z_1 = 5 (free row 2) with both zones in [0, 1]: no solution
+    M = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [1.0, 1.0, 0.0]])
+    q = np.array([0.0, 0.0, -5.0])
+    p = binlin.LCP(M, q, free=[2], lower=[0.0, 0.0, -np.inf], upper=[1.0, 1.0, np.inf])
+    cert = binlin.find_infeasibility(p)
+    assert cert is not None and cert.ok
+    assert cert.y[0] == 0 and cert.y[1] == 0  # no sign condition on the box zones' w
+    # within reach, z_0 + z_1 = 1.5 has a solution
+    q[2] = -1.5
+    assert binlin.find_infeasibility(binlin.LCP(M, q, free=[2], lower=[0.0, 0.0, -np.inf],
+                                                upper=[1.0, 1.0, np.inf])) is None  # fmt: skip
+
+
+def test_sparse_operator():
+    n = 60
+    rng = np.random.default_rng(4)
+    M = testing.spd_matrix(n, rng)
+    M[7, :] = 0.0
+    M[:, 7] = 0.0
+    p = binlin.LCP(sp.csc_matrix(M), -np.ones(n))
+    assert p.operator.sparse
+    sol = binlin.solve(p)
+    assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility.ok
+    assert np.flatnonzero(sol.infeasibility.y).tolist() == [7]
+
+
+def test_wrong_certificates_fail_their_check():
+    p = binlin.LCP(-np.eye(3), -np.ones(3))
+    assert not binlin.check_infeasibility(p, -np.ones(3)).ok  # wrong sign of y
+    assert not binlin.check_infeasibility(p, np.zeros(3)).ok  # proves nothing
+    q = binlin.LCP(np.eye(3), -np.ones(3))  # solvable: M' y <= 0 fails for y >= 0
+    assert not binlin.check_infeasibility(q, np.ones(3)).ok
+    with pytest.raises(ProblemError, match="y: expected a vector of length 3"):
+        binlin.check_infeasibility(p, np.ones(4))
+    with pytest.raises(ProblemError, match="y"):
+        binlin.check_infeasibility(p, ["a", "b", "c"])
+
+
+def test_beyond_the_size_limit_nothing_is_sought(monkeypatch):
+    monkeypatch.setattr(farkas, "MAX_ENTRIES", 8)
+    p = binlin.LCP(-np.eye(3), -np.ones(3))
+    assert binlin.find_infeasibility(p) is None
+    sol = binlin.solve(p, method="factor")
+    assert not sol.success and sol.infeasibility is None
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 12))
+def test_a_certificate_is_never_found_for_a_problem_with_a_solution(seed, n):
+    # a planted solution of a random (not necessarily P) matrix, any bounds
+    rng = np.random.default_rng(seed)
+    M = rng.standard_normal((n, n))
+    z = np.where(rng.random(n) < 0.5, 0.0, rng.random(n))
+    w = np.where(z > 0, 0.0, rng.random(n))
+    p = binlin.LCP(M, w - M @ z)
+    assert binlin.find_infeasibility(p) is None
