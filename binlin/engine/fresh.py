@@ -139,24 +139,24 @@ class FreshFactor(AbstractFreshFactor):
         self._factor = self._schur = None  # a failed factorisation leaves no factor behind
         self.refactorizations += 1
         inF = self.free[A]
+        block = self.op.block(A, A)  # once: the bordered factorisation's pieces are views of it
         if self.symmetric and inF.any() and not inF.all():
-            if self._bordered(A, np.flatnonzero(~inF), np.flatnonzero(inF)):
+            if self._bordered(block, np.flatnonzero(~inF), np.flatnonzero(inF)):
                 self.active, self._A = active, A
                 return
         try:
-            self._factor = factorize(
-                self.op.block(A, A), symmetric=self.symmetric and not inF.any()
-            )
+            self._factor = factorize(block, symmetric=self.symmetric and not inF.any())
         except SingularBlock as exc:
             raise exc.located(A) from None
         if self.symmetric and not inF.any() and A.size:
             self.zones_definite = self._factor.kind == "cholesky"
         self.active, self._A = active, A
 
-    def _bordered(self, A: np.ndarray, c: np.ndarray, f: np.ndarray) -> bool:
-        r"""Factorise a symmetric block with equality rows ``F`` (positions
-        ``f`` in ``A``) beside zones ``C`` (positions ``c``) as a Cholesky
-        factor of ``M(C, C)`` and the Schur complement of the equality rows,
+    def _bordered(self, block: np.ndarray, c: np.ndarray, f: np.ndarray) -> bool:
+        r"""Factorise a symmetric ``block = M(A, A)`` with equality rows ``F``
+        (positions ``f`` in ``A``) beside zones ``C`` (positions ``c``) as a
+        Cholesky factor of ``M(C, C)`` and the Schur complement of the
+        equality rows,
 
         .. math::
 
@@ -183,17 +183,19 @@ class FreshFactor(AbstractFreshFactor):
             rank-deficient block on ill-conditioned zones leaves a Schur
             complement that is well conditioned on its own norm but is
             rounding error on theirs."""
-        C, F = A[c], A[f]
+        if np.array_equal(f, np.arange(c.size, block.shape[0])):  # the border last: views
+            k = c.size
+            MCC, MCF, MFF = block[:k, :k], block[:k, k:], block[k:, k:]
+        else:
+            MCC, MCF, MFF = block[np.ix_(c, c)], block[np.ix_(c, f)], block[np.ix_(f, f)]
         try:
-            cc = factorize(self.op.block(C, C), symmetric=True)
+            cc = factorize(MCC, symmetric=True)
         except SingularBlock:
             return False
         self.zones_definite = cc.kind == "cholesky"
         if cc.kind != "cholesky":
             return False
-        MCF = self.op.block(C, F)
         Y = cc.solve(MCF)  # M_CC^{-1} M_CF
-        MFF = self.op.block(F, F)
         S = MFF - MCF.T @ Y
         # an equality row that the zones make dependent
         aMCF, aY = np.abs(MCF), np.abs(Y)

@@ -45,6 +45,15 @@ class Factor:
         if anorm is not None and not np.isfinite(anorm):
             raise SingularBlock("the terms of the block are not finite")
         anorm = own if anorm is None else max(own, float(anorm))
+        if self.k == 1:  # what LAPACK would compute, without its calls (a single equality row)
+            b = float(B[0, 0])
+            if symmetric and b > 0.0:
+                self.kind, self.c = "cholesky", np.array([[np.sqrt(b)]], order="F")
+            else:
+                self.lu, self.piv = np.array([[b]], order="F"), np.zeros(1, dtype=np.intc)
+            self.rcond = abs(b) / anorm  # exact: ||B^{-1}||_1 = 1 / |b|
+            self._check()
+            return
         if symmetric:
             with parallel(float(self.k) ** 3 / 3.0):
                 c, info = lapack.dpotrf(B, lower=False, clean=True)
