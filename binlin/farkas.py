@@ -38,6 +38,7 @@ constraints. The LP holds all of ``M``, so it is tried only up to
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -132,25 +133,52 @@ def _check(problem, M, y: np.ndarray, tol: float) -> Infeasibility:
     return Infeasibility(y=y, value=value, violation=violation, tol=float(tol))
 
 
+def _checked(problem, tol) -> tuple[Any, float]:
+    """``problem`` as an LCP (a BinarySystem converted) and ``tol`` checked."""
+    from .problem import LCP
+    from .solution import checked_tol
+    from .system import BinarySystem
+
+    if isinstance(problem, BinarySystem):
+        problem = problem.to_lcp()
+    if not isinstance(problem, LCP):
+        raise ProblemError(
+            f"problem: expected a binlin.LCP or BinarySystem, got {type(problem).__name__}"
+        )
+    return problem, checked_tol(tol)
+
+
 def check_infeasibility(problem, y, tol: float = 1e-9) -> Infeasibility:
     """Check a Farkas certificate ``y`` against the original data.
 
     Parameters
     ----------
-    problem : LCP
+    problem : LCP or BinarySystem
     y : array_like, shape (n,)
         Multipliers of the rows.
     tol : float
-        Relative tolerance of the check (see :class:`Infeasibility`).
+        Relative tolerance of the check, in ``(0, 1)`` (see
+        :class:`Infeasibility`).
 
     Returns
     -------
     Infeasibility
         Its ``ok`` says whether ``y`` proves that there is no solution.
+
+    Raises
+    ------
+    ProblemError
+        If ``problem`` is not a problem or ``y`` not a finite vector of its
+        length.
+    ParameterError
+        If ``tol`` is not a number in ``(0, 1)``.
     """
+    problem, tol = _checked(problem, tol)
     yy = real_array(y, "y", "a vector of floats").ravel()
     if yy.shape != (problem.n,):
         raise ProblemError(f"y: expected a vector of length {problem.n}, got shape {yy.shape}")
+    if not np.all(np.isfinite(yy)):
+        raise ProblemError("y: contains NaN or infinite entries; every entry must be finite")
     yy.setflags(write=False)
     return _check(problem, _matrix(problem), yy, tol)
 
@@ -164,9 +192,9 @@ def find_infeasibility(problem, tol: float = 1e-9) -> Infeasibility | None:
 
     Parameters
     ----------
-    problem : LCP
+    problem : LCP or BinarySystem
     tol : float
-        Tolerance of the check the answer must pass.
+        Tolerance of the check the answer must pass, in ``(0, 1)``.
 
     Returns
     -------
@@ -175,8 +203,15 @@ def find_infeasibility(problem, tol: float = 1e-9) -> Infeasibility | None:
         original data, or None: none found (for a symmetric positive
         semidefinite ``M``, the problem then has a solution, to rounding),
         or ``M`` has more than ``MAX_ENTRIES`` entries.
+
+    Raises
+    ------
+    ProblemError, ParameterError
+        As :func:`check_infeasibility`.
     """
     from scipy.optimize import linprog
+
+    problem, tol = _checked(problem, tol)
 
     n = problem.n
     ge, le, eq, box = _row_signs(problem)

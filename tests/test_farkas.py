@@ -11,7 +11,7 @@ from test_engine_methods import _lp_feasible, _psd_without_solution, _random_psd
 
 import binlin
 from binlin import farkas, testing
-from binlin.errors import ProblemError
+from binlin.errors import ParameterError, ProblemError
 
 
 def test_plain_lcp_without_solution():
@@ -122,6 +122,33 @@ def test_wrong_certificates_fail_their_check():
         binlin.check_infeasibility(p, np.ones(4))
     with pytest.raises(ProblemError, match="y"):
         binlin.check_infeasibility(p, ["a", "b", "c"])
+    with pytest.raises(ProblemError, match="y: contains NaN"):
+        binlin.check_infeasibility(p, [np.nan, 1.0, 1.0])
+    with pytest.raises(ProblemError, match="problem: expected a binlin.LCP"):
+        binlin.check_infeasibility(-np.eye(3), np.ones(3))
+    with pytest.raises(ProblemError, match="problem: expected a binlin.LCP"):
+        binlin.find_infeasibility("M")
+    with pytest.raises(ParameterError, match="tol: must be a number in"):
+        binlin.find_infeasibility(p, tol=0.0)
+
+
+class _PulledApart(binlin.BinarySystem):
+    """Two zones that no force can close: ``w = z + 1 > 0`` stays open, and
+    ``w = -1`` for every ``z`` has no solution."""
+
+    n_zones = 2
+
+    def _build_lcp(self) -> binlin.LCP:
+        return binlin.LCP(np.diag([1.0, 0.0]), [1.0, -1.0])
+
+    def _interpret(self, solution):
+        return solution
+
+
+def test_a_binary_system_is_accepted():
+    cert = binlin.find_infeasibility(_PulledApart())
+    assert cert is not None and cert.ok and cert.y[1] > 0 and cert.y[0] == 0
+    assert binlin.check_infeasibility(_PulledApart(), [0.0, 1.0]).ok
 
 
 def test_beyond_the_size_limit_nothing_is_sought(monkeypatch):
