@@ -433,9 +433,9 @@ class Solution:
         if self.infeasibility is not None:
             return (
                 "no solution: a Farkas certificate proves it (solution.infeasibility, checked "
-                "against the original data: multipliers y of the rows with y'(M z + q) >= 0 for "
-                "every z that meets the rows' sign conditions, which is < 0 for every z within "
-                "the bounds); check the data (signs of q, missing supports or sources)"
+                "against the original data: multipliers y of the rows such that y'(M z + q) "
+                "would be >= 0 at any solution z, yet is < 0 for every z within the bounds); "
+                "check the data (signs of q, missing supports or sources)"
             )
         if not self.dependent:
             return self.status.message
