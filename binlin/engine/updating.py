@@ -576,7 +576,10 @@ class ActiveSetFactor:
         the leading ``keep x keep`` block of the current one."""
         limit = int(np.count_nonzero(~self.free))
         cap = max(k, min(limit, k + int(self.GROWTH * k) + 32))
-        U = np.zeros((cap, cap), order="F")
+        # not zeroed: only the factor's upper triangle is read, and every
+        # other entry is written before it is read (a 30 MB np.zeros took
+        # 2.3 ms of memset where the allocator hands back reused memory)
+        U = np.empty((cap, cap), order="F")
         U[:keep, :keep] = self._U[:keep, :keep]
         return U
 
