@@ -105,3 +105,53 @@ def test_problems_beyond_the_limit_are_not_enumerated(monkeypatch):
             assert full.success and not limited.success
             return
     pytest.fail("no problem needed the enumeration")
+
+
+def test_a_solution_only_on_singular_blocks_is_found():
+    # w_1 = -z_1 + z_2 - 1, w_2 = 0: solved by z = (0, t) for every t >= 1,
+    # whose complementary bases {2} and {1, 2} are both singular
+    M = np.array([[-1.0, 1.0], [0.0, 0.0]])
+    q = np.array([-1.0, 0.0])
+    sol = binlin.solve_lcp(M, q)
+    assert sol.success and sol.method == "exhaustive", sol.summary()
+    assert sol.z[0] == 0.0 and sol.z[1] >= 1.0 - 1e-9
+    assert binlin.check_lcp(M, q, sol.z).ok
+
+
+def _has_solution(M: np.ndarray, q: np.ndarray) -> bool:
+    """An independent brute force: for each active set, a feasibility LP
+    (HiGHS) of ``M_AA z_A + q_A = 0``, ``z_A >= 0``, ``M_IA z_A + q_I >= 0``."""
+    from scipy.optimize import linprog
+
+    n = q.size
+    for mask in itertools.product([False, True], repeat=n):
+        A = np.array(mask)
+        rest = ~A
+        if not A.any():
+            if np.all(q >= 0):
+                return True
+            continue
+        res = linprog(
+            np.zeros(int(A.sum())),
+            A_ub=-M[np.ix_(rest, A)] if rest.any() else None,
+            b_ub=q[rest] if rest.any() else None,
+            A_eq=M[np.ix_(A, A)],
+            b_eq=-q[A],
+            bounds=[(0, None)] * int(A.sum()),
+            method="highs",
+        )
+        if res.status == 0:
+            return True
+    return False
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_small_degenerate_problems_against_a_brute_force(seed):
+    # entries in {-1, 0, 1}: many singular blocks and degenerate solutions
+    rng = np.random.default_rng(100 + seed)
+    for _ in range(40):
+        n = int(rng.integers(2, 6))
+        M = rng.integers(-1, 2, (n, n)).astype(float)
+        q = rng.integers(-1, 2, n).astype(float)
+        sol = binlin.solve_lcp(M, q)
+        assert sol.success == _has_solution(M, q), (M.tolist(), q.tolist(), sol.status)

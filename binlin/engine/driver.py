@@ -686,12 +686,13 @@ def _solve_checked(
                     problem, status, z, state.copy(), trace + more, its + its2,
                     kernel_cls.name, tol, t_start, w=w,
                 )  # fmt: skip
-            if not sol.success and choices(problem) <= MAX_CHOICES:
-                sol = _exhaustive(problem, sol, tol, t_start)
     if not sol.success and problem.free.any():
         sol = _solve_without_dependent_rows(
             problem, sol, method, tol, max_iter, n_iter, pol, t_start
         )
+    # the last resort, after the dependent rows (whose answer names them)
+    if method == "auto" and not sol.success and choices(problem) <= MAX_CHOICES:
+        sol = _exhaustive(problem, sol, tol, t_start)
     return sol
 
 

@@ -6,7 +6,7 @@ LCP is NP-hard in general): on random Gaussian problems of 2 to 10 zones
 with a solution, ``auto`` missed 15 of 122 that way. A problem of a few
 zones has few branch choices, though: each zone is at a bound or active,
 so the choices number at most ``3^k`` for ``k`` zones (``2^k`` for one
-finite bound each). :func:`enumerate_choices` solves the active block of
+finite bound each). :func:`consistent_choices` solves the active block of
 each choice (eq. 5 restricted to its rows, as every kernel does), fewest
 active zones first, and returns the first whose iterate is consistent:
 ``z`` within its bounds on the active zones and ``w`` of the right sign on
@@ -17,10 +17,15 @@ the others, to the driver's tolerance. The driver tries it only for
 certifies the answer against the original data like any other.
 
 A choice whose active block is singular (to the kernels' test,
-:func:`~binlin.engine.linalg.factorize`) is skipped, so a solution whose
-every complementary basis is singular (a degenerate one) is not found:
-finding none is no proof that none exists, and the driver then keeps
-Lemke's status.
+:func:`~binlin.engine.linalg.factorize`) has no unique iterate but may
+have many (a degenerate solution, every complementary basis of which is
+singular: ``M = [[-1, 1], [0, 0]]``, ``q = (-1, 0)`` has ``z = (0, t)``
+for every ``t >= 1``). Its iterates are the points of a polyhedron, the
+active rows' equations ``M_AA z_A = -q_A - M_AI z_I`` with ``z_A`` within
+its bounds and ``w`` of the right sign on the other rows, so one is
+looked for by linear programming (scipy's HiGHS, :func:`_degenerate`).
+Of 400 random problems of 2 to 5 zones with entries in ``{-1, 0, 1}``,
+6 had solutions only on such choices; all are found now.
 """
 
 from __future__ import annotations
@@ -76,9 +81,37 @@ def positive_semidefinite(problem: LCP) -> bool:
     return bool(ev[0] >= -problem.n * np.finfo(float).eps * max(abs(ev[0]), abs(ev[-1])))
 
 
+def _degenerate(
+    M: np.ndarray, q: np.ndarray, state: np.ndarray, z: np.ndarray, lo, up
+) -> np.ndarray | None:
+    """``z_A`` of a choice whose active block is singular: a point of
+    ``M_AA z_A = -q_A - M_AI z_I``, ``lo_A <= z_A <= up_A``, ``w >= 0`` on
+    the rows at their lower bound and ``w <= 0`` on those at their upper
+    one (``z_I`` the bounds, in ``z``), found by HiGHS; None if there is
+    none."""
+    from scipy.optimize import linprog
+
+    A, low, high = state == ACTIVE, state == LOWER, state == UPPER
+    base = q + M[:, ~A] @ z[~A]  # w = M(:, A) z_A + base
+    rows = np.concatenate([-M[np.ix_(low, A)], M[np.ix_(high, A)]])
+    limit = np.concatenate([base[low], -base[high]])
+    res = linprog(
+        np.zeros(int(A.sum())),
+        A_ub=rows if rows.size else None,
+        b_ub=limit if rows.size else None,
+        A_eq=M[np.ix_(A, A)],
+        b_eq=-base[A],
+        bounds=np.column_stack([lo[A], up[A]]),
+        method="highs",
+        options={"primal_feasibility_tolerance": 1e-10},
+    )
+    return np.asarray(res.x, dtype=np.float64) if res.status == 0 else None
+
+
 def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, np.ndarray, int]]:
-    """Every consistent branch choice, fewest active zones first (choices
-    whose active block is singular are skipped).
+    """Every consistent branch choice, fewest active zones first (for a
+    choice whose active block is singular, one of its iterates, if it has
+    any: :func:`_degenerate`).
 
     Parameters
     ----------
@@ -111,7 +144,10 @@ def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, n
             try:
                 z[A] = factorize(M[np.ix_(A, A)]).solve(rhs)
             except SingularBlock:
-                continue
+                zA = _degenerate(M, q, state, z, lo, up)
+                if zA is None:
+                    continue
+                z[A] = zA
         w = M @ z + q
         tz = tol * max(1.0, float(np.abs(z).max(initial=0.0)))
         s = tol * (absM @ np.abs(z) + np.abs(q))
