@@ -13,9 +13,10 @@ finite. Multipliers ``y`` of the rows with the same signs (``y_i >= 0``,
 
     y' w = v' z + q' y \le \varphi(y) = q' y + \sum_i \max(v_i l_i,\, v_i u_i),
 
-provided ``v_i <= 0`` where ``u_i`` is infinite, ``v_i >= 0`` where ``l_i``
-is, and ``v_i = 0`` on the equality rows and the zones with no finite bound
-(terms with ``v_i = 0`` count 0). So ``phi(y) < 0`` proves that the problem
+provided ``v_i <= 0`` where ``u_i`` is infinite (the term is then
+``v_i l_i``), ``v_i >= 0`` where ``l_i`` is (``v_i u_i``), and ``v_i = 0``
+on the equality rows and the zones with no finite bound (terms with
+``v_i = 0`` count 0). So ``phi(y) < 0`` proves that the problem
 has no solution: Farkas' lemma for the linear system that every solution
 satisfies. For the plain LCP the conditions read ``y >= 0``, ``M' y <= 0``,
 ``q' y < 0``.
@@ -64,8 +65,9 @@ class Infeasibility:
         Multipliers of the rows (see the module docstring for their signs).
     value : float
         ``phi(y)`` divided by the sum of the sizes of its terms,
-        ``|q|'|y| + sum_i |v_i| max(|l_i|, |u_i|)`` over the finite bounds:
-        in ``[-1, 0)`` for a certificate.
+        ``|q|'|y| + sum_i |v_i| max(|l_i|, |u_i|)`` over the finite bounds
+        (``|v_i| |l_i|`` or ``|v_i| |u_i|`` for a zone with one): in
+        ``[-1, 0)`` for a certificate.
     violation : float
         The largest violation of a sign condition on ``v = M' y``, each
         relative to ``(|M|' |y|)_i``, the size of the terms of ``v_i`` (what
@@ -109,6 +111,16 @@ def _row_signs(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
     return fin_lo & ~fin_up, ~fin_lo & fin_up, ~fin_lo & ~fin_up, fin_lo & fin_up
 
 
+def _one_sided_bounds(problem, ge: np.ndarray, le: np.ndarray) -> np.ndarray:
+    """The finite bound of each zone with one (``l_i`` where ``w_i >= 0``,
+    ``u_i`` where ``w_i <= 0``), 0 elsewhere: over the bounds, ``v_i z_i``
+    is at most ``v_i`` times it."""
+    b = np.zeros(problem.n)
+    b[ge] = problem.lower[ge]
+    b[le] = problem.upper[le]
+    return b
+
+
 def _matrix(problem):
     """``M`` whole: a scipy CSR matrix for a sparse operator, else dense."""
     op, every = problem.operator, np.arange(problem.n)
@@ -126,9 +138,14 @@ def _check(problem, M, y: np.ndarray, tol: float) -> Infeasibility:
     sign_y = (y[ge] >= 0).all() and (y[le] <= 0).all() and (y[box] == 0).all()
     tiny = np.finfo(float).tiny
     violation = float((wrong / np.maximum(terms, tiny)).max(initial=0.0)) if sign_y else np.inf
+    b = _one_sided_bounds(problem, ge, le)
     lo, up, vb = problem.lower[box], problem.upper[box], v[box]
-    phi = float(problem.q @ y + np.maximum(vb * lo, vb * up).sum())
-    size = float(np.abs(problem.q) @ np.abs(y) + (np.abs(vb) * np.maximum(-lo, up)).sum())
+    phi = float(problem.q @ y + v @ b + np.maximum(vb * lo, vb * up).sum())
+    size = float(
+        np.abs(problem.q) @ np.abs(y)
+        + np.abs(v) @ np.abs(b)
+        + (np.abs(vb) * np.maximum(-lo, up)).sum()
+    )
     value = phi / size if size > 0 else 0.0
     return Infeasibility(y=y, value=value, violation=violation, tol=float(tol))
 
@@ -223,8 +240,8 @@ def find_infeasibility(problem, tol: float = 1e-9) -> Infeasibility | None:
     if sp.issparse(M) and M.nnz > MAX_ENTRIES:
         return None
     Mt = sp.csr_matrix(M.T)
-    b = np.flatnonzero(box)
-    m2 = b.size
+    bx = np.flatnonzero(box)
+    m2 = bx.size
 
     def rows(mask: np.ndarray, factor: np.ndarray | float) -> sp.csr_matrix:
         return sp.diags(np.broadcast_to(factor, (int(mask.sum()),))) @ Mt[mask]
@@ -233,8 +250,8 @@ def find_infeasibility(problem, tol: float = 1e-9) -> Infeasibility | None:
         [
             sp.hstack([rows(ge, 1.0), sp.csr_matrix((int(ge.sum()), m2))]),
             sp.hstack([rows(le, -1.0), sp.csr_matrix((int(le.sum()), m2))]),
-            sp.hstack([rows(box, problem.upper[b]), -sp.identity(m2)]),
-            sp.hstack([rows(box, problem.lower[b]), -sp.identity(m2)]),
+            sp.hstack([rows(box, problem.upper[bx]), -sp.identity(m2)]),
+            sp.hstack([rows(box, problem.lower[bx]), -sp.identity(m2)]),
         ]
         if m2
         else [rows(ge, 1.0), rows(le, -1.0)],
@@ -245,8 +262,10 @@ def find_infeasibility(problem, tol: float = 1e-9) -> Infeasibility | None:
     bounds[:n, 0] = np.where(le | eq, -1.0, 0.0)  # the normalisation -1 <= y <= 1
     bounds[:n, 1] = np.where(ge | eq, 1.0, 0.0)
     bounds[n:] = (-np.inf, np.inf)
+    # q'y + v'b = (q + M b)'y: the one-sided zones' terms of phi
+    cost = problem.q + np.asarray(M @ _one_sided_bounds(problem, ge, le)).ravel()
     res = linprog(
-        np.concatenate([problem.q, np.ones(m2)]),
+        np.concatenate([cost, np.ones(m2)]),
         A_ub=A_ub if A_ub.shape[0] else None,
         b_ub=np.zeros(A_ub.shape[0]) if A_ub.shape[0] else None,
         A_eq=A_eq,

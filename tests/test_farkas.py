@@ -169,3 +169,53 @@ def test_a_certificate_is_never_found_for_a_problem_with_a_solution(seed, n):
     w = np.where(z > 0, 0.0, rng.random(n))
     p = binlin.LCP(M, w - M @ z)
     assert binlin.find_infeasibility(p) is None
+
+
+def test_bounds_away_from_zero_enter_phi():
+    # z >= -5, w = -z - 1: solved at z = -5 (w = 4). y = 1 has q'y < 0 and
+    # M'y <= 0, but phi(y) = q'y + v l = -1 + 5 > 0: it proves nothing
+    p = binlin.LCP([[-1.0]], [-1.0], lower=-5.0)
+    assert binlin.solve(p).success
+    assert not binlin.check_infeasibility(p, [1.0]).ok
+    assert binlin.find_infeasibility(p) is None
+    # z >= 5, w = -z + 2: negative at z = 5 and zero only at z = 2; q'y > 0,
+    # yet phi(y) = 2 - 5 < 0 proves it
+    p = binlin.LCP([[-1.0]], [2.0], lower=5.0)
+    cert = binlin.find_infeasibility(p)
+    assert cert is not None and cert.ok and cert.y[0] > 0
+    # the same from above: z <= -5 (lower -inf), w = -z - 2 must be <= 0 at
+    # z = -5 (it is 3) or 0 inside (z = -2 > -5)
+    p = binlin.LCP([[-1.0]], [-2.0], lower=-np.inf, upper=-5.0)
+    cert = binlin.find_infeasibility(p)
+    assert cert is not None and cert.ok and cert.y[0] < 0
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 10))
+def test_never_a_certificate_for_a_planted_solution_with_any_bounds(seed, n):
+    # bounds finite or not on either side (and equality rows), a branch per
+    # zone, and q chosen so that the planted z solves the problem
+    rng = np.random.default_rng(seed)
+    M = rng.standard_normal((n, n))
+    kind = rng.integers(0, 5, n)  # 0: [l, inf), 1: (-inf, u], 2: [l, u], 3: free row, 4: (-inf, inf)
+    lower = np.where(np.isin(kind, (0, 2)), rng.uniform(-5, 5, n), -np.inf)
+    upper = np.where(kind == 1, rng.uniform(-5, 5, n), np.inf)
+    upper = np.where(kind == 2, lower + rng.uniform(0.1, 5, n), upper)
+    free = kind == 3
+    z, w = np.zeros(n), np.zeros(n)
+    for i in range(n):
+        branch = rng.integers(0, 3)
+        if kind[i] in (0, 2) and branch == 0:  # at the lower bound
+            z[i], w[i] = lower[i], rng.random()
+        elif kind[i] in (1, 2) and branch == 1:  # at the upper bound
+            z[i], w[i] = upper[i], -rng.random()
+        else:  # strictly inside (or free): w = 0
+            lo = lower[i] if np.isfinite(lower[i]) else (upper[i] - 5 if np.isfinite(upper[i]) else -5)
+            up = upper[i] if np.isfinite(upper[i]) else lo + 5
+            z[i] = rng.uniform(lo, up)
+    lower[free], upper[free] = -np.inf, np.inf
+    p = binlin.LCP(M, w - M @ z, free=free, lower=np.where(free, 0.0, lower),
+                   upper=np.where(free, np.inf, upper))  # fmt: skip
+    assert binlin.check_lcp(M, w - M @ z, z, free=free, lower=p.lower, upper=p.upper).ok
+    assert binlin.find_infeasibility(p) is None
+
