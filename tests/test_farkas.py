@@ -197,7 +197,8 @@ def test_never_a_certificate_for_a_planted_solution_with_any_bounds(seed, n):
     # zone, and q chosen so that the planted z solves the problem
     rng = np.random.default_rng(seed)
     M = rng.standard_normal((n, n))
-    kind = rng.integers(0, 5, n)  # 0: [l, inf), 1: (-inf, u], 2: [l, u], 3: free row, 4: (-inf, inf)
+    # 0: [l, inf), 1: (-inf, u], 2: [l, u], 3: an equality row, 4: (-inf, inf)
+    kind = rng.integers(0, 5, n)
     lower = np.where(np.isin(kind, (0, 2)), rng.uniform(-5, 5, n), -np.inf)
     upper = np.where(kind == 1, rng.uniform(-5, 5, n), np.inf)
     upper = np.where(kind == 2, lower + rng.uniform(0.1, 5, n), upper)
@@ -210,12 +211,11 @@ def test_never_a_certificate_for_a_planted_solution_with_any_bounds(seed, n):
         elif kind[i] in (1, 2) and branch == 1:  # at the upper bound
             z[i], w[i] = upper[i], -rng.random()
         else:  # strictly inside (or free): w = 0
-            lo = lower[i] if np.isfinite(lower[i]) else (upper[i] - 5 if np.isfinite(upper[i]) else -5)
-            up = upper[i] if np.isfinite(upper[i]) else lo + 5
+            up = upper[i] if np.isfinite(upper[i]) else 5.0 + max(lower[i], 0.0)
+            lo = lower[i] if np.isfinite(lower[i]) else up - 10.0
             z[i] = rng.uniform(lo, up)
     lower[free], upper[free] = -np.inf, np.inf
     p = binlin.LCP(M, w - M @ z, free=free, lower=np.where(free, 0.0, lower),
                    upper=np.where(free, np.inf, upper))  # fmt: skip
     assert binlin.check_lcp(M, w - M @ z, z, free=free, lower=p.lower, upper=p.upper).ok
     assert binlin.find_infeasibility(p) is None
-
