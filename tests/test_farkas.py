@@ -219,3 +219,30 @@ def test_never_a_certificate_for_a_planted_solution_with_any_bounds(seed, n):
                    upper=np.where(free, np.inf, upper))  # fmt: skip
     assert binlin.check_lcp(M, w - M @ z, z, free=free, lower=p.lower, upper=p.upper).ok
     assert binlin.find_infeasibility(p) is None
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 30))
+def test_a_psd_problem_is_either_solved_or_proved_infeasible(seed, n):
+    # symmetric PSD M = B B' of any rank with entries of B in {-1, 0, 1}
+    # (degenerate blocks, ties), every kind of bound, equality rows: the
+    # answer is a verified solution or a verified Farkas certificate
+    rng = np.random.default_rng(seed)
+    B = rng.integers(-1, 2, (n, int(rng.integers(1, n + 1)))).astype(float)
+    kind = rng.integers(0, 4, n)
+    free = np.zeros(n, bool)
+    if rng.random() < 0.3:
+        free[rng.choice(n, max(1, n // 6), replace=False)] = True
+    p = binlin.LCP(
+        B @ B.T,
+        rng.integers(-2, 3, n).astype(float),
+        free=free,
+        lower=np.choose(kind, [0.0, -1.0, 0.0, -np.inf]),
+        upper=np.choose(kind, [1.0, 1.0, np.inf, 0.0]),
+    )
+    sol = binlin.solve(p)
+    if sol.success:
+        assert sol.infeasibility is None and sol.residuals().ok
+    else:
+        assert sol.status is binlin.Status.INFEASIBLE, sol.summary()
+        assert binlin.check_infeasibility(p, sol.infeasibility.y).ok
