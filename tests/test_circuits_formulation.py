@@ -215,8 +215,11 @@ def test_current_source_into_diode() -> None:
 def test_no_solution_raises() -> None:
     # the current source drives current against the diode, the only path
     c = Circuit.from_netlist("I1 a 0 2m\nD1 a 0 DM\n.model DM D\n")
-    with pytest.raises(SolveError, match="no verified operating point"):
+    with pytest.raises(SolveError, match="no verified operating point") as info:
         c.operating_point()
+    # and it is proved: KCL at node a cannot hold with the diode's current >= 0
+    assert "a Farkas certificate proves it" in str(info.value)
+    assert info.value.solution.infeasibility.ok
     assert not c.operating_point(throw=False).success
 
 

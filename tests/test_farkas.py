@@ -246,3 +246,15 @@ def test_a_psd_problem_is_either_solved_or_proved_infeasible(seed, n):
     else:
         assert sol.status is binlin.Status.INFEASIBLE, sol.summary()
         assert binlin.check_infeasibility(p, sol.infeasibility.y).ok
+
+
+def test_the_example_runs_and_proves_both_cases(capsys):
+    import runpy
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "07_no_solution.py"
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(example), run_name="__main__")
+    assert done.value.code == 0
+    out = capsys.readouterr().out
+    assert out.count("proves there is no solution") == 2

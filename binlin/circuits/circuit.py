@@ -447,8 +447,9 @@ class Circuit(BinarySystem):
         if throw and not sol.success:
             raise SolveError(
                 f"{what}: no verified operating point for circuit {self.title or '(untitled)'}: "
-                f"{sol.status}. A current source driving current against a diode, or into a "
-                "sub-circuit connected only through off diodes, has no DC solution.",
+                f"{sol.status.value}: {sol.message}. A current source driving current against a "
+                "diode, or into a sub-circuit connected only through off diodes, has no DC "
+                "solution.",
                 solution=sol,
             )
         return self._interpret(sol, overrides)

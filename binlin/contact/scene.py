@@ -471,7 +471,9 @@ def influence_contact(
     if throw and not success:
         from ..errors import SolveError
 
-        raise SolveError(f"contact scene not solved: {sol.status}", solution=sol)
+        raise SolveError(
+            f"contact scene not solved: {sol.status.value}: {sol.message}", solution=sol
+        )
     return result
 
 

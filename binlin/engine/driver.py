@@ -638,7 +638,7 @@ def solve(
     if not sol.success:
         sol = _proved_infeasible(problem, sol, tol, t_start)
     if throw and not sol.success:
-        raise SolveError(f"binlin.solve failed: {sol.status}", solution=sol)
+        raise SolveError(f"binlin.solve failed: {sol.status.value}: {sol.message}", solution=sol)
     return sol
 
 
