@@ -46,13 +46,20 @@ import scipy.sparse as sp
 
 from .arrays import real_array
 from .errors import ProblemError
+from .operators import GATHER_PIECE
 
-__all__ = ["Infeasibility", "check_infeasibility", "find_infeasibility", "MAX_ENTRIES"]
+__all__ = ["Infeasibility", "check_infeasibility", "find_infeasibility", "search", "MAX_ENTRIES"]
 
-#: entries of ``M`` (``n^2`` for a dense operator, the stored ones for a
-#: sparse one) up to which :func:`find_infeasibility` builds its LP: HiGHS
-#: took 0.9 s on a dense ``M`` of 500 rows and 10 s on one of 1000
+#: entries of a dense ``M`` (``n^2``) up to which :func:`find_infeasibility`
+#: builds its LP: HiGHS took 0.9 s on a dense ``M`` of 500 rows and 10 s on
+#: one of 1000
 MAX_ENTRIES = 250_000
+#: ... and stored entries of a sparse ``M`` (a tridiagonal one of 300,000:
+#: 0.6 s)
+MAX_STORED = 2_000_000
+#: entries of a dense ``M`` up to which its rows are scanned for a
+#: single-row certificate (one pass, in pieces)
+MAX_SCAN = 400_000_000
 
 
 @dataclass(frozen=True)
@@ -127,10 +134,14 @@ def _matrix(problem):
     return op.sparse_block(every, every).tocsr() if op.sparse else op.to_dense()
 
 
-def _check(problem, M, y: np.ndarray, tol: float) -> Infeasibility:
+def _products(M, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``v = M' y`` and the size of its terms, ``|M|' |y|``."""
+    return np.asarray(M.T @ y).ravel(), np.asarray(abs(M).T @ np.abs(y)).ravel()
+
+
+def _check(problem, y: np.ndarray, v: np.ndarray, terms: np.ndarray, tol: float) -> Infeasibility:
+    """The certificate ``y`` judged with ``v = M' y`` and ``terms = |M|' |y|``."""
     ge, le, eq, box = _row_signs(problem)
-    v = np.asarray(M.T @ y).ravel()
-    terms = np.asarray(abs(M).T @ np.abs(y)).ravel()
     wrong = np.zeros(problem.n)
     wrong[ge] = np.maximum(v[ge], 0.0)
     wrong[le] = np.maximum(-v[le], 0.0)
@@ -197,15 +208,18 @@ def check_infeasibility(problem, y, tol: float = 1e-9) -> Infeasibility:
     if not np.all(np.isfinite(yy)):
         raise ProblemError("y: contains NaN or infinite entries; every entry must be finite")
     yy.setflags(write=False)
-    return _check(problem, _matrix(problem), yy, tol)
+    return _check(problem, yy, *_products(_matrix(problem), yy), tol)
 
 
 def find_infeasibility(problem, tol: float = 1e-9) -> Infeasibility | None:
-    r"""Look for a Farkas certificate by linear programming.
+    r"""Look for a Farkas certificate: first a single row (:func:`_single_row`,
+    one pass over ``M``), then by linear programming (:func:`_by_lp`).
 
-    Minimises ``phi(y)`` over ``-1 <= y <= 1`` and the sign conditions of the
-    module docstring, with ``t_i >= v_i l_i``, ``t_i >= v_i u_i`` standing for
-    the terms of the zones with both bounds finite, by scipy's HiGHS.
+    The LP minimises ``phi(y)`` over ``-1 <= y <= 1`` and the sign
+    conditions of the module docstring, with ``t_i >= v_i l_i``,
+    ``t_i >= v_i u_i`` standing for the terms of the zones with both bounds
+    finite, by scipy's HiGHS, for a dense ``M`` of at most ``MAX_ENTRIES``
+    entries or a sparse one of at most ``MAX_STORED`` stored entries.
 
     Parameters
     ----------
@@ -218,27 +232,78 @@ def find_infeasibility(problem, tol: float = 1e-9) -> Infeasibility | None:
     Infeasibility or None
         A certificate that passes :func:`check_infeasibility` from the
         original data, or None: none found (for a symmetric positive
-        semidefinite ``M``, the problem then has a solution, to rounding),
-        or ``M`` has more than ``MAX_ENTRIES`` entries.
+        semidefinite ``M`` within the LP's limits, the problem then has a
+        solution, to rounding).
 
     Raises
     ------
     ProblemError, ParameterError
         As :func:`check_infeasibility`.
     """
-    from scipy.optimize import linprog
-
     problem, tol = _checked(problem, tol)
+    return search(problem, tol)
+
+
+def search(problem, tol: float, lp: bool = True) -> Infeasibility | None:
+    """:func:`find_infeasibility` for a checked problem and ``tol``; with
+    ``lp=False`` only the single rows (the driver's cheap search before
+    Lemke's method, whose dense tableau costs far more)."""
+    ge, le, eq, _ = _row_signs(problem)
+    if not (ge.any() or le.any() or eq.any()):
+        return None  # every zone bounded on both sides: a solution exists
+    op, n = problem.operator, problem.n
+    if op.sparse or n * n <= MAX_SCAN:
+        cert = _single_row(problem, tol)
+        if cert is not None or not lp:
+            return cert
+    if not lp or (not op.sparse and n * n > MAX_ENTRIES):
+        return None
+    M = _matrix(problem)
+    if sp.issparse(M) and M.nnz > MAX_STORED:
+        return None
+    return _by_lp(problem, M, tol)
+
+
+def _single_row(problem, tol: float) -> Infeasibility | None:
+    """The certificates ``y = +-e_i``: a row whose ``w_i`` has the wrong sign
+    for every ``z`` within the bounds (an empty row with ``q_i < 0``, a row
+    of entries that only make ``w_i`` more negative; the modelling slips of
+    a zone without a support or a node without a path). Then ``v`` is row
+    ``i`` of ``M``, so the rows are read in pieces, each once."""
+    ge, le, eq, box = _row_signs(problem)
+    b = _one_sided_bounds(problem, ge, le)
+    lo, up = problem.lower[box], problem.upper[box]
+    reach = np.maximum(-lo, up)
+    op, n, q = problem.operator, problem.n, problem.q
+    every = np.arange(n)
+    rows = np.flatnonzero(ge | le | eq)
+    step = max(1, GATHER_PIECE // max(n, 1))
+    for k in range(0, rows.size, step):
+        R = rows[k : k + step]
+        block = op.sparse_block(R, every).toarray() if op.sparse else op.block(R, every)
+        for sign, allowed in ((1.0, ge | eq), (-1.0, le | eq)):
+            S = sign * block  # v' of y = sign e_i, one row per candidate
+            bad = ((S > 0) & ge).any(axis=1) | ((S < 0) & le).any(axis=1)
+            bad |= ((S != 0) & eq).any(axis=1)
+            Sb = S[:, box]
+            phi = sign * q[R] + S @ b + np.maximum(Sb * lo, Sb * up).sum(axis=1)
+            size = np.abs(q[R]) + np.abs(S) @ np.abs(b) + np.abs(Sb) @ reach
+            hit = np.flatnonzero(allowed[R] & ~bad & (phi < -tol * size))
+            if hit.size:
+                i = hit[0]
+                y = np.zeros(n)
+                y[R[i]] = sign
+                y.setflags(write=False)
+                return _check(problem, y, S[i], np.abs(S[i]), tol)
+    return None
+
+
+def _by_lp(problem, M, tol: float) -> Infeasibility | None:
+    """The LP of :func:`find_infeasibility` (``M`` whole, dense or CSR)."""
+    from scipy.optimize import linprog
 
     n = problem.n
     ge, le, eq, box = _row_signs(problem)
-    if not (ge.any() or le.any() or eq.any()):
-        return None  # every zone bounded on both sides: a solution exists
-    if not problem.operator.sparse and n * n > MAX_ENTRIES:
-        return None
-    M = _matrix(problem)
-    if sp.issparse(M) and M.nnz > MAX_ENTRIES:
-        return None
     Mt = sp.csr_matrix(M.T)
     bx = np.flatnonzero(box)
     m2 = bx.size
@@ -282,5 +347,5 @@ def find_infeasibility(problem, tol: float = 1e-9) -> Infeasibility | None:
     y[le] = np.minimum(y[le], 0.0)
     y[box] = 0.0
     y.setflags(write=False)
-    cert = _check(problem, M, y, tol)
+    cert = _check(problem, y, *_products(M, y), tol)
     return cert if cert.ok else None

@@ -151,12 +151,58 @@ def test_a_binary_system_is_accepted():
     assert binlin.check_infeasibility(_PulledApart(), [0.0, 1.0]).ok
 
 
-def test_beyond_the_size_limit_nothing_is_sought(monkeypatch):
+def test_beyond_the_size_limits_nothing_is_sought(monkeypatch):
     monkeypatch.setattr(farkas, "MAX_ENTRIES", 8)
+    monkeypatch.setattr(farkas, "MAX_SCAN", 8)
     p = binlin.LCP(-np.eye(3), -np.ones(3))
     assert binlin.find_infeasibility(p) is None
     sol = binlin.solve(p, method="factor")
     assert not sol.success and sol.infeasibility is None
+
+
+def test_single_rows_beyond_the_lp_limit(monkeypatch):
+    # no LP, but a row whose w is negative for every z >= 0 (an empty row
+    # with q_i < 0: a zone without a support) is found by one pass over M
+    monkeypatch.setattr(farkas, "MAX_ENTRIES", 8)
+    rng = np.random.default_rng(3)
+    M = testing.spd_matrix(40, rng)
+    M[11, :] = 0.0
+    M[:, 11] = 0.0
+    q = rng.standard_normal(40)
+    q[11] = -1.0
+    cert = binlin.find_infeasibility(binlin.LCP(M, q))
+    assert cert is not None and cert.ok and np.flatnonzero(cert.y).tolist() == [11]
+    # an equality row that no z meets (0 = 1), either sign of y
+    for rhs in (1.0, -1.0):
+        Z = np.eye(3)
+        Z[2] = 0.0
+        cert = binlin.find_infeasibility(binlin.LCP(Z, [0.0, 0.0, rhs], free=[2]))
+        assert cert is not None and cert.ok and cert.y[2] == -np.sign(rhs)
+
+
+def test_a_cheap_proof_spares_lemkes_method(monkeypatch):
+    # a sparse M: the single rows and the LP come before Lemke's dense tableau
+    from binlin.engine import driver
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("Lemke's method ran")
+
+    monkeypatch.setattr(driver, "_lemke", refuse)
+    n = 2000
+    M = sp.diags([-np.ones(n - 1), 2.5 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1], format="lil")
+    M[17, :] = 0.0
+    M[:, 17] = 0.0
+    q = np.ones(n)
+    q[17] = -1.0
+    sol = binlin.solve(binlin.LCP(sp.csc_matrix(M), q))
+    assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility.ok
+    # a dense M beyond the LP's limit: the single rows
+    D = testing.spd_matrix(600, np.random.default_rng(2))
+    D[5, :] = 0.0
+    D[:, 5] = 0.0
+    sol = binlin.solve(binlin.LCP(D, -np.ones(600)))
+    assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility.ok
+    assert np.flatnonzero(sol.infeasibility.y).tolist() == [5]
 
 
 @settings(max_examples=40, deadline=None)

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, ProblemError, SolveError
-from ..farkas import find_infeasibility
+from ..farkas import search as find_infeasibility
 from ..problem import LCP
 from ..scale import row_scale_bound, row_scales, violation_size, zone_scale
 from ..solution import IterationRecord, Solution, Status, checked_tol
@@ -635,7 +635,7 @@ def solve(
         )
     with serial():  # one BLAS thread but for large calls (binlin.engine.threads)
         sol = _solve_checked(problem, method, init, tol, max_iter, n_iter, pol, t_start)
-    if not sol.success:
+    if not sol.success and sol.infeasibility is None:
         sol = _proved_infeasible(problem, sol, tol, t_start)
     if throw and not sol.success:
         raise SolveError(f"binlin.solve failed: {sol.status.value}: {sol.message}", solution=sol)
@@ -671,6 +671,13 @@ def _solve_checked(
             problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start, w=w
         )
         if lemke_next and not sol.success:
+            # a proof of no solution first where it is cheap (a single row;
+            # the LP of a sparse M): Lemke's dense tableau costs far more (a
+            # tridiagonal M of 10,000 rows with an empty one: 264 s)
+            sol = _proved_infeasible(problem, sol, tol, t_start, lp=problem.operator.sparse)
+            if sol.infeasibility is not None:
+                return sol
+        if lemke_next and not sol.success:
             fallback = Solution.certified(
                 problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start
             )
@@ -696,11 +703,14 @@ def _solve_checked(
     return sol
 
 
-def _proved_infeasible(problem: LCP, sol: Solution, tol: float, t_start: float) -> Solution:
+def _proved_infeasible(
+    problem: LCP, sol: Solution, tol: float, t_start: float, lp: bool = True
+) -> Solution:
     """``sol``, a failed solve, with the status ``INFEASIBLE`` and a Farkas
-    certificate (:mod:`binlin.farkas`) if one is found and passes its check
-    from the original data; else ``sol`` as it is."""
-    cert = find_infeasibility(problem, tol)
+    certificate (:mod:`binlin.farkas`; ``lp=False``: single rows only) if
+    one is found and passes its check from the original data; else ``sol``
+    as it is."""
+    cert = find_infeasibility(problem, tol, lp)
     if cert is None:
         return sol
     return replace(
