@@ -252,49 +252,73 @@ def search(problem, tol: float, lp: bool = True) -> Infeasibility | None:
     if not (ge.any() or le.any() or eq.any()):
         return None  # every zone bounded on both sides: a solution exists
     op, n = problem.operator, problem.n
-    if op.sparse or n * n <= MAX_SCAN:
-        cert = _single_row(problem, tol)
+    M = _matrix(problem) if op.sparse else None  # CSR: its rows are cheap to read
+    if M is not None or n * n <= MAX_SCAN:
+        cert = _single_row(problem, tol, M)
         if cert is not None or not lp:
             return cert
-    if not lp or (not op.sparse and n * n > MAX_ENTRIES):
+    if not lp or (M is None and n * n > MAX_ENTRIES) or (M is not None and M.nnz > MAX_STORED):
         return None
-    M = _matrix(problem)
-    if sp.issparse(M) and M.nnz > MAX_STORED:
-        return None
-    return _by_lp(problem, M, tol)
+    return _by_lp(problem, _matrix(problem) if M is None else M, tol)
 
 
-def _single_row(problem, tol: float) -> Infeasibility | None:
+def _single_row(problem, tol: float, M=None) -> Infeasibility | None:
     """The certificates ``y = +-e_i``: a row whose ``w_i`` has the wrong sign
     for every ``z`` within the bounds (an empty row with ``q_i < 0``, a row
     of entries that only make ``w_i`` more negative; the modelling slips of
     a zone without a support or a node without a path). Then ``v`` is row
-    ``i`` of ``M``, so the rows are read in pieces, each once."""
-    ge, le, eq, box = _row_signs(problem)
-    b = _one_sided_bounds(problem, ge, le)
-    lo, up = problem.lower[box], problem.upper[box]
-    reach = np.maximum(-lo, up)
-    op, n, q = problem.operator, problem.n, problem.q
-    every = np.arange(n)
+    ``i`` of ``M``, so the rows are read once, in pieces of a dense ``M``
+    (``M`` None) or from the CSR matrix ``M`` of a sparse one."""
+    ge, le, eq, _ = _row_signs(problem)
+    n = problem.n
     rows = np.flatnonzero(ge | le | eq)
-    step = max(1, GATHER_PIECE // max(n, 1))
+    step = rows.size if M is not None else max(1, GATHER_PIECE // max(n, 1))
     for k in range(0, rows.size, step):
         R = rows[k : k + step]
-        block = op.sparse_block(R, every).toarray() if op.sparse else op.block(R, every)
-        for sign, allowed in ((1.0, ge | eq), (-1.0, le | eq)):
-            S = sign * block  # v' of y = sign e_i, one row per candidate
-            bad = ((S > 0) & ge).any(axis=1) | ((S < 0) & le).any(axis=1)
-            bad |= ((S != 0) & eq).any(axis=1)
-            Sb = S[:, box]
-            phi = sign * q[R] + S @ b + np.maximum(Sb * lo, Sb * up).sum(axis=1)
-            size = np.abs(q[R]) + np.abs(S) @ np.abs(b) + np.abs(Sb) @ reach
-            hit = np.flatnonzero(allowed[R] & ~bad & (phi < -tol * size))
-            if hit.size:
-                i = hit[0]
-                y = np.zeros(n)
-                y[R[i]] = sign
-                y.setflags(write=False)
-                return _check(problem, y, S[i], np.abs(S[i]), tol)
+        if M is None:
+            block = problem.operator.block(R, np.arange(n))
+            r, c = np.nonzero(block)
+            entries = block[r, c]
+        else:
+            coo = M[R].tocoo()
+            r, c, entries = coo.row, coo.col, coo.data
+        cert = _first_row(problem, R, r, c, entries, tol)
+        if cert is not None:
+            return cert
+    return None
+
+
+def _first_row(
+    problem, R: np.ndarray, r: np.ndarray, c: np.ndarray, entries: np.ndarray, tol: float
+) -> Infeasibility | None:
+    """The first row of ``R`` (its non-zero entries ``M[R[r], c]``) that is a
+    single-row certificate with ``y_i = +1`` or ``-1``, judged from those
+    entries alone."""
+    ge, le, eq, box = _row_signs(problem)
+    b = _one_sided_bounds(problem, ge, le)
+    lo, up = np.where(box, problem.lower, 0.0), np.where(box, problem.upper, 0.0)
+    inb = box[c]
+
+    def per_row(weights: np.ndarray, where: np.ndarray | None = None) -> np.ndarray:
+        return np.bincount(r if where is None else r[where], weights=weights, minlength=R.size)
+
+    for sign, allowed in ((1.0, ge | eq), (-1.0, le | eq)):
+        v = sign * entries  # the non-zero entries of v for y = sign e_i
+        wrong = ((v > 0) & ge[c]) | ((v < 0) & le[c]) | ((v != 0) & eq[c])
+        vb, cb = v[inb], c[inb]
+        phi = sign * problem.q[R] + per_row(v * b[c])
+        phi += per_row(np.maximum(vb * lo[cb], vb * up[cb]), inb)
+        size = np.abs(problem.q[R]) + per_row(np.abs(v * b[c]))
+        size += per_row(np.abs(vb) * np.maximum(-lo[cb], up[cb]), inb)
+        ok = allowed[R] & (per_row(wrong.astype(float)) == 0) & (phi < -tol * size)
+        hit = np.flatnonzero(ok)
+        if hit.size:
+            y = np.zeros(problem.n)
+            y[R[hit[0]]] = sign
+            y.setflags(write=False)
+            row = np.zeros(problem.n)
+            row[c[r == hit[0]]] = v[r == hit[0]]
+            return _check(problem, y, row, np.abs(row), tol)
     return None
 
 
