@@ -208,6 +208,9 @@ def check_infeasibility(problem, y, tol: float = 1e-9) -> Infeasibility:
     if not np.all(np.isfinite(yy)):
         raise ProblemError("y: contains NaN or infinite entries; every entry must be finite")
     yy.setflags(write=False)
+    if problem.symmetric:  # M' y = M y: the operator's own products, no dense copy
+        op = problem.operator
+        return _check(problem, yy, op.matvec(yy), op.abs_matvec(yy), tol)
     return _check(problem, yy, *_products(_matrix(problem), yy), tol)
 
 
@@ -253,25 +256,28 @@ def search(problem, tol: float, lp: bool = True) -> Infeasibility | None:
         return None  # every zone bounded on both sides: a solution exists
     op, n = problem.operator, problem.n
     M = _matrix(problem) if op.sparse else None  # CSR: its rows are cheap to read
-    if M is not None or n * n <= MAX_SCAN:
-        cert = _single_row(problem, tol, M)
-        if cert is not None or not lp:
-            return cert
+    # the equality rows whatever the size (few, and the usual culprits: an
+    # equilibrium that no admissible force meets), the zones' within MAX_SCAN
+    cert = _single_row(problem, tol, M, zones=M is not None or n * n <= MAX_SCAN)
+    if cert is not None or not lp:
+        return cert
     if not lp or (M is None and n * n > MAX_ENTRIES) or (M is not None and M.nnz > MAX_STORED):
         return None
     return _by_lp(problem, _matrix(problem) if M is None else M, tol)
 
 
-def _single_row(problem, tol: float, M=None) -> Infeasibility | None:
+def _single_row(problem, tol: float, M=None, zones: bool = True) -> Infeasibility | None:
     """The certificates ``y = +-e_i``: a row whose ``w_i`` has the wrong sign
     for every ``z`` within the bounds (an empty row with ``q_i < 0``, a row
     of entries that only make ``w_i`` more negative; the modelling slips of
     a zone without a support or a node without a path). Then ``v`` is row
     ``i`` of ``M``, so the rows are read once, in pieces of a dense ``M``
-    (``M`` None) or from the CSR matrix ``M`` of a sparse one."""
+    (``M`` None) or from the CSR matrix ``M`` of a sparse one: the equality
+    rows first, then, with ``zones``, the zones'."""
     ge, le, eq, _ = _row_signs(problem)
     n = problem.n
-    rows = np.flatnonzero(ge | le | eq)
+    rows = np.concatenate([np.flatnonzero(eq), np.flatnonzero(ge | le) if zones else []])
+    rows = rows.astype(np.int64)
     step = rows.size if M is not None else max(1, GATHER_PIECE // max(n, 1))
     for k in range(0, rows.size, step):
         R = rows[k : k + step]

@@ -304,3 +304,23 @@ def test_the_example_runs_and_proves_both_cases(capsys):
     assert done.value.code == 0
     out = capsys.readouterr().out
     assert out.count("proves there is no solution") == 2
+
+
+def test_the_equality_rows_are_scanned_at_any_size(monkeypatch):
+    # a line contact pulled apart (F < 0) on a lazy Toeplitz W: no zone's row
+    # is read, the equilibrium row alone proves it (y = -e_F: the forces,
+    # all >= 0, would have to sum to a negative load)
+    from binlin.contact import ToeplitzOperator, strip_kernel
+
+    monkeypatch.setattr(farkas, "MAX_SCAN", 0)
+    monkeypatch.setattr(farkas, "MAX_ENTRIES", 0)
+    n = 2000
+    x = np.linspace(-1.0, 1.0, n)
+    W = ToeplitzOperator(strip_kernel(n, x[1] - x[0], 1.0))
+    p = binlin.LCP(
+        binlin.BorderedOperator(W, np.ones((n, 1))), np.concatenate([x**2 / 2, [1.0]]), free=[n]
+    )
+    sol = binlin.solve(p)
+    assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility.ok
+    assert np.flatnonzero(sol.infeasibility.y).tolist() == [n] and sol.infeasibility.y[n] < 0
+    assert binlin.check_infeasibility(p, sol.infeasibility.y).ok
