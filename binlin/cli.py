@@ -117,6 +117,7 @@ def _report(sol: Any, path: Path, with_solution: bool) -> dict[str, Any]:
         else {
             "value": sol.infeasibility.value,
             "violation": sol.infeasibility.violation,
+            "rows": list(sol.infeasibility.rows),
             "y": sol.infeasibility.y.tolist(),
         },
         "residuals": sol.certificate.as_dict(),

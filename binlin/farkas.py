@@ -100,11 +100,18 @@ class Infeasibility:
         """Whether the certificate proves that there is no solution."""
         return bool(self.value < -self.tol and self.violation <= self.tol)
 
+    @property
+    def rows(self) -> tuple[int, ...]:
+        """The rows whose conditions conflict: where ``y`` is not zero (a
+        single row for an empty row with ``q_i < 0``)."""
+        return tuple(int(i) for i in np.flatnonzero(self.y))
+
     def __str__(self) -> str:
         verdict = "proves there is no solution" if self.ok else "does not hold"
+        rows = ", ".join(map(str, self.rows[:10])) + (", ..." if len(self.rows) > 10 else "")
         return (
             f"Farkas certificate ({verdict}): phi(y) = {self.value:.2e} of its terms, "
-            f"sign violation {self.violation:.2e} (tol {self.tol:.0e})"
+            f"sign violation {self.violation:.2e} (tol {self.tol:.0e}); rows {rows}"
         )
 
 

@@ -65,6 +65,7 @@ def test_unsuccessful_solve_exits_1(tmp_path, capsys):
     rep = json.loads(out)
     assert rc == 1 and rep["success"] is False and rep["status"] == "infeasible"
     assert rep["infeasibility"]["value"] < 0 and len(rep["infeasibility"]["y"]) == 3
+    assert rep["infeasibility"]["rows"] and set(rep["infeasibility"]["rows"]) <= {0, 1, 2}
     rc, out, _ = _run(capsys, "solve", str(io.example_path("example_lcp")), "--max-iter", "0")
     assert rc == 1 and "max_iterations" in out
 

@@ -22,6 +22,7 @@ def test_plain_lcp_without_solution():
     assert np.all(cert.y >= 0) and cert.y @ p.q < 0
     assert binlin.check_infeasibility(p, cert.y).ok
     assert "proves there is no solution" in str(cert)
+    assert cert.rows == tuple(np.flatnonzero(cert.y)) and f"rows {cert.rows[0]}" in str(cert)
 
 
 @pytest.mark.parametrize("method", binlin.METHODS)
