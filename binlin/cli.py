@@ -120,6 +120,7 @@ def _report(sol: Any, path: Path, with_solution: bool) -> dict[str, Any]:
             "rows": list(sol.infeasibility.rows),
             "y": sol.infeasibility.y.tolist(),
         },
+        "exhausted": sol.exhausted,
         "residuals": sol.certificate.as_dict(),
     }
     if with_solution:

@@ -349,6 +349,11 @@ class Solution:
         For an ``INFEASIBLE`` status proved so: a Farkas certificate that
         passed its check against the original data (:mod:`binlin.farkas`),
         which shows that the problem has no solution; None otherwise.
+    exhausted : int
+        For an ``INFEASIBLE`` status shown by enumeration: the number of
+        branch choices of the (small) problem, every one of which was tried
+        and found inconsistent (:mod:`binlin.engine.exhaustive`); 0
+        otherwise.
     """
 
     z: np.ndarray
@@ -365,6 +370,7 @@ class Solution:
     problem: Any = field(repr=False, compare=False, default=None)
     dependent: tuple[int, ...] = ()
     infeasibility: Infeasibility | None = None
+    exhausted: int = 0
 
     @classmethod
     def certified(
@@ -437,6 +443,13 @@ class Solution:
                 "would be >= 0 at any solution z, yet is < 0 for every z within the bounds); "
                 "check the data (signs of q, missing supports or sources)"
             )
+        if self.exhausted:
+            return (
+                f"no solution: every one of the problem's {self.exhausted} branch choices was "
+                "tried (each active block solved, or a feasibility LP where it is singular) and "
+                "none is consistent to the tolerance; check the data (signs of q, missing "
+                "supports or sources)"
+            )
         if not self.dependent:
             return self.status.message
         rows = ", ".join(map(str, self.dependent[:10]))
@@ -465,6 +478,11 @@ class Solution:
             f"residuals: {self.certificate}"
             + (f"\ndependent equality rows dropped: {list(self.dependent)}" * bool(self.dependent))
             + (f"\n{self.infeasibility}" if self.infeasibility is not None else "")
+            + (
+                f"\nbranch choices tried: all {self.exhausted}, none consistent"
+                if self.exhausted
+                else ""
+            )
         )
 
     def __repr__(self) -> str:

@@ -66,6 +66,7 @@ def test_unsuccessful_solve_exits_1(tmp_path, capsys):
     assert rc == 1 and rep["success"] is False and rep["status"] == "infeasible"
     assert rep["infeasibility"]["value"] < 0 and len(rep["infeasibility"]["y"]) == 3
     assert rep["infeasibility"]["rows"] and set(rep["infeasibility"]["rows"]) <= {0, 1, 2}
+    assert rep["exhausted"] == 0  # proved by the certificate before any enumeration
     rc, out, _ = _run(capsys, "solve", str(io.example_path("example_lcp")), "--max-iter", "0")
     assert rc == 1 and "max_iterations" in out
 

@@ -155,3 +155,26 @@ def test_small_degenerate_problems_against_a_brute_force(seed):
         q = rng.integers(-1, 2, n).astype(float)
         sol = binlin.solve_lcp(M, q)
         assert sol.success == _has_solution(M, q), (M.tolist(), q.tolist(), sol.status)
+        if not sol.success:  # and the status says why: one proof or the other
+            assert sol.status is binlin.Status.INFEASIBLE
+            assert sol.exhausted or sol.infeasibility.ok, (M.tolist(), q.tolist())
+
+
+def test_no_solution_shown_by_trying_every_choice():
+    # w_1 = z_1 + 1 > 0, so z_1 = 0 and w_2 = -z_2 - 1 < 0: no solution. Yet
+    # z = (1, 0) gives z, w >= 0, so no Farkas certificate exists (M is not
+    # copositive-plus): the four branch choices, all tried, are the proof
+    M, q = np.array([[1.0, 0.0], [1.0, -1.0]]), np.array([1.0, -1.0])
+    sol = binlin.solve_lcp(M, q)
+    assert not sol.success and sol.status is binlin.Status.INFEASIBLE
+    assert sol.infeasibility is None and sol.exhausted == 4
+    assert "every one of the problem's 4 branch choices was tried" in sol.message
+    assert "branch choices tried: all 4, none consistent" in sol.summary()
+
+
+def test_an_undecided_lp_is_no_proof(monkeypatch):
+    # the same problem, with every singular choice's LP left undecided
+    M, q = np.array([[0.0, 0.0], [1.0, -1.0]]), np.array([1.0, -1.0])
+    assert binlin.solve_lcp(M, q).exhausted
+    monkeypatch.setattr(exhaustive, "_degenerate", lambda *args: (None, False))
+    assert binlin.solve_lcp(M, q).exhausted == 0

@@ -41,7 +41,7 @@ from ..farkas import search as find_infeasibility
 from ..problem import LCP
 from ..scale import row_scale_bound, row_scales, violation_size, zone_scale
 from ..solution import IterationRecord, Solution, Status, checked_tol
-from .exhaustive import MAX_CHOICES, choices, consistent_choices, positive_semidefinite
+from .exhaustive import MAX_CHOICES, Tally, choices, consistent_choices, positive_semidefinite
 from .factor import FactorKernel, solve_active_set
 from .initial import bound_state, default_state, regular_state, state_from_init
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
@@ -722,11 +722,14 @@ def _exhaustive(problem: LCP, sol: Solution, tol: float, t_start: float) -> Solu
     """``sol``, a failed solve of a small problem, or the first branch choice
     of :func:`~binlin.engine.exhaustive.consistent_choices` that passes the
     certificate, unless ``M`` is positive semidefinite (Lemke's ray is then
-    a proof that there is none)."""
+    a proof that there is none). When every choice was tried and none was
+    consistent (every singular one decided by its LP), ``sol`` with the
+    status ``INFEASIBLE`` and ``exhausted``, the number of choices."""
     if positive_semidefinite(problem):
         return sol
     t0 = time.perf_counter()
-    for z, state, tried in consistent_choices(problem, tol):
+    tally = Tally()
+    for z, state, tried in consistent_choices(problem, tol, tally):
         w = problem.operator.matvec(z) + problem.q
         record = _record(
             problem, tried, np.flatnonzero(state == ACTIVE), 0, state, z, w, "exhaustive",
@@ -737,6 +740,13 @@ def _exhaustive(problem: LCP, sol: Solution, tol: float, t_start: float) -> Solu
         )
         if found.success:
             return found
+    if tally.consistent == 0 and tally.undecided == 0 and tally.tried == choices(problem):
+        return replace(
+            sol,
+            status=Status.INFEASIBLE,
+            exhausted=tally.tried,
+            seconds=time.perf_counter() - t_start,
+        )
     return sol
 
 

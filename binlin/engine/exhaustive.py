@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Iterator
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -39,10 +40,23 @@ from ..problem import LCP
 from .kernel import ACTIVE, LOWER, UPPER, SingularBlock
 from .linalg import factorize
 
-__all__ = ["MAX_CHOICES", "choices", "consistent_choices", "positive_semidefinite"]
+__all__ = ["MAX_CHOICES", "Tally", "choices", "consistent_choices", "positive_semidefinite"]
 
 #: problems with at most this many branch choices are enumerated
 MAX_CHOICES = 4096
+
+
+@dataclass
+class Tally:
+    """What a run of :func:`consistent_choices` did: choices ``tried``, of
+    them ``consistent`` (yielded) and ``undecided`` (a singular block whose
+    LP ended without an answer). A run through every choice with none
+    consistent and none undecided shows, to the tolerance, that the
+    problem has no solution."""
+
+    tried: int = 0
+    consistent: int = 0
+    undecided: int = 0
 
 
 def _options(problem: LCP) -> list[tuple[int, ...]]:
@@ -83,12 +97,13 @@ def positive_semidefinite(problem: LCP) -> bool:
 
 def _degenerate(
     M: np.ndarray, q: np.ndarray, state: np.ndarray, z: np.ndarray, lo, up
-) -> np.ndarray | None:
+) -> tuple[np.ndarray | None, bool]:
     """``z_A`` of a choice whose active block is singular: a point of
     ``M_AA z_A = -q_A - M_AI z_I``, ``lo_A <= z_A <= up_A``, ``w >= 0`` on
     the rows at their lower bound and ``w <= 0`` on those at their upper
-    one (``z_I`` the bounds, in ``z``), found by HiGHS; None if there is
-    none."""
+    one (``z_I`` the bounds, in ``z``), found by HiGHS. Returns ``(z_A or
+    None, decided)``: ``decided`` is False when HiGHS ended without saying
+    whether there is one."""
     from scipy.optimize import linprog
 
     A, low, high = state == ACTIVE, state == LOWER, state == UPPER
@@ -105,10 +120,14 @@ def _degenerate(
         method="highs",
         options={"primal_feasibility_tolerance": 1e-10},
     )
-    return np.asarray(res.x, dtype=np.float64) if res.status == 0 else None
+    if res.status == 0:
+        return np.asarray(res.x, dtype=np.float64), True
+    return None, res.status == 2  # 2: infeasible
 
 
-def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, np.ndarray, int]]:
+def consistent_choices(
+    problem: LCP, tol: float, tally: Tally | None = None
+) -> Iterator[tuple[np.ndarray, np.ndarray, int]]:
     """Every consistent branch choice, fewest active zones first (for a
     choice whose active block is singular, one of its iterates, if it has
     any: :func:`_degenerate`).
@@ -121,6 +140,8 @@ def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, n
     tol : float
         Relative tolerance: ``z`` on the scale ``max(1, max|z|)``, ``w_i`` on
         its row's terms ``(|M||z|)_i + |q_i|``.
+    tally : Tally, optional
+        Updated with what the run does.
 
     Yields
     ------
@@ -135,7 +156,9 @@ def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, n
     q, lo, up = problem.q, problem.lower, problem.upper
     absM = np.abs(M)
     every = sorted(itertools.product(*_options(problem)), key=lambda s: s.count(ACTIVE))
+    tally = Tally() if tally is None else tally
     for tried, choice in enumerate(every, start=1):
+        tally.tried = tried
         state = np.array(choice, dtype=np.int8)
         A = state == ACTIVE
         z = np.where(state == LOWER, lo, np.where(state == UPPER, up, 0.0))
@@ -144,8 +167,9 @@ def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, n
             try:
                 z[A] = factorize(M[np.ix_(A, A)]).solve(rhs)
             except SingularBlock:
-                zA = _degenerate(M, q, state, z, lo, up)
+                zA, decided = _degenerate(M, q, state, z, lo, up)
                 if zA is None:
+                    tally.undecided += not decided
                     continue
                 z[A] = zA
         w = M @ z + q
@@ -157,4 +181,5 @@ def consistent_choices(problem: LCP, tol: float) -> Iterator[tuple[np.ndarray, n
             and np.all(w[low] >= -s[low])
             and np.all(w[high] <= s[high])
         ):
+            tally.consistent += 1
             yield z, state, tried
