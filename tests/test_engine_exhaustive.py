@@ -178,3 +178,12 @@ def test_an_undecided_lp_is_no_proof(monkeypatch):
     assert binlin.solve_lcp(M, q).exhausted
     monkeypatch.setattr(exhaustive, "_degenerate", lambda *args: (None, False))
     assert binlin.solve_lcp(M, q).exhausted == 0
+
+
+def test_an_ill_conditioned_block_is_no_proof(monkeypatch):
+    # the problem of test_no_solution_shown_by_trying_every_choice, with every
+    # block's condition taken as too poor to decide: no claim of a proof
+    M, q = np.array([[1.0, 0.0], [1.0, -1.0]]), np.array([1.0, -1.0])
+    monkeypatch.setattr(exhaustive, "DECIDED_RCOND", 2.0)
+    sol = binlin.solve_lcp(M, q)
+    assert not sol.success and sol.exhausted == 0

@@ -40,19 +40,32 @@ from ..problem import LCP
 from .kernel import ACTIVE, LOWER, UPPER, SingularBlock
 from .linalg import factorize
 
-__all__ = ["MAX_CHOICES", "Tally", "choices", "consistent_choices", "positive_semidefinite"]
+__all__ = [
+    "MAX_CHOICES",
+    "DECIDED_RCOND",
+    "Tally",
+    "choices",
+    "consistent_choices",
+    "positive_semidefinite",
+]
 
 #: problems with at most this many branch choices are enumerated
 MAX_CHOICES = 4096
+#: a choice whose iterate is inconsistent counts as decided (towards a
+#: proof that there is no solution) only if its block's reciprocal
+#: condition is at least this: the iterate's error, about ``eps / rcond``,
+#: is then far below any tolerance binlin accepts
+DECIDED_RCOND = 1e-4
 
 
 @dataclass
 class Tally:
     """What a run of :func:`consistent_choices` did: choices ``tried``, of
     them ``consistent`` (yielded) and ``undecided`` (a singular block whose
-    LP ended without an answer). A run through every choice with none
-    consistent and none undecided shows, to the tolerance, that the
-    problem has no solution."""
+    LP ended without an answer, or an inconsistent iterate of a block of
+    reciprocal condition below ``DECIDED_RCOND``). A run through every
+    choice with none consistent and none undecided shows, to the
+    tolerance, that the problem has no solution."""
 
     tried: int = 0
     consistent: int = 0
@@ -162,10 +175,13 @@ def consistent_choices(
         state = np.array(choice, dtype=np.int8)
         A = state == ACTIVE
         z = np.where(state == LOWER, lo, np.where(state == UPPER, up, 0.0))
+        sure = True  # whether an inconsistent iterate shows the choice is
         if A.any():
             rhs = -(q[A] + M[np.ix_(A, ~A)] @ z[~A])
             try:
-                z[A] = factorize(M[np.ix_(A, A)]).solve(rhs)
+                block = factorize(M[np.ix_(A, A)])
+                z[A] = block.solve(rhs)
+                sure = block.rcond >= DECIDED_RCOND
             except SingularBlock:
                 zA, decided = _degenerate(M, q, state, z, lo, up)
                 if zA is None:
@@ -183,3 +199,5 @@ def consistent_choices(
         ):
             tally.consistent += 1
             yield z, state, tried
+        elif not sure:
+            tally.undecided += 1
