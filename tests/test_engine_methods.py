@@ -425,8 +425,11 @@ def test_a_handed_over_pivoting_resumes_when_lemke_fails(monkeypatch):
     monkeypatch.setattr(
         driver,
         "_lemke",
-        lambda p, tol, max_iter: (binlin.Status.MAX_ITERATIONS, np.zeros(p.n), None, [], 0),
-    )
+        lambda p, tol, max_iter, t_start: binlin.Solution.certified(
+            p, binlin.Status.MAX_ITERATIONS, np.zeros(p.n), np.zeros(p.n, np.int8), [], 0,
+            "lemke", tol, t_start,
+        ),
+    )  # fmt: skip
     sol = binlin.solve(T.murty(40, "lower"))
     assert sol.success and sol.method == "factor"
     assert_matches(sol, T.exponential_solution(40, "lower"), rtol=1e-12)

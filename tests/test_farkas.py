@@ -325,3 +325,22 @@ def test_the_equality_rows_are_scanned_at_any_size(monkeypatch):
     assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility.ok
     assert np.flatnonzero(sol.infeasibility.y).tolist() == [n] and sol.infeasibility.y[n] < 0
     assert binlin.check_infeasibility(p, sol.infeasibility.y).ok
+
+
+@pytest.mark.parametrize("method", ["auto", "lemke"])
+def test_lemkes_rays_are_certificates_for_a_psd_m(monkeypatch, method):
+    # with no scan and no LP, the secondary rays of Lemke's method, mapped
+    # back through its scaling, are the certificates (M copositive-plus)
+    monkeypatch.setattr(farkas, "MAX_ENTRIES", 0)
+    monkeypatch.setattr(farkas, "MAX_SCAN", 0)
+    for seed in range(10):
+        M, q = _psd_without_solution(seed)
+        sol = binlin.solve_lcp(M, q, method=method)
+        assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility.ok, seed
+        assert binlin.check_infeasibility(sol.problem, sol.infeasibility.y).ok
+    # zones measured from a bound away from 0, and from an upper bound
+    M, q = _psd_without_solution(3)
+    for lower, upper in ((-1.0, np.inf), (-np.inf, 2.0)):
+        sign = 1.0 if np.isinf(upper) else -1.0
+        sol = binlin.solve(binlin.LCP(M, sign * 50 * q, lower=lower, upper=upper), method=method)
+        assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility.ok, (lower, upper)

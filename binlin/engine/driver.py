@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, ProblemError, SolveError
+from ..farkas import check_infeasibility
 from ..farkas import search as find_infeasibility
 from ..problem import LCP
 from ..scale import row_scale_bound, row_scales, violation_size, zone_scale
@@ -518,12 +519,23 @@ def _auto_handover(n: int) -> tuple[int, int]:
     return max(AUTO_STALL_MIN, n), max(AUTO_RETREAT_MIN, n // 8)
 
 
-def _lemke(
-    problem: LCP, tol: float, max_iter: int | None
-) -> tuple[Status, np.ndarray, np.ndarray, list[IterationRecord], int]:
+def _lemke(problem: LCP, tol: float, max_iter: int | None, t_start: float) -> Solution:
+    """Lemke's method, certified; an ``INFEASIBLE`` end carries the first of
+    its rays that passes as a Farkas certificate (for a copositive-plus
+    ``M`` they do), checked from the original data."""
     from .lemke import lemke
 
-    return lemke(problem, tol=tol, max_iter=max_iter)
+    rays: list[np.ndarray] = []
+    sol = Solution.certified(
+        problem, *lemke(problem, tol=tol, max_iter=max_iter, rays=rays), "lemke", tol, t_start
+    )
+    if sol.status is Status.INFEASIBLE:
+        for y in rays:
+            if np.all(np.isfinite(y)) and np.any(y):
+                cert = check_infeasibility(problem, y, tol)
+                if cert.ok:
+                    return replace(sol, infeasibility=cert)
+    return sol
 
 
 def solve(
@@ -654,7 +666,7 @@ def _solve_checked(
 ) -> Solution:
     """:func:`solve` once its arguments are checked."""
     if method == "lemke":
-        sol = Solution.certified(problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start)
+        sol = _lemke(problem, tol, max_iter, t_start)
     else:
         kernel_cls = KERNELS["factor" if method == "auto" else method]
         state = default_state(problem) if init is None else state_from_init(problem, init)
@@ -678,9 +690,7 @@ def _solve_checked(
             if sol.infeasibility is not None:
                 return sol
         if lemke_next and not sol.success:
-            fallback = Solution.certified(
-                problem, *_lemke(problem, tol, max_iter), "lemke", tol, t_start
-            )
+            fallback = _lemke(problem, tol, max_iter, t_start)
             if fallback.success or fallback.status is Status.INFEASIBLE:
                 sol = fallback
             elif status is Status.MAX_ITERATIONS and its < n_iter:

@@ -268,6 +268,8 @@ class _Tableau:
         self.z0 = 2 * N
         self.basis = np.where(z_basic, np.arange(N) + N, np.arange(N))
         self.d = np.zeros(N)
+        #: the entering variable of the secondary ray a run ended on (-1: none)
+        self.ray = -1
         B = self._basis_matrix()
         fac = factorize(B)  # SingularBlock: this start is unusable
         self.Binv = np.asfortranarray(fac.inverse())
@@ -392,6 +394,21 @@ class _Tableau:
         qb = self.qbar[self.restricted()]
         return bool(qb.min(initial=0.0) >= -_FEAS * max(1.0, float(np.abs(qb).max(initial=0.0))))
 
+    def ray_z(self) -> np.ndarray:
+        """The ``z`` part of the secondary ray on which the run ended
+        (``self.ray`` entering, the basic variables moving by ``-B^{-1}
+        A_ray``). For a copositive-plus ``M`` it is a Farkas certificate of
+        the (scaled, reduced) problem: ``dz >= 0``, ``M' dz <= 0``,
+        ``q' dz < 0``."""
+        N = self.N
+        col = self.column(self.ray)
+        dz = np.zeros(N)
+        zrows = (self.basis >= N) & (self.basis < 2 * N)
+        dz[self.basis[zrows] - N] = -col[zrows]
+        if N <= self.ray < 2 * N:
+            dz[self.ray - N] = 1.0
+        return dz
+
     def z_basic(self) -> np.ndarray:
         mask = np.zeros(self.N, dtype=bool)
         b = self.basis[(self.basis >= self.N) & (self.basis < 2 * self.N)]
@@ -442,6 +459,7 @@ def _run(
         restricted = np.flatnonzero(tab.restricted())
         rows = restricted[col[restricted] > tab.pivot_threshold(col, entering, restricted)]
         if rows.size == 0:
+            tab.ray = entering  # the variable whose column is the ray's
             return "ray", pivots
         z0_row = np.flatnonzero(tab.basis == tab.z0)
         try:
@@ -559,6 +577,7 @@ def lemke(
     max_iter: int | None = None,
     *,
     cover: np.ndarray | None = None,
+    rays: list[np.ndarray] | None = None,
 ) -> tuple[Status, np.ndarray, np.ndarray, list[IterationRecord], int]:
     r"""Solve a (mixed, box) LCP by Lemke's complementary pivoting.
 
@@ -579,6 +598,12 @@ def lemke(
         start is tried. Default: ``1`` for the equilibrated problem, that is
         ``d = diag(r)^{-1}`` for the row scaling ``r``, then the other
         starts and restarts of the module docstring.
+    rays : list, optional
+        Given, every run that ends on a secondary ray appends its ``z``
+        direction mapped back to the original rows (for a problem without
+        box rows): a candidate Farkas certificate ``y``, which
+        :func:`binlin.check_infeasibility` decides (for a copositive-plus
+        ``M`` it holds, to rounding).
 
     Returns
     -------
@@ -652,6 +677,10 @@ def lemke(
         rec.add(tab, start_zones, 0.0, "lemke-start")
         outcome, _ = _run(tab, max_pivots - rec.pivots, partial(rec.pivot, tab))
         outcomes.add(outcome)
+        if outcome == "ray" and rays is not None and red.box.size == 0:
+            # y = S R dz: the equilibration's row scaling and the sign flips
+            # of rows measured from an upper bound (the shifts enter phi)
+            rays.append(red.sign * (r * tab.ray_z())[: problem.n])
         z, state = red.z_of(tab.values() * unscale), red.state_of(tab.z_basic())
         last = (z, state)
         if outcome == "max_iter":
