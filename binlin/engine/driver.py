@@ -647,7 +647,7 @@ def solve(
         )
     with serial():  # one BLAS thread but for large calls (binlin.engine.threads)
         sol = _solve_checked(problem, method, init, tol, max_iter, n_iter, pol, t_start)
-    if not sol.success and sol.infeasibility is None:
+    if not sol.success and sol.infeasibility is None and not sol.exhausted:
         sol = _proved_infeasible(problem, sol, tol, t_start)
     if throw and not sol.success:
         raise SolveError(f"binlin.solve failed: {sol.status.value}: {sol.message}", solution=sol)
@@ -707,9 +707,14 @@ def _solve_checked(
         sol = _solve_without_dependent_rows(
             problem, sol, method, tol, max_iter, n_iter, pol, t_start
         )
-    # the last resort, after the dependent rows (whose answer names them)
+    # the last resort, after the dependent rows (whose answer names them),
+    # and after the Farkas search, cheap at this size (a 12-zone problem
+    # with a zero row: 2048 singular choices, 4.4 s, then a certificate)
     if method == "auto" and not sol.success and choices(problem) <= MAX_CHOICES:
-        sol = _exhaustive(problem, sol, tol, t_start)
+        if sol.infeasibility is None:
+            sol = _proved_infeasible(problem, sol, tol, t_start)
+        if sol.infeasibility is None:
+            sol = _exhaustive(problem, sol, tol, t_start)
     return sol
 
 
