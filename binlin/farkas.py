@@ -254,20 +254,24 @@ def find_infeasibility(problem, tol: float = 1e-9) -> Infeasibility | None:
     return search(problem, tol)
 
 
-def search(problem, tol: float, lp: bool = True) -> Infeasibility | None:
-    """:func:`find_infeasibility` for a checked problem and ``tol``; with
-    ``lp=False`` only the single rows (the driver's cheap search before
-    Lemke's method, whose dense tableau costs far more)."""
+def search(problem, tol: float, lp: bool = True, rows: bool = True) -> Infeasibility | None:
+    """:func:`find_infeasibility` for a checked problem and ``tol``, in
+    parts: the single rows (``rows``) and the LP (``lp``, within its
+    limits). The driver runs the single rows alone before Lemke's method,
+    whose dense tableau costs far more, and the rest later, each part
+    once."""
     ge, le, eq, _ = _row_signs(problem)
     if not (ge.any() or le.any() or eq.any()):
         return None  # every zone bounded on both sides: a solution exists
     op, n = problem.operator, problem.n
     M = _matrix(problem) if op.sparse else None  # CSR: its rows are cheap to read
-    # the equality rows whatever the size (few, and the usual culprits: an
-    # equilibrium that no admissible force meets), the zones' within MAX_SCAN
-    cert = _single_row(problem, tol, M, zones=M is not None or n * n <= MAX_SCAN)
-    if cert is not None or not lp:
-        return cert
+    if rows:
+        # the equality rows whatever the size (few, and the usual culprits:
+        # an equilibrium that no admissible force meets), the zones' within
+        # MAX_SCAN
+        cert = _single_row(problem, tol, M, zones=M is not None or n * n <= MAX_SCAN)
+        if cert is not None:
+            return cert
     if not lp or (M is None and n * n > MAX_ENTRIES) or (M is not None and M.nnz > MAX_STORED):
         return None
     return _by_lp(problem, _matrix(problem) if M is None else M, tol)

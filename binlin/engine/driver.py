@@ -31,7 +31,7 @@ that are combinations of the others (:mod:`binlin.engine.redundant`).
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -645,26 +645,45 @@ def solve(
             f"method: 'lemke' keeps a dense tableau of {problem.n} x {problem.n} "
             f"({8e-9 * problem.n**2:.0f} GB); use a principal pivoting method ('auto', 'factor')"
         )
+    opts = _Options(method, tol, max_iter, n_iter, pol, t_start)
+    searched = _Searched()
     with serial():  # one BLAS thread but for large calls (binlin.engine.threads)
-        sol = _solve_checked(problem, method, init, tol, max_iter, n_iter, pol, t_start)
+        sol = _solve_checked(problem, init, opts, searched)
     if not sol.success and sol.infeasibility is None and not sol.exhausted:
-        sol = _proved_infeasible(problem, sol, tol, t_start)
+        sol = _proved_infeasible(problem, sol, opts, searched)
     if throw and not sol.success:
         raise SolveError(f"binlin.solve failed: {sol.status.value}: {sol.message}", solution=sol)
     return sol
 
 
-def _solve_checked(
-    problem: LCP,
-    method: str,
-    init: Any,
-    tol: float,
-    max_iter: int | None,
-    n_iter: int,
-    pol: AbstractPolicy,
-    t_start: float,
-) -> Solution:
+@dataclass(frozen=True)
+class _Options:
+    """The checked options of one :func:`solve` (``n_iter`` the iteration
+    budget, ``t_start`` the clock at its start), handed to each stage."""
+
+    method: str
+    tol: float
+    max_iter: int | None
+    n_iter: int
+    pol: AbstractPolicy
+    t_start: float
+
+
+class _Searched:
+    """The parts of the Farkas search (:func:`binlin.farkas.search`) already
+    run on one problem: the single rows and the LP, each run at most once."""
+
+    __slots__ = ("rows", "lp")
+
+    def __init__(self) -> None:
+        self.rows = self.lp = False
+
+
+def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched) -> Solution:
     """:func:`solve` once its arguments are checked."""
+    method, tol, max_iter, n_iter, pol, t_start = (
+        opts.method, opts.tol, opts.max_iter, opts.n_iter, opts.pol, opts.t_start,
+    )  # fmt: skip
     if method == "lemke":
         sol = _lemke(problem, tol, max_iter, t_start)
     else:
@@ -686,10 +705,9 @@ def _solve_checked(
             # a proof of no solution first where it is cheap (a single row;
             # the LP of a sparse M): Lemke's dense tableau costs far more (a
             # tridiagonal M of 10,000 rows with an empty one: 264 s)
-            sol = _proved_infeasible(problem, sol, tol, t_start, lp=problem.operator.sparse)
+            sol = _proved_infeasible(problem, sol, opts, searched, lp=problem.operator.sparse)
             if sol.infeasibility is not None:
                 return sol
-        if lemke_next and not sol.success:
             fallback = _lemke(problem, tol, max_iter, t_start)
             if fallback.success or fallback.status is Status.INFEASIBLE:
                 sol = fallback
@@ -704,32 +722,37 @@ def _solve_checked(
                     kernel_cls.name, tol, t_start, w=w,
                 )  # fmt: skip
     if not sol.success and problem.free.any():
-        sol = _solve_without_dependent_rows(
-            problem, sol, method, tol, max_iter, n_iter, pol, t_start
-        )
+        sol = _solve_without_dependent_rows(problem, sol, opts)
     # the last resort, after the dependent rows (whose answer names them),
     # and after the Farkas search, cheap at this size (a 12-zone problem
     # with a zero row: 2048 singular choices, 4.4 s, then a certificate)
     if method == "auto" and not sol.success and choices(problem) <= MAX_CHOICES:
         if sol.infeasibility is None:
-            sol = _proved_infeasible(problem, sol, tol, t_start)
+            sol = _proved_infeasible(problem, sol, opts, searched)
         if sol.infeasibility is None:
             sol = _exhaustive(problem, sol, tol, t_start)
     return sol
 
 
 def _proved_infeasible(
-    problem: LCP, sol: Solution, tol: float, t_start: float, lp: bool = True
+    problem: LCP, sol: Solution, opts: _Options, searched: _Searched, lp: bool = True
 ) -> Solution:
     """``sol``, a failed solve, with the status ``INFEASIBLE`` and a Farkas
-    certificate (:mod:`binlin.farkas`; ``lp=False``: single rows only) if
-    one is found and passes its check from the original data; else ``sol``
-    as it is."""
-    cert = find_infeasibility(problem, tol, lp)
+    certificate (:mod:`binlin.farkas`) if the parts of the search not run
+    yet (``searched``; the LP only with ``lp``) find one that passes its
+    check from the original data; else ``sol`` as it is."""
+    rows, lp = not searched.rows, lp and not searched.lp
+    if not (rows or lp):
+        return sol
+    cert = find_infeasibility(problem, opts.tol, lp=lp, rows=rows)
+    searched.rows, searched.lp = searched.rows or rows, searched.lp or lp
     if cert is None:
         return sol
     return replace(
-        sol, status=Status.INFEASIBLE, infeasibility=cert, seconds=time.perf_counter() - t_start
+        sol,
+        status=Status.INFEASIBLE,
+        infeasibility=cert,
+        seconds=time.perf_counter() - opts.t_start,
     )
 
 
@@ -765,16 +788,7 @@ def _exhaustive(problem: LCP, sol: Solution, tol: float, t_start: float) -> Solu
     return sol
 
 
-def _solve_without_dependent_rows(
-    problem: LCP,
-    sol: Solution,
-    method: str,
-    tol: float,
-    max_iter: int | None,
-    n_iter: int,
-    pol: AbstractPolicy,
-    t_start: float,
-) -> Solution:
+def _solve_without_dependent_rows(problem: LCP, sol: Solution, opts: _Options) -> Solution:
     """``sol``, a failed solve of a problem with equality rows, or, where
     some of those rows are combinations of the others, the solve of the
     problem without them (:mod:`binlin.engine.redundant`, from its own
@@ -783,7 +797,7 @@ def _solve_without_dependent_rows(
     red = without_dependent_rows(problem)
     if red is None:
         return sol
-    inner = _solve_checked(red.problem, method, None, tol, max_iter, n_iter, pol, t_start)
+    inner = _solve_checked(red.problem, None, opts, _Searched())  # another problem: its own
     if not inner.success:
         return sol
     k = int(np.count_nonzero(~problem.free))
@@ -797,8 +811,8 @@ def _solve_without_dependent_rows(
         inner.trace,
         inner.iterations,
         inner.method,
-        tol,
-        t_start,
+        opts.tol,
+        opts.t_start,
         dependent=red.dropped_rows,
     )
     return out if out.success else sol

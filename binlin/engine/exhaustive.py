@@ -175,7 +175,7 @@ def consistent_choices(
         state = np.array(choice, dtype=np.int8)
         A = state == ACTIVE
         z = np.where(state == LOWER, lo, np.where(state == UPPER, up, 0.0))
-        sure = True  # whether an inconsistent iterate shows the choice is
+        sure = True  # whether an inconsistent iterate decides the choice
         if A.any():
             rhs = -(q[A] + M[np.ix_(A, ~A)] @ z[~A])
             try:
