@@ -256,10 +256,26 @@ def find_infeasibility(problem, tol: float = 1e-9) -> Infeasibility | None:
 
 def search(problem, tol: float, lp: bool = True, rows: bool = True) -> Infeasibility | None:
     """:func:`find_infeasibility` for a checked problem and ``tol``, in
-    parts: the single rows (``rows``) and the LP (``lp``, within its
-    limits). The driver runs the single rows alone before Lemke's method,
+    parts. The driver runs the single rows alone before Lemke's method,
     whose dense tableau costs far more, and the rest later, each part
-    once."""
+    once.
+
+    Parameters
+    ----------
+    problem : LCP
+        Already checked (no conversion, no validation here).
+    tol : float
+        Tolerance of the check, in ``(0, 1)``.
+    lp : bool
+        Solve the LP (within ``MAX_ENTRIES`` / ``MAX_STORED``).
+    rows : bool
+        Scan for single-row certificates.
+
+    Returns
+    -------
+    Infeasibility or None
+        A certificate that passed its check, or None.
+    """
     ge, le, eq, _ = _row_signs(problem)
     if not (ge.any() or le.any() or eq.any()):
         return None  # every zone bounded on both sides: a solution exists
