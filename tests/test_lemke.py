@@ -332,3 +332,12 @@ def test_an_answer_beyond_floating_point_ends_without_a_crash(method, scale):
         sol = binlin.solve_lcp([[scale]], [-1.0 / scale], method=method)
     assert not sol.success
     assert sol.status in (binlin.Status.NUMERICAL_ERROR, binlin.Status.SINGULAR)
+
+
+def test_rays_must_be_a_list():
+    with pytest.raises(binlin.ParameterError, match="rays: give a list"):
+        lemke(binlin.LCP(-np.eye(2), -np.ones(2)), 1e-9, rays=())
+    rays: list = []
+    status, *_ = lemke(binlin.LCP(-np.eye(2), -np.ones(2)), 1e-9, rays=rays)
+    assert status is binlin.Status.INFEASIBLE and rays
+    assert binlin.check_infeasibility(binlin.LCP(-np.eye(2), -np.ones(2)), rays[0]).ok

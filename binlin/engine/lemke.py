@@ -640,6 +640,8 @@ def lemke(
     >>> st.name, z.round(6).tolist(), state.tolist()
     ('SOLVED', [1.333333, 2.333333], [0, 0])
     """
+    if rays is not None and not isinstance(rays, list):
+        raise ParameterError(f"rays: give a list to collect the rays in, got {type(rays).__name__}")
     red = _reduce(problem)
     N = red.q.size
     with np.errstate(over="ignore", invalid="ignore"):
