@@ -185,8 +185,9 @@ def check_infeasibility(problem, y, tol: float = 1e-9) -> Infeasibility:
     Parameters
     ----------
     problem : LCP or BinarySystem
-    y : array_like, shape (n,)
-        Multipliers of the rows.
+    y : array_like, shape (n,), or Infeasibility
+        Multipliers of the rows, or a certificate whose ``y`` is checked
+        again (``solution.infeasibility``, on this or another problem).
     tol : float
         Relative tolerance of the check, in ``(0, 1)`` (see
         :class:`Infeasibility`).
@@ -205,6 +206,8 @@ def check_infeasibility(problem, y, tol: float = 1e-9) -> Infeasibility:
         If ``tol`` is not a number in ``(0, 1)``.
     """
     problem, tol = _checked(problem, tol)
+    if isinstance(y, Infeasibility):
+        y = y.y
     yy = real_array(y, "y", "a vector of floats").ravel()
     if yy.shape != (problem.n,):
         raise ProblemError(f"y: expected a vector of length {problem.n}, got shape {yy.shape}")

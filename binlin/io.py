@@ -82,6 +82,8 @@ _FLOAT = re.compile(
 def _as_path(path: Any) -> Path:
     if not isinstance(path, (str, os.PathLike)):
         raise ProblemError(f"path: give a file path (a str or os.PathLike), not {type(path)}")
+    if os.fspath(path) == "":  # Path("") is the current directory
+        raise ProblemError("path: is empty (give the path of a problem file)")
     return Path(path)
 
 
@@ -101,9 +103,14 @@ class _Tokens:
     def __init__(self, path: PathLike) -> None:
         self.path = _existing_file(path)
         try:
-            self.toks = self.path.read_text(encoding="utf-8", errors="replace").split()
+            text = self.path.read_text(encoding="utf-8", errors="replace")
         except OSError as exc:
             raise ProblemError(f"{self.path}: cannot be read ({exc})") from None
+        if "\x00" in text:  # no text file holds a NUL byte; quoting its tokens would show bytes
+            npz = text.startswith("PK")
+            kind = "a .npz archive: read it with binlin.io.load" if npz else "it holds binary data"
+            raise ProblemError(f"{self.path}: not a Siconos text file ({kind})")
+        self.toks = text.split()
         self.pos = 0
 
     def fail(self, what: str) -> ProblemError:
@@ -444,13 +451,25 @@ def load_npz(path: PathLike) -> LCP:
     """Load a problem written by :func:`save_npz` (or any ``.npz`` with at
     least ``M`` and ``q``).
 
+    Parameters
+    ----------
+    path : str or path-like
+        The ``.npz`` file; its keys are in the module docstring. Arrays are
+        read without pickles, so a file from elsewhere runs no code.
+
+    Returns
+    -------
+    LCP
+        Sparse if the file stores the sparse keys; named by ``name`` if
+        stored, else after the file's stem.
+
     Raises
     ------
     ProblemError
-        If the file is not a zip archive or numpy cannot read it (damaged,
-        encrypted), holds both a dense ``M`` and sparse keys, has sparse
-        index or shape arrays that are not integers, or holds an invalid
-        problem.
+        If the file is missing, is not a zip archive or numpy cannot read it
+        (damaged, encrypted), lacks ``M`` or ``q``, holds both a dense ``M``
+        and sparse keys, has sparse index or shape arrays that are not
+        integers or do not fit together, or holds an invalid problem.
     """
     p = _existing_file(path)
     try:
@@ -525,6 +544,21 @@ def load(path: PathLike) -> LCP:
     read by :func:`read_siconos_mlcp` when its name contains ``mlcp`` and by
     :func:`read_siconos_lcp` otherwise. (The two layouts can share their
     first numbers, so the reader is not guessed from the content.)
+
+    Parameters
+    ----------
+    path : str or path-like
+        A ``.npz``, ``*mlcp*`` or other Siconos ``.dat`` file.
+
+    Returns
+    -------
+    LCP
+        As the reader chosen returns it (an MLCP file's ``"auto"`` form).
+
+    Raises
+    ------
+    ProblemError
+        If the file is missing, or as the reader chosen raises.
     """
     p = _existing_file(path)
     if p.suffix.lower() == ".npz":
@@ -541,7 +575,18 @@ def list_examples() -> list[str]:
 
 def example_path(name: str) -> Path:
     """Path of a shipped example problem (``name`` with or without its
-    extension); see :func:`list_examples`.
+    extension; without it, the first of :func:`list_examples` in
+    alphabetical order: ``example_lcp`` is ``example_lcp.dat``).
+
+    Parameters
+    ----------
+    name : str
+        A name of :func:`list_examples`, with or without its extension.
+
+    Raises
+    ------
+    ProblemError
+        If no shipped example has that name.
 
     Examples
     --------

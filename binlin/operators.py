@@ -22,6 +22,7 @@ from scipy.linalg.blas import dsymv as _dsymv
 
 from .arrays import real_array, row_indices
 from .errors import ParameterError, ProblemError
+from .flags import check_flag
 
 __all__ = [
     "AbstractOperator",
@@ -408,6 +409,8 @@ class AbstractOperator(ABC):
 
 
 def _check_square(shape: tuple[int, ...]) -> None:
+    if len(shape) == 0:
+        raise ProblemError("M: must be a square two-dimensional matrix, got a single value")
     if len(shape) != 2 or shape[0] != shape[1]:
         raise ProblemError(f"M: must be a square two-dimensional matrix, got shape {shape}")
 
@@ -457,11 +460,32 @@ def _check_declared_symmetry(M: np.ndarray) -> None:
 
 
 class DenseOperator(AbstractOperator):
-    """A stored dense matrix."""
+    """A stored dense matrix.
+
+    Parameters
+    ----------
+    M : array_like, shape (n, n)
+        Finite real entries. A C-contiguous float64 array is held by
+        reference, not copied (see :class:`~binlin.LCP`).
+    symmetric : bool, optional
+        None (default) detects it, to a relative ``SYMMETRY_RTOL = 1e-12``
+        of the largest entry. True is checked: on every entry up to
+        ``2**16`` of them, beyond that on a fixed spread of 256 entries
+        (reading all of a large ``M`` would cost more than a solve that
+        touches a narrow active set). False is taken as given.
+
+    Raises
+    ------
+    ProblemError
+        For ``M`` not square, not real or not finite, or declared symmetric
+        and found not to be.
+    """
 
     def __init__(self, M: np.ndarray, symmetric: bool | None = None) -> None:
-        self.M = np.ascontiguousarray(real_array(M, "M", "a matrix of floats", copy=False))
-        _check_square(self.M.shape)
+        symmetric = check_flag(symmetric, "symmetric", "detect", ProblemError)
+        arr = real_array(M, "M", "a matrix of floats", copy=False)
+        _check_square(arr.shape)  # before ascontiguousarray, which makes a number 1-d
+        self.M = np.ascontiguousarray(arr)
         if not np.all(np.isfinite(self.M)):
             raise ProblemError("M: contains NaN or infinite entries; every entry must be finite")
         self.shape = self.M.shape  # type: ignore[assignment]
@@ -620,11 +644,30 @@ def _check_structure(M: Any) -> None:
 
 class SparseOperator(AbstractOperator):
     """A scipy sparse matrix, held in CSC form (column access is what the
-    engine uses most)."""
+    engine uses most).
+
+    Parameters
+    ----------
+    M : scipy sparse matrix, shape (n, n)
+        Finite real stored entries, its index arrays checked first (scipy
+        reads them unchecked); held as float64 CSC, which shares the arrays
+        of a float64 CSC ``M`` (as a dense ``M`` is held by reference).
+    symmetric : bool, optional
+        None (default) detects it and True is checked, both on every stored
+        entry (``O(nnz)``), to a relative ``SYMMETRY_RTOL = 1e-12`` of the
+        largest; False is taken as given.
+
+    Raises
+    ------
+    ProblemError
+        For ``M`` not sparse, not square, with inconsistent index arrays or
+        non-finite entries, or declared symmetric and found not to be.
+    """
 
     sparse = True
 
     def __init__(self, M: Any, symmetric: bool | None = None) -> None:
+        symmetric = check_flag(symmetric, "symmetric", "detect", ProblemError)
         if not sp.issparse(M):
             raise ProblemError(
                 f"M: SparseOperator takes a scipy sparse matrix, got {type(M).__name__}"
@@ -712,7 +755,33 @@ class BorderedOperator(AbstractOperator):
     with ``A`` (``m x m``) an operator and ``B`` (``m x k``), ``C``
     (``k x m``), ``D`` (``k x k``) small dense arrays. The paper's contact
     problem (eq. 9 / 14) is ``A = W``, ``B = 1``, ``C = 1'``, ``D = 0``.
-    ``C`` defaults to ``B'`` and ``D`` to zeros.
+
+    Parameters
+    ----------
+    A : AbstractOperator or array_like or scipy sparse matrix, shape (m, m)
+        The zones' block; a matrix is wrapped by :func:`as_operator`. Its
+        ``sparse`` is the bordered operator's: a few dense border rows keep
+        a sparse block sparse.
+    B : array_like, shape (m, k)
+        The columns of the equality rows' variables; a vector is one column.
+    C : array_like, shape (k, m), optional
+        The equality rows' coefficients of the zones; default ``B'``.
+    D : array_like, shape (k, k), optional
+        Default zeros.
+
+    Attributes
+    ----------
+    m, k : int
+        Rows of ``A`` and of the border.
+    symmetric : bool
+        True when ``A`` is (as its ``symmetric`` states), and ``C`` equals
+        ``B'`` and ``D`` is symmetric exactly.
+
+    Raises
+    ------
+    ProblemError
+        For a block of the wrong shape or with non-finite entries (named
+        ``A``, ``B``, ``C`` or ``D``).
     """
 
     def __init__(
@@ -842,11 +911,31 @@ class BorderedOperator(AbstractOperator):
 def as_operator(M: Any, symmetric: bool | None = None) -> AbstractOperator:
     """Wrap ``M`` (ndarray, scipy sparse matrix or operator) as an operator.
 
+    Parameters
+    ----------
+    M : array_like, scipy sparse matrix or AbstractOperator, shape (n, n)
+        A dense matrix becomes a :class:`DenseOperator` (held by reference
+        when it is a C-contiguous float64 array), a sparse one a
+        :class:`SparseOperator`; an operator is returned as it is.
+    symmetric : bool, optional
+        None (default) detects symmetry; True is checked on every entry of
+        a stored matrix; False is taken as given. An operator keeps its own
+        ``symmetric``.
+
+    Returns
+    -------
+    AbstractOperator
+
     Raises
     ------
     ProblemError
-        If ``M`` is not a square two-dimensional matrix of finite numbers.
+        If ``M`` is not a square two-dimensional matrix of finite numbers,
+        is a scipy LinearOperator (products alone cannot give the blocks the
+        engine factorises), is an operator without ``shape`` and
+        ``symmetric``, or is declared symmetric and is not; or if
+        ``symmetric`` is not True, False or None.
     """
+    symmetric = check_flag(symmetric, "symmetric", "detect", ProblemError)
     if isinstance(M, AbstractOperator):
         op = M
         for attr in ("shape", "symmetric"):

@@ -97,13 +97,32 @@ class LCP:
     name : str, optional
         A label carried into reports.
 
-    Notes
-    -----
-    A dense ``M`` given as a float ndarray is held by reference, not copied
-    (an ``n x n`` copy would double the memory of a large problem); change
-    it after building the problem and the problem changes with it, its
-    checks (finite entries, symmetry) no longer hold: build a new problem
-    instead. ``q`` and the bounds are copied and read-only.
+    Attributes
+    ----------
+    M : object
+        ``M`` as given (the solvers read :attr:`operator`).
+    operator : AbstractOperator
+        ``M`` checked and wrapped: products, entries and columns for the
+        kernels without a dense copy.
+    q : ndarray, shape (n,)
+        The constant vector, a read-only float copy.
+    free : ndarray of bool, shape (n,)
+        The equality rows, read-only; also every row whose bounds are both
+        infinite, however it was declared.
+    lower, upper : ndarray, shape (n,)
+        The bounds of each row, read-only (``-inf`` and ``+inf`` on equality
+        rows).
+    symmetric : bool
+        Whether ``M`` is symmetric, as declared or detected (the factor
+        kernel then uses Cholesky).
+    name : str
+        The label.
+    n : int
+        Rows: zones plus equality rows.
+    complementarity : ndarray of bool
+        The rows that are not equality rows.
+    is_box : bool
+        Whether any zone has bounds other than the plain ``[0, inf)``.
 
     Raises
     ------
@@ -112,6 +131,14 @@ class LCP:
         with NaN, free indices out of range or repeated, bounds with
         ``lower >= upper``, an empty problem, a ``symmetric`` that is not a
         bool or None, or a ``name`` that is not a string.
+
+    Notes
+    -----
+    A dense ``M`` given as a float ndarray is held by reference, not copied
+    (an ``n x n`` copy would double the memory of a large problem); change
+    it after building the problem and the problem changes with it, its
+    checks (finite entries, symmetry) no longer hold: build a new problem
+    instead. ``q`` and the bounds are copied and read-only.
 
     Examples
     --------
@@ -133,10 +160,6 @@ class LCP:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise ProblemError(f"name: must be a str, got {type(self.name).__name__}")
-        if self.symmetric is not None and not isinstance(self.symmetric, (bool, np.bool_)):
-            raise ProblemError(
-                f"symmetric: must be True, False or None (detect), got {self.symmetric!r}"
-            )
         op = as_operator(self.M, symmetric=self.symmetric)
         n = op.n
         if n == 0:

@@ -39,9 +39,10 @@ from .operators import GATHER_PIECE, WHOLE_PRODUCT, weak_components
 
 __all__ = [
     "component_scales",
+    "basic_variables",
     "carried_rounding",
-    "coupled_rounding",
     "dependence_scales",
+    "known_scales",
     "own_scales",
     "row_scales",
     "row_scale_bound",
@@ -203,16 +204,103 @@ def own_scales(
     return own
 
 
-def carried_rounding(problem, z: np.ndarray, rows: np.ndarray, own: np.ndarray) -> np.ndarray:
-    r"""For each of ``rows``, the rounding it takes from the variables of
-    the support ``S`` of ``z`` it reads when each is known to ``eps`` of
-    its own scale (``own``, an ``n``-vector holding :func:`own_scales` on
-    ``S``): ``r_i = eps sum_{j in S} |M_ij| o_j``, weighted by the
-    coefficients (a zone that reads a zone of ``1e14`` through ``1e-14``
-    takes ``eps``, not ``1e14 eps``). What a zone's value may carry
-    (:func:`zone_scales`)."""
-    S = np.flatnonzero(z)
-    return _EPS * _abs_product(problem.operator, rows, S, own[S])
+#: rounds in which the variables' scales are carried through the rows that
+#: determine them (:func:`known_scales`)
+KNOWN_ROUNDS = 8
+
+
+def known_scales(problem, z: np.ndarray, own: np.ndarray) -> np.ndarray:
+    r"""The scale to which each of the basic variables ``S`` of ``z``
+    (:func:`basic_variables`) is known: its own scale ``o_j`` (``own``, an
+    ``n``-vector holding :func:`own_scales` on ``S``), and at least the
+    terms of the row that
+    determines it, taken at the scales to which the variables it reads are
+    known,
+
+    .. math::
+
+        k_j = \max\Bigl(o_j,\; \frac{(|M(j, S)|\, k_S)_j + |q_j|}{|M_{jj}|}\Bigr)
+
+    (through its column where ``M_jj = 0``, as :func:`own_scales`: the
+    largest such ratio over the rows its column enters), never above
+    ``max |z|``; from ``k = o``, in up to :data:`KNOWN_ROUNDS` rounds of
+    one product ``|M| k`` each, until no scale more than doubles. So a
+    variable that is noise beside the terms of its rows, whose rows read
+    other noise, and so on down to a node of volts (a converter's currents
+    of ``1e-50``), is known to ``eps`` of those volts; a variable that its
+    rows hold to its own size keeps that size (an ``n``-vector, zero off
+    ``S``). A basic variable that is exactly zero (a node at the potential
+    of ground) carries rounding too, and passes it on."""
+    S = np.flatnonzero(basic_variables(problem, z))
+    known = np.zeros(problem.n)
+    if S.size == 0:
+        return known
+    op, aq = problem.operator, np.abs(problem.q)
+    top = float(np.abs(z).max())
+    d = np.abs(op.diagonal()[S])
+    own_row = d > 0
+    known[S] = np.minimum(own[S], top)
+    through = []  # rows and coefficients of the columns of S with M_jj = 0
+    for j in S[~own_row]:
+        col = np.abs(op.columns(np.array([j]))[:, 0])
+        k = np.flatnonzero(col)
+        through.append((j, k, col[k]))
+    for _ in range(KNOWN_ROUNDS):
+        t = op.abs_matvec(known) + aq
+        new = known[S].copy()
+        new[own_row] = np.maximum(new[own_row], t[S[own_row]] / d[own_row])
+        if through:
+            pos = np.flatnonzero(~own_row)
+            for p, (_, k, c) in zip(pos, through, strict=True):
+                if k.size:
+                    new[p] = max(new[p], float((t[k] / c).max()))
+        new = np.minimum(new, top)
+        grew = bool(np.any(new > 2.0 * known[S]))
+        known[S] = new
+        if not grew:
+            break
+    return known
+
+
+def carried_rounding(
+    problem, z: np.ndarray, rows: np.ndarray, own: np.ndarray, zmax: np.ndarray
+) -> np.ndarray:
+    r"""For each of ``rows``, the rounding it takes from the basic variables
+    ``S`` of ``z`` (:func:`basic_variables`) it reads when each is known to ``eps`` of
+    its scale (``own``, an ``n``-vector holding :func:`known_scales` or
+    :func:`own_scales` on ``S``), never of more than the largest ``|z_j|``
+    of what the row depends on (``zmax``, from :func:`dependence_scales`):
+
+    .. math::
+
+        r_i = \epsilon \sum_{j \in S} |M_{ij}| \min(o_j, z_{\max,i}),
+
+    weighted by the coefficients (a zone that reads a zone of ``1e14``
+    through ``1e-14`` takes ``eps``, not ``1e14 eps``). What a row's
+    residual, and a zone's value, may carry (:func:`zone_scales`): a row
+    whose own terms are far below it (node voltages of ``1e-31``, zero in
+    all but name, beside a node of volts) is judged on it; a row that does
+    not depend on the large variables keeps its own terms (a subsystem of
+    terms 1 beside a decoupled one of ``1e30``). Each variable enters with
+    its own scale, not with the largest of the row's dependence: a
+    variable that a row fixes alone (``2.4e12 z_3 + 265 = 0``) and whose
+    own row reads ``z_0 = 4.8e11`` through ``7.5e-4 / 1.8e9`` is known to
+    ``eps`` of ``0.2``, not of ``4.8e11`` (which excused a residual of
+    ``1e-4`` of that row's terms); and a free variable whose own scale
+    comes from a row that reads it through ``1e-11`` (``o_j = 2e12``
+    beside a solution of ``1e-2``) carries no more than the solution's
+    rounding (it excused a zone at ``-0.46`` of its own scale)."""
+    S = np.flatnonzero(basic_variables(problem, z))
+    out = np.zeros(rows.size)
+    if S.size == 0:
+        return out
+    oS, op = own[S], problem.operator
+    step = max(1, GATHER_PIECE // S.size)
+    for i in range(0, rows.size, step):
+        r = rows[i : i + step]
+        known = np.minimum(oS[None, :], zmax[i : i + step, None])
+        out[i : i + step] = (np.abs(op.block(r, S)) * known).sum(axis=1)
+    return _EPS * out
 
 
 def component_scales(problem, z: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -231,6 +319,13 @@ def component_scales(problem, z: np.ndarray, rows: np.ndarray) -> tuple[np.ndarr
     return np.maximum(zones, _EPS * zmax), zmax
 
 
+def basic_variables(problem, z: np.ndarray) -> np.ndarray:
+    """The variables that carry rounding (a mask): equality rows, and zones
+    not exactly at a bound (a zone at its bound is exact). A basic
+    variable may be exactly zero (a node at the potential of ground)."""
+    return problem.free | ((z != problem.lower) & (z != problem.upper))
+
+
 def dependence_scales(problem, z: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`component_scales` over what each of ``rows`` depends on in
     ``z``: the basic variables (equality rows, and zones not exactly at a
@@ -245,7 +340,7 @@ def dependence_scales(problem, z: np.ndarray, rows: np.ndarray) -> tuple[np.ndar
     judgement of the certificate: breadth-first search through the basic
     set, reading rows of ``M`` towards the basic variables not reached."""
     op, n = problem.operator, problem.n
-    basic = problem.free | ((z != problem.lower) & (z != problem.upper))
+    basic = basic_variables(problem, z)
     az = np.abs(z)
     zones = np.where(problem.free, 0.0, az)
     cap, zmax = np.empty(rows.size), np.empty(rows.size)
@@ -293,19 +388,6 @@ def _reached(op, basic: np.ndarray, row: int) -> tuple[np.ndarray, int]:
         frontier = rest[near]
         seen[frontier] = True
     return seen, read
-
-
-def coupled_rounding(problem, z: np.ndarray, rows: np.ndarray, zmax: np.ndarray) -> np.ndarray:
-    r"""``eps (|M(rows, S)| 1) zmax`` over the support ``S`` of ``z``, with
-    ``zmax`` the largest ``|z_j|`` of what each row depends on
-    (:func:`dependence_scales`): the rounding a row takes from its coupled
-    variables when they are known to ``eps`` of that largest. A row whose
-    own terms are far below it (voltages of ``1e-31`` at nodes that are
-    zero in all but name, in a circuit of volts) is judged on it; a row
-    that does not depend on the large variables keeps its own terms (a
-    subsystem of terms 1 beside a decoupled one of ``1e30``)."""
-    S = np.flatnonzero(z)
-    return _EPS * _abs_product(problem.operator, rows, S, np.ones(S.size)) * zmax
 
 
 def violation_size(

@@ -18,9 +18,10 @@ from .arrays import frozen, real_array
 from .errors import ParameterError, ProblemError
 from .farkas import Infeasibility
 from .scale import (
+    basic_variables,
     carried_rounding,
-    coupled_rounding,
     dependence_scales,
+    known_scales,
     own_scales,
     row_scales,
     zone_scale,
@@ -67,8 +68,10 @@ _MESSAGES = {
         "not a P-matrix, or an equality row is dependent on the others or empty (a solution, "
         "if there is one, is then not unique in those rows: binlin retries without the "
         "equality rows that are combinations of the others, so either that failed too or "
-        "their q contradicts the rows they combine); use method='lemke' or 'auto' (from "
-        "'auto', Lemke's method has failed too)"
+        "their q contradicts the rows they combine); with method='schur', M itself or a "
+        "block of its inverse may instead be numerically singular because M is "
+        "ill-conditioned: use method='factor' or 'auto'; otherwise use method='lemke' or "
+        "'auto' (from 'auto', Lemke's method has failed too)"
     ),
     Status.INFEASIBLE: (
         "no solution: proved by a Farkas certificate checked against the original data "
@@ -153,42 +156,59 @@ class Certificate:
     r"""Residuals of a candidate solution, recomputed from the original data.
 
     With ``w = M z + q`` and, on complementarity rows ``C``, bounds
-    ``l <= z <= u`` (plain LCP: ``l = 0``, ``u = inf``):
+    ``l <= z <= u`` (plain LCP: ``l = 0``, ``u = inf``). A candidate with a
+    non-finite entry gets NaN measures and ``ok`` False.
 
-    * ``min_z``: the most negative distance to a bound,
-      ``min_i min(z_i - l_i, u_i - z_i)`` over ``C`` (plain LCP: ``min z``);
-    * ``min_w``: the most negative sign-constrained ``w`` (``w_i`` where
-      ``u_i = inf``, ``-w_i`` where ``l_i = -inf``; plain LCP: ``min w``);
-    * ``complementarity``: ``max_i max(|(z_i - l_i) w_i^+|, |(u_i - z_i) w_i^-|)``
-      over finite bounds (plain LCP: ``max z_i w_i^+``);
-    * ``equality``: ``max |w_i|`` over the equality rows.
+    Attributes
+    ----------
+    complementarity : float
+        ``max_i max(|(z_i - l_i) w_i^+|, |(u_i - z_i) w_i^-|)`` over finite
+        bounds (plain LCP: ``max z_i w_i^+``).
+    min_z : float
+        The least distance to a bound, ``min_i min(z_i - l_i, u_i - z_i)``
+        over ``C`` (plain LCP: ``min z``); negative when a bound is crossed.
+    min_w : float
+        The least sign-constrained ``w`` (``w_i`` where ``u_i = inf``,
+        ``-w_i`` where ``l_i = -inf``; plain LCP: ``min w``).
+    equality : float
+        ``max |w_i|`` over the equality rows.
+    rel_complementarity, rel_min_z, rel_min_w, rel_equality : float
+        The same measures, each row on its own scale (see Notes):
+        ``max_i products_i / (s_i s_{z,i})``,
+        ``min_i min(z_i - l_i, u_i - z_i, 0) / sigma_i``,
+        ``min_i (signed w_i / s_i)`` and ``max_i |w_i| / s_i``.
+    scale_z : float
+        ``max |z_i|`` over ``C``.
+    scale_w : float
+        ``max_i s_i``.
+    tol : float
+        The relative tolerance ``ok`` was judged with.
+    ok : bool
+        True when every relative violation is at most ``tol``.
+    max_relative : float
+        The worst relative violation (0 for an exact solution).
 
-    Each has a relative counterpart measured row by row on the scale of the
-    terms that make up that row (:mod:`binlin.scale`):
-    ``s_i = (|M| |z|)_i + |q_i|``, and each zone on its own scale
-    ``sigma_i`` (:func:`binlin.scale.zone_scales`: ``s_i / |M_ii|``, at most
-    the largest zone of what it depends on, and at least the rounding its
-    row carries in), so
-    ``rel_min_z = min_i min(z_i - l_i, u_i - z_i, 0) / sigma_i``,
-    ``rel_min_w = min_i (signed w_i / s_i)``,
-    ``rel_complementarity = max_i products_i / (s_i s_{z,i})`` with
-    ``s_{z,i} = max(sigma_i, |b_i|)`` for the product's bound ``b_i`` (the
+    Notes
+    -----
+    The relative measures take each row on the scale of the terms that make
+    it up (:mod:`binlin.scale`): ``s_i = (|M| |z|)_i + |q_i|``, and each zone
+    on its own scale ``sigma_i`` (:func:`binlin.scale.zone_scales`:
+    ``s_i / |M_ii|``, at most the largest zone of what it depends on, and at
+    least the rounding its row carries in). In ``rel_complementarity``,
+    ``s_{z,i} = max(sigma_i, |b_i|)`` for the product's bound ``b_i``: the
     distance ``z_i - l_i`` is of the size of the bound when the solution is
-    small beside it: a box ``[-1, 2]`` around a zone at ``1e-17``), and
-    ``rel_equality = max_i |w_i| / s_i`` over equality rows. A row that
-    fails on its own terms is judged again with the rounding it takes from
-    what it depends on (:func:`binlin.scale.dependence_scales`,
-    :func:`binlin.scale.coupled_rounding`, :func:`binlin.scale.carried_rounding`):
-    rounding is carried by the coefficients that couple variables, through
-    variables that are not exactly at a bound, so no decoupled, or faintly
-    coupled, large part of a problem excuses a small one. The relative
-    values reported are those of the first judgement for the rows that
-    pass it. ``ok`` is True
-    when every relative violation is at most ``tol``. The measures do not
-    depend on the units of each row, on a constant added to the influence
-    matrix, or on the condition number of ``M``. ``scale_z = max |z_i|``
-    over ``C`` and
-    ``scale_w = max_i s_i``.
+    small beside it (a box ``[-1, 2]`` around a zone at ``1e-17``). A row
+    that fails on its own terms is judged again with the rounding it takes
+    from what it depends on (:func:`binlin.scale.dependence_scales`,
+    :func:`binlin.scale.carried_rounding`): each variable it reads is known
+    to ``eps`` of its own scale, never of more than the largest of what the
+    row depends on, and rounding is carried by the coefficients that couple
+    variables, through variables that are not exactly at a bound, so no
+    decoupled, or faintly coupled, large part of a problem excuses a small
+    one. The relative values reported are those of the first judgement for
+    the rows that pass it. The measures do not depend on the units of each
+    row, on a constant added to the influence matrix, or on the condition
+    number of ``M``.
     """
 
     complementarity: float
@@ -336,10 +356,13 @@ def _certify(problem: Any, z: np.ndarray, w: np.ndarray | None, tol: float) -> C
     failing = np.flatnonzero(rows > tol)
     if failing.size:
         cap[failing], zmax = dependence_scales(problem, z, failing)
-        s[failing] = np.maximum(s[failing], coupled_rounding(problem, z, failing, zmax))
-        support = np.union1d(np.flatnonzero(z), failing)
+        support = np.union1d(np.flatnonzero(basic_variables(problem, z)), failing)
         own[support] = own_scales(problem, z, support, s[support], lambda k: s[k])
-        rescue[failing] = carried_rounding(problem, z, failing, own)
+        known = known_scales(problem, z, own)
+        rescue[failing] = carried_rounding(problem, z, failing, known, zmax)
+        s[failing] = np.maximum(s[failing], rescue[failing])
+        # a failing zone is judged on no more than what it depends on
+        own[failing] = np.minimum(own[failing], zmax)
         _, comp_rel, z_rel, w_rel, eq_rel = _measures(problem, z, w, s, own, cap, rescue, tol)
     s_z = zone_scale(problem, z)
     s_w = float(s.max())
@@ -366,18 +389,36 @@ def check_lcp(
 
     Parameters
     ----------
-    M, q, free, lower, upper
-        The problem, as for :class:`binlin.LCP`.
+    M : array_like, scipy sparse matrix, AbstractOperator or LCP, shape (n, n)
+        The matrix, as for :class:`binlin.LCP`; or a whole LCP, which states
+        its own ``q``, equality rows and bounds (``q`` is then None or the
+        LCP's own, and ``free``, ``lower``, ``upper`` are None).
+    q : array_like, shape (n,)
+        The constant vector.
     z : array_like, shape (n,)
         The candidate.
+    free : sequence of int or bool mask, optional
+        Equality rows, as for :class:`binlin.LCP`.
+    lower, upper : float or array_like, shape (n,), optional
+        Keyword-only bounds of three-branch zones, as for :class:`binlin.LCP`
+        (default ``0`` and ``+inf``).
     tol : float, optional
-        Relative tolerance for ``ok`` (default ``DEFAULT_TOL = 1e-9``).
+        Keyword-only relative tolerance for ``ok`` (default
+        ``DEFAULT_TOL = 1e-9``).
 
     Returns
     -------
     Certificate
         Complementarity, the most negative ``z`` and ``w``, and the
         equality-row residual, each absolute and relative to scale.
+
+    Raises
+    ------
+    ProblemError
+        Malformed problem data, a ``z`` of the wrong length, or options
+        given beside an LCP (they would be ignored).
+    ParameterError
+        A ``tol`` outside ``(0, 1)``.
 
     Examples
     --------
@@ -417,7 +458,8 @@ class Solution:
     ----------
     z, w : ndarray
         The solution pair, ``w = M z + q`` (``w`` recomputed from the
-        original data).
+        original data; on active rows it is the branch law's exact 0, and
+        the residual there is in ``certificate``).
     active : ndarray of bool
         True where ``z`` is basic and ``w = 0`` (free rows included): the
         zones in contact, diodes conducting, members yielding.
@@ -442,6 +484,11 @@ class Solution:
         Wall time of the solve, verification included.
     certificate : Certificate
         The residuals computed when the solution was built.
+    problem : LCP or None
+        The problem solved (a system's ``to_lcp()``): the certificate was
+        computed from it, :meth:`residuals` recomputes it from it, and
+        :meth:`~binlin.BinarySystem.interpret` checks by it that the solution
+        belongs to the system. None only for a Solution built by hand.
     dependent : tuple of int
         Equality rows found to be combinations of the others and dropped
         (:mod:`binlin.engine.redundant`); empty unless the problem needed

@@ -187,3 +187,36 @@ def test_an_ill_conditioned_block_is_no_proof(monkeypatch):
     monkeypatch.setattr(exhaustive, "DECIDED_RCOND", 2.0)
     sol = binlin.solve_lcp(M, q)
     assert not sol.success and sol.exhausted == 0
+
+
+def _needs_the_enumeration() -> binlin.LCP:
+    """A 6-zone problem (64 choices) that only the enumeration solves: the
+    fifth of the generator of
+    :func:`test_every_small_problem_with_a_solution_is_solved`."""
+    rng = np.random.default_rng(5)
+    for k in range(5):
+        n = int(rng.integers(2, 9))
+        A = rng.standard_normal((n, n))
+        M, q = (A + A.T) / 2 if k % 2 else A, rng.standard_normal(n)
+    return binlin.LCP(M, q)
+
+
+def test_a_given_max_iter_bounds_the_enumeration():
+    # max_iter=0 once came back solved after 618 choices of the enumeration
+    p = _needs_the_enumeration()
+    assert choices(p) == 64 and binlin.solve(p).method == "exhaustive"
+    for max_iter in (0, 1, 63):
+        sol = binlin.solve(p, max_iter=max_iter)
+        assert not sol.success and sol.method != "exhaustive"
+        assert sol.iterations <= max_iter
+    # every choice fits: enumerated, and solved
+    sol = binlin.solve(p, max_iter=64)
+    assert sol.success and sol.method == "exhaustive" and sol.iterations <= 64
+
+
+def test_max_iter_0_does_no_work_in_any_fallback():
+    from binlin.contact import line_contact
+
+    x = np.linspace(-1e-3, 1e-3, 41)
+    r = line_contact(x, x**2 / 0.02, 1e11, 1e5, max_iter=0)
+    assert not r.success and r.iterations == 0 and r.solution.method != "exhaustive"

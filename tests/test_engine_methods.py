@@ -495,6 +495,24 @@ def test_a_handed_over_pivoting_resumes_when_lemke_fails(monkeypatch):
     assert_matches(sol, T.exponential_solution(40, "lower"), rtol=1e-12)
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_schur_solves_a_triangular_p_matrix_whose_inverse_is_badly_scaled(seed):
+    # entries of U(-1, 1) below a diagonal in [1, 2]: M^-1 grows to 1e8 down
+    # its rows, and its blocks, of condition 1e14 unscaled (1e3 scaled),
+    # once ended schur at SINGULAR, blaming P-ness on a P-matrix
+    rng = np.random.default_rng(seed)
+    n = 300
+    M = np.tril(rng.uniform(-1.0, 1.0, (n, n)), -1) + np.diag(rng.uniform(1.0, 2.0, n))
+    q = rng.standard_normal(n)
+    ref = binlin.solve_lcp(M, q, method="resolve")
+    sol = binlin.solve_lcp(M, q, method="schur")
+    assert ref.success and sol.success and sol.residuals().ok
+    np.testing.assert_array_equal(sol.active, ref.active)
+    np.testing.assert_allclose(sol.z, ref.z, rtol=1e-9, atol=1e-12 * np.abs(ref.z).max())
+    # the same iterations as the paper's other kernels
+    assert [tuple(r.toggled) for r in sol.trace] == [tuple(r.toggled) for r in ref.trace]
+
+
 def test_singular_status_for_a_non_p_matrix():
     # M(A, A) = 0 for A = {0}: the pivot methods must say singular, not guess
     M = np.array([[0.0, 1.0], [1.0, 0.0]])

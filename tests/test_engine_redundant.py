@@ -125,3 +125,29 @@ def test_an_empty_equality_row_with_zero_q_is_dependent():
     np.testing.assert_allclose(sol.z, [0.0, 1.0 / 3.0, 1.0 / 3.0], atol=1e-14)
     # 0 = 1 has no solution
     assert not binlin.solve_lcp(M, [1.0, -1.0, -1.0], free=[0]).success
+
+
+@pytest.mark.parametrize("method", binlin.METHODS)
+@pytest.mark.parametrize(
+    ("M", "q", "free", "z"),
+    [
+        # the only equality row is empty, the free column is not (M not symmetric)
+        ([[1.0, 1.0], [0.0, 0.0]], [-1.0, 0.0], [1], [1.0, 0.0]),
+        # two empty equality rows beside a zone
+        ([[2.0, 1.0, 1.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], [-2.0, 0.0, 0.0], [1, 2], [1, 0, 0]),
+    ],
+)
+def test_every_equality_row_empty_fixes_every_free_variable(method, M, q, free, z):
+    sol = binlin.solve_lcp(M, q, free=free, method=method)
+    assert sol.success and sol.residuals().ok and sol.dependent == tuple(free)
+    np.testing.assert_allclose(sol.z, z, atol=1e-14)
+    red = without_dependent_rows(binlin.LCP(M, q, free=free))
+    assert red is not None and red.dropped_cols.tolist() == free and red.problem.n == 1
+
+
+@pytest.mark.parametrize("method", binlin.METHODS)
+def test_every_equality_row_empty_and_contradicted_is_proved_infeasible(method):
+    # 0 = 1 in the only equality row: no solution, shown by a Farkas certificate
+    sol = binlin.solve_lcp([[1.0, 1.0], [0.0, 0.0]], [-1.0, -1.0], free=[1], method=method)
+    assert not sol.success and sol.status is binlin.Status.INFEASIBLE
+    assert sol.infeasibility is not None and sol.infeasibility.ok

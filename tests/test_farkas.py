@@ -32,8 +32,13 @@ def test_every_method_reports_the_proof(method):
     assert sol.infeasibility is not None and sol.infeasibility.ok
     assert "Farkas certificate proves it" in sol.message
     assert "Farkas certificate" in sol.summary()
-    # the certificate is checked again, independently of the solve
+    # the certificate is checked again, independently of the solve, given
+    # as its multipliers or as the certificate itself
     assert binlin.check_infeasibility(sol.problem, sol.infeasibility.y).ok
+    again = binlin.check_infeasibility(sol.problem, sol.infeasibility)
+    assert again.ok and np.array_equal(again.y, sol.infeasibility.y)
+    solvable = binlin.LCP(np.eye(sol.problem.n), -np.ones(sol.problem.n))
+    assert not binlin.check_infeasibility(solvable, sol.infeasibility).ok
 
 
 def test_a_solvable_problem_has_none_and_a_success_carries_none():

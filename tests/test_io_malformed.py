@@ -193,3 +193,27 @@ def test_sparse_npz_round_trip_still_loads(tmp_path):
     p = io.load(path)
     assert sp.issparse(p.operator.M)
     np.testing.assert_array_equal(p.operator.to_dense(), np.eye(2))
+
+
+def test_an_empty_path_is_named_empty_not_the_current_folder():
+    # Path("") is ".", which was reported as ".: is a directory"
+    path = ""
+    for reader in (io.load, io.load_npz, io.read_siconos_lcp, io.read_siconos_mlcp):
+        with pytest.raises(ProblemError, match="path: is empty"):
+            reader(path)
+    with pytest.raises(ProblemError, match="path: is empty"):
+        io.save_npz(path, binlin.LCP(np.eye(1), [1.0]))
+
+
+@pytest.mark.parametrize("reader", [io.read_siconos_lcp, io.read_siconos_mlcp])
+def test_a_binary_file_given_to_a_text_reader_is_named_not_quoted(tmp_path, reader):
+    # an .npz read as Siconos text once quoted its raw bytes in the message
+    npz = tmp_path / "lcp_a.npz"
+    io.save_npz(npz, binlin.LCP(np.eye(2), [1.0, 1.0]))
+    with pytest.raises(ProblemError, match=r"not a Siconos text file \(a \.npz archive") as info:
+        reader(npz)
+    assert "\\x" not in str(info.value) and "PK" not in str(info.value)
+    other = tmp_path / "lcp_b.dat"
+    other.write_bytes(b"\x93NUMPY\x01\x00v\x00{'descr': '<f8'}")
+    with pytest.raises(ProblemError, match=r"not a Siconos text file \(it holds binary data\)"):
+        reader(other)

@@ -367,10 +367,30 @@ def test_a_matrix_declared_symmetric_that_is_not_is_refused(n, kind):
     assert binlin.DenseOperator(S, symmetric=True).symmetric
 
 
+@pytest.mark.parametrize("symmetric", ["False", "no", 0, 1.0])
+@pytest.mark.parametrize("kind", ["LCP", "DenseOperator", "SparseOperator", "as_operator"])
+def test_a_symmetry_declaration_must_be_a_bool_or_none(kind, symmetric):
+    # the string "False" was read as True: "declared True but M is not symmetric"
+    M = np.array([[2.0, 1.0], [0.0, 2.0]])
+    build = {
+        "LCP": lambda: binlin.LCP(M, np.ones(2), symmetric=symmetric),
+        "DenseOperator": lambda: DenseOperator(M, symmetric=symmetric),
+        "SparseOperator": lambda: SparseOperator(sp.csr_matrix(M), symmetric=symmetric),
+        "as_operator": lambda: as_operator(M, symmetric=symmetric),
+    }[kind]
+    with pytest.raises(binlin.ProblemError, match="symmetric: expected True or False, or None"):
+        build()
+    assert not DenseOperator(M, symmetric=np.False_).symmetric  # numpy's bools are bools
+
+
 @pytest.mark.parametrize(
     "make, fragment",
     [
         (lambda: binlin.DenseOperator(np.ones(3)), r"M: must be a square .* shape \(3,\)"),
+        # a number or None: "got shape (1,)" once (numpy's contiguous copy is 1-d)
+        (lambda: binlin.DenseOperator(2.0), "M: must be a square .* got a single value"),
+        (lambda: binlin.LCP(np.array(2.0), [1.0]), "M: must be a square .* got a single value"),
+        (lambda: binlin.LCP(None, [1.0]), "M: must be a square .* got a single value"),
         (lambda: binlin.DenseOperator(np.ones((2, 3))), r"M: must be a square"),
         (lambda: binlin.SparseOperator(sp.csr_matrix(np.ones((2, 3)))), "M: must be a square"),
         (lambda: binlin.SparseOperator("abc"), "takes a scipy sparse matrix"),

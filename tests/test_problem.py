@@ -132,6 +132,25 @@ def test_bad_solver_options_raise_parameter_error(options, match):
             binlin.Sweep(problem, **options)
 
 
+@pytest.mark.parametrize("throw", ["no", "False", 1, 0.0, None])
+def test_throw_must_be_a_bool(throw):
+    # a truthy string was read as True: "no" raised SolveError
+    problem = binlin.LCP([[1.0, -1.0], [-1.0, 1.0]], [-1.0, -1.0])  # no solution
+    with pytest.raises(ParameterError, match=r"throw: expected True or False, got"):
+        binlin.solve(problem, throw=throw)
+    with pytest.raises(ParameterError, match=r"throw: expected True or False, got"):
+        binlin.solve_lcp([[1.0, -1.0], [-1.0, 1.0]], [-1.0, -1.0], throw=throw)
+    with pytest.raises(ParameterError, match=r"throw: expected True or False, got"):
+        binlin.Sweep(problem).solve(q=[-1.0, -1.0], throw=throw)
+
+
+def test_throw_takes_numpy_bools():
+    problem = binlin.LCP([[1.0, -1.0], [-1.0, 1.0]], [-1.0, -1.0])  # no solution
+    assert not binlin.solve(problem, throw=np.False_).success
+    with pytest.raises(binlin.SolveError):
+        binlin.solve(problem, throw=np.True_)
+
+
 @pytest.mark.parametrize("tol", [5, 1.0, -1e-9, np.nan, "x", True])
 def test_the_certificate_refuses_a_tolerance_outside_0_1(tol):
     with pytest.raises(ParameterError, match=r"tol: must be a number in \(0, 1\)"):
@@ -258,5 +277,5 @@ def test_the_callers_dense_matrix_is_held_not_copied():
 
 @pytest.mark.parametrize("symmetric", ["yes", 1, 0.0])
 def test_symmetric_must_be_a_bool_or_none(symmetric):
-    with pytest.raises(binlin.ProblemError, match="symmetric: must be True, False or None"):
+    with pytest.raises(binlin.ProblemError, match="symmetric: expected True or False, or None"):
         binlin.LCP(I3, Q3, symmetric=symmetric)

@@ -297,3 +297,40 @@ def test_a_wrong_answer_on_a_large_sparse_chain_is_rejected():
     M = sp.diags([-np.ones(n - 1), 2.2 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1], format="csr")
     c = binlin.check_lcp(M, -np.ones(n), np.full(n, 0.3))
     assert not c.ok and c.rel_min_w < -0.1
+
+
+def test_a_faint_coupling_gives_a_free_variable_no_scale_beyond_the_solution_s():
+    # u (free, M_11 = 0) is read through 1e-12 by a row of terms 100: its
+    # own scale through that row is 1e14; carried into zone a (which reads
+    # u through 1) it excused z_a = -20 on an MLCP that has no solution
+    M = np.array([[1.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1e-12, 1.0]])
+    for q1 in (0.5, 20.0):
+        q = np.array([-1.0, q1, 100.0])
+        assert not binlin.check_lcp(M, q, [-q1, 1.0 + q1, 0.0], free=[1]).ok
+        assert binlin.solve_lcp(M, q, free=[1]).status is binlin.Status.INFEASIBLE
+
+
+def test_a_variable_is_known_to_its_own_scale_not_to_the_largest_it_depends_on():
+    # row 0 alone fixes z_3 (2.37e12 z_3 + 264.9 = 0); z_3's own row reads
+    # z_0 = 4.8e11 through 7.5e-4 against 1.8e9, so z_3 is known to eps of
+    # about 0.2. Judged as if known to eps of 4.8e11, a z_3 off by 2.2e-4 of
+    # itself (w_0 = -0.06 on terms of 530) passed
+    M = np.array(
+        [
+            [0.0, 0.0, 0.0, 2.3708973054288301e12, 0.0],
+            [6.0706684872384960e-14, 0.0, 0.0, 0.0, 0.0],
+            [0.0, 8.3334743741274988e11, 0.0, 6.7372721627258008e13, 1.3281881052898501e02],
+            [-7.5487375663845966e-04, 1.6965953892902580e08, 0.0, -1.8320650446966887e09, 0.0],
+            [0.0, -1.2601153911960072e-01, 1.9963604698633794e01, 0.0, -1.1945244386469900e-11],
+        ]
+    )
+    q = np.array([2.6492577502384881e02, -6.7767007618274147e02, -2.1229880601132772e04,
+                  1.0522601834048068e-04, -2.5641089349666927e03])  # fmt: skip
+    lower = np.array([0.0, 0.0, -np.inf, -2.68821337236484e-09, -np.inf])
+    upper = np.array([np.inf, 2.117264127483741, np.inf, np.inf, -2.920858212147148e09])
+    z = np.array([4.7585977483718329e11, 2.1172641274838462, 1.2844459145161326e02,
+                  -1.1176623136135801e-10, -1.3284387950621002e10])  # fmt: skip
+    args = dict(free=[2], lower=lower, upper=upper)
+    assert not binlin.check_lcp(M, q, z, **args).ok
+    z[3] = -q[0] / M[0, 3]
+    assert binlin.check_lcp(M, q, z, **args).ok

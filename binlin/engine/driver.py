@@ -39,12 +39,15 @@ import numpy as np
 from ..errors import ParameterError, SolveError
 from ..farkas import check_infeasibility
 from ..farkas import search as find_infeasibility
+from ..flags import check_flag
 from ..problem import LCP, as_lcp
 from ..scale import (
     ZERO_IN_NAME,
+    basic_variables,
+    carried_rounding,
     component_scales,
-    coupled_rounding,
     dependence_scales,
+    known_scales,
     own_scales,
     row_scale_bound,
     row_scales,
@@ -189,6 +192,10 @@ def mis_specified(
     (``z_i`` at a bound and ``w_i = 0`` to within the tolerance) are not
     mis-specified, so they cannot toggle endlessly."""
     reads = ScaleReads() if reads is None else reads
+
+    def scales(k: np.ndarray) -> np.ndarray:
+        return row_scales(problem, z, k, rounding=0.0)
+
     act = (state == ACTIVE) & ~problem.free
     s_z = zone_scale(problem, z)
     below = act & (z < problem.lower)
@@ -208,10 +215,6 @@ def mis_specified(
         s = row_scales(problem, z, beyond, rounding=0.0)
         reads.entries += 2 * beyond.size * int(np.count_nonzero(z))
         cap, _ = component_scales(problem, z, beyond)
-
-        def scales(k: np.ndarray) -> np.ndarray:
-            return row_scales(problem, z, k, rounding=0.0)
-
         own = own_scales(problem, z, beyond, s, scales)
         # without the rounding carried in (the certificate's r_i): stricter
         rescue = _EPS * np.abs(problem.operator.diagonal()[beyond]) * own
@@ -269,8 +272,12 @@ def mis_specified(
             if hidden.any():
                 rows = cand[hidden]
                 _, reach = dependence_scales(problem, z, rows)
-                carried = np.maximum(s[hidden], coupled_rounding(problem, z, rows, reach))
-                leave[rows] = aw[hidden] > tol * carried
+                own = np.zeros(n)
+                B = np.flatnonzero(basic_variables(problem, z))
+                own[B] = own_scales(problem, z, B, row_scales(problem, z, B, rounding=0.0), scales)
+                known = known_scales(problem, z, own)
+                rescue = carried_rounding(problem, z, rows, known, reach)
+                leave[rows] = aw[hidden] > tol * np.maximum(s[hidden], rescue)
     target = np.zeros(problem.n, dtype=np.int8)
     target[below] = LOWER
     target[above] = UPPER
@@ -648,8 +655,8 @@ def solve(
         ``max(32, n // 8)`` singular blocks (``AUTO_STALL_MIN``,
         ``AUTO_RETREAT_MIN``: a matrix that is not P; if Lemke's method
         fails, the pivoting resumes); a problem of at most 4096 branch
-        choices whose ``M`` is not positive semidefinite is then enumerated
-        (:mod:`binlin.engine.exhaustive`).
+        choices (at most ``max_iter``, if given) whose ``M`` is not positive
+        semidefinite is then enumerated (:mod:`binlin.engine.exhaustive`).
     init : bool mask, index list or Solution, optional
         Rows assumed active at the start (``z`` basic, ``w = 0``); equality
         rows are always active. A previous Solution warm-starts from its
@@ -661,10 +668,17 @@ def solve(
         scale (see :class:`~binlin.Certificate`).
     max_iter : int, optional
         Iteration limit (default ``max(200, 20 n)``; ``"auto"`` without it
-        also stops pivoting that makes no progress, see ``method``).
+        also stops pivoting that makes no progress, see ``method``). Given,
+        it bounds every stage of the solve on its own: principal pivoting
+        to ``max_iter`` iterations, Lemke's method to ``max_iter`` pivots,
+        and ``"auto"``'s enumeration, each branch choice tried counting as
+        an iteration, is run only if all of the problem's choices fit in
+        ``max_iter`` (one cut short would prove nothing). The retry without
+        dependent equality rows runs these stages with the same limit;
+        the Farkas search for a proof of no solution is not counted.
     throw : bool
         Raise :class:`~binlin.SolveError` instead of returning an
-        unsuccessful Solution.
+        unsuccessful Solution (a bool: anything else is refused).
     policy : {"damped", "safeguarded", "block", "single"} or AbstractPolicy, optional
         Which mis-specified zones to reverse: ``"block"`` is the paper's rule
         (all of them), ``"single"`` Murty's least-index rule,
@@ -675,12 +689,29 @@ def solve(
         and ``"factor"``, ``"safeguarded"`` for the paper's kernels
         (``"resolve"``, ``"storage"``, ``"schur"``), which stay the reference
         for the method.
+    max_stall : int
+        Block steps allowed without a new lowest count of mis-specified zones
+        before one single pivot (default 3, as in Judice and Pires 1994): the
+        safeguard that keeps block pivoting finite on a P-matrix. Used by the
+        ``"safeguarded"`` and ``"damped"`` policies given by name; a
+        non-negative integer.
 
     Returns
     -------
     Solution
         Frozen; ``success`` is True only if the certificate from the original
         ``M`` and ``q`` holds.
+
+    Raises
+    ------
+    ProblemError
+        ``problem`` neither an LCP nor a BinarySystem, or ``init`` that does
+        not fit it.
+    ParameterError
+        An option out of its range, or an unknown keyword.
+    SolveError
+        With ``throw``, when no verified solution was found; the Solution is
+        its ``solution``.
 
     Notes
     -----
@@ -706,6 +737,7 @@ def solve(
             "method, init, tol, max_iter, throw, policy and max_stall"
         )
     tol, pol = checked_options(method, tol, max_iter, policy, max_stall)
+    throw = bool(check_flag(throw, "throw"))
     n_iter = _default_max_iter(problem.n) if max_iter is None else int(max_iter)
 
     if method == "lemke" and problem.n > LEMKE_MAX_N:
@@ -798,8 +830,11 @@ def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched)
         sol = _solve_without_dependent_rows(problem, sol, opts)
     # the last resort, after the dependent rows (whose answer names them),
     # and after the Farkas search, cheap at this size (a 12-zone problem
-    # with a zero row: 2048 singular choices, 4.4 s, then a certificate)
-    if method == "auto" and not sol.success and choices(problem) <= MAX_CHOICES:
+    # with a zero row: 2048 singular choices, 4.4 s, then a certificate);
+    # each choice tried is an iteration, and a given max_iter must hold
+    # them all: an enumeration cut short would prove nothing
+    budget = MAX_CHOICES if max_iter is None else min(MAX_CHOICES, max_iter)
+    if method == "auto" and not sol.success and choices(problem) <= budget:
         if sol.infeasibility is None:
             sol = _proved_infeasible(problem, sol, opts, searched)
         if sol.infeasibility is None:
@@ -910,8 +945,41 @@ def solve_lcp(
     upper: Any = None,
     **options: Any,
 ) -> Solution:
-    """Shortcut for ``solve(LCP(M, q, free, lower, upper), ...)``; see
-    :func:`solve` and :class:`~binlin.LCP`.
+    """Shortcut for ``solve(LCP(M, q, free, lower=lower, upper=upper), ...)``.
+
+    Parameters
+    ----------
+    M : array_like, scipy sparse matrix or AbstractOperator, shape (n, n)
+        As for :class:`~binlin.LCP`.
+    q : array_like, shape (n,)
+        As for :class:`~binlin.LCP`.
+    free : sequence of int or bool mask, optional
+        As for :class:`~binlin.LCP`.
+    method : str
+        As for :func:`solve`.
+    init : bool mask, index list or Solution, optional
+        As for :func:`solve`.
+    tol : float, optional
+        As for :func:`solve`.
+    max_iter : int, optional
+        As for :func:`solve`.
+    throw : bool
+        As for :func:`solve`.
+    lower, upper : float or array_like, shape (n,), optional
+        Keyword-only; as for :class:`~binlin.LCP`.
+    **options
+        ``policy`` and ``max_stall``, as for :func:`solve`; any other name
+        is refused.
+
+    Returns
+    -------
+    Solution
+        As for :func:`solve`.
+
+    Raises
+    ------
+    ProblemError, ParameterError, SolveError
+        As for :class:`~binlin.LCP` and :func:`solve`.
 
     Examples
     --------

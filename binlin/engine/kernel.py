@@ -75,7 +75,25 @@ class AbstractKernel(ABC):
     """Computes the iterate ``(z, w)`` for the current branch choice.
 
     Subclasses implement :meth:`_start`, :meth:`_flip` and :meth:`_evaluate`;
-    the public methods keep ``self.state`` (int8 per row) up to date.
+    the public methods keep ``self.state`` (int8 per row) up to date. A
+    kernel is built once per solve and then told only the zones that
+    change, so that one which updates its factorisation does work in
+    proportion to the change.
+
+    Parameters
+    ----------
+    problem : LCP
+        The problem; kept, not copied.
+
+    Attributes
+    ----------
+    problem : LCP
+        The problem.
+    state : ndarray of int8, shape (n,)
+        The branch of every row (``ACTIVE``, ``LOWER``, ``UPPER``); all
+        ``ACTIVE`` until :meth:`start`.
+    active, inactive : ndarray of int
+        The rows in the active branch, and the others.
     """
 
     #: the method name under which the driver registers the kernel

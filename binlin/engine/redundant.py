@@ -143,10 +143,17 @@ def without_dependent_rows(problem: LCP) -> Reduction | None:
         # problem decides)
         kept = np.setdiff1d(F, dr)
         rest = np.setdiff1d(F, dc)
-        K = op.block(kept, rest)
-        K /= np.maximum(np.abs(K).max(axis=0), np.finfo(float).tiny)
-        _, piv = qr(K, mode="r", pivoting=True)
-        dc = np.sort(np.concatenate([dc, rest[piv[rest.size - (dr.size - dc.size) :]]]))
+        extra = dr.size - dc.size
+        if kept.size:
+            K = op.block(kept, rest)
+            K /= np.maximum(np.abs(K).max(axis=0), np.finfo(float).tiny)
+            _, piv = qr(K, mode="r", pivoting=True)
+            fixed = rest[piv[rest.size - extra :]]
+        else:
+            # every equality row is empty: none determines a free variable,
+            # and all of them are fixed (extra == rest.size here)
+            fixed = rest
+        dc = np.sort(np.concatenate([dc, fixed]))
     if dc.size != dr.size:
         return None
     C = np.flatnonzero(~problem.free)

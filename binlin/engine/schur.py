@@ -12,6 +12,15 @@ non-active rows ``alpha_c``, eq. 48 gives
 block the size of the non-contact region, so it is fastest near full
 contact and slowest for a narrow band, as Table 2 shows. ``M`` itself must
 be non-singular.
+
+The blocks ``S(alpha_c, alpha_c)`` are factorised equilibrated, their rows
+and columns scaled by powers of two (exact) to unit largest entry: the
+inverse of a well-posed ``M`` can be badly scaled although its blocks are
+not ill-conditioned (a lower-triangular P-matrix of 300 rows, diagonal in
+``[1, 2]``: entries of ``M^-1`` up to ``1e8``, blocks of condition ``1e14``
+unscaled and ``1e3`` scaled, which the singularity test of the unscaled
+block refused). The final re-solve and the certificate, from the original
+``M``, are as for every kernel.
 """
 
 from __future__ import annotations
@@ -46,8 +55,30 @@ class SchurKernel(AbstractKernel):
         z = self.zhat.copy()
         w = np.zeros(p.n)
         if ac.size:
-            G = factorize(self.Sinv[np.ix_(ac, ac)], symmetric=bool(p.symmetric))
-            w[ac] = G.solve(b[ac] - self.zhat[ac])
+            w[ac] = _equilibrated_solve(
+                self.Sinv[np.ix_(ac, ac)], b[ac] - self.zhat[ac], bool(p.symmetric)
+            )
             z += self.Sinv @ w  # w is zero on alpha: S(:, alpha_c) w(alpha_c) without a copy
             z[ac] = b[ac]
         return z, w
+
+
+def _power_of_two_below(x: np.ndarray) -> np.ndarray:
+    """``2^-e`` with ``x 2^-e`` in ``[0.5, 1)`` (1 where ``x`` is 0): a
+    scaling that rounds nothing."""
+    _, e = np.frexp(x)
+    return np.ldexp(1.0, -e)
+
+
+def _equilibrated_solve(B: np.ndarray, rhs: np.ndarray, symmetric: bool) -> np.ndarray:
+    """``B^-1 rhs`` from a factorisation of ``R B C``, the rows and columns
+    of ``B`` scaled to unit largest entry (``R = C`` for a symmetric ``B``,
+    so that a Cholesky factor still applies); its singularity test then
+    judges the conditioning of ``B``, not its scaling."""
+    if symmetric:
+        _, e = np.frexp(np.abs(B).max(axis=1))
+        r = c = np.ldexp(1.0, -(e // 2))  # |B_ij| r_i r_j <= 2 for every entry
+    else:
+        r = _power_of_two_below(np.abs(B).max(axis=1))
+        c = _power_of_two_below(np.abs(B * r[:, None]).max(axis=0))
+    return c * factorize(B * r[:, None] * c, symmetric=symmetric).solve(r * rhs)

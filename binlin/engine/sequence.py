@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, SolveError
+from ..flags import check_flag
 from ..problem import as_lcp
 from ..solution import Solution
 from .driver import _default_max_iter, _pivot_solve, checked_options, solve
@@ -130,6 +131,7 @@ class Sweep:
                 "q, problem, init and throw (tol, max_iter, policy and max_stall are given "
                 "to Sweep itself, for every step)"
             )
+        throw = bool(check_flag(throw, "throw"))
         if (q is None) == (problem is None):
             raise ParameterError("give exactly one of q (a new right-hand side) or problem")
         p = self.problem.with_q(q) if problem is None else as_lcp(problem)
