@@ -112,3 +112,113 @@ def test_surface_names_the_input_whose_scale_leaves_the_float_range(E_star, load
 def test_surface_with_a_small_but_representable_modulus_still_solves():
     x, y, g = _paraboloid()
     assert surface_contact(x, y, g, 1e-250, 26.0).success
+
+
+# -- scales of what a scene reports (energy, displacement, pressure) ----------
+
+
+def _fields(r):
+    """Every float a line or surface result reports."""
+    arrays = [r.force, r.pressure, r.gap, r.displacement, r.energy_history]
+    scalars = [r.approach, r.total_force, r.stored_energy]
+    return np.concatenate([np.ravel(a) for a in arrays] + [np.asarray(scalars, float)])
+
+
+@pytest.mark.parametrize(
+    "E_star, control, gap_offset, name",
+    [
+        # F x D ~ F^2 / E* = 1e310 while F / m and W F / m are representable
+        (1e-300, {"load": 1e5}, 0.0, "E_star: 1e-300 is out of the range"),
+        (1e11, {"load": 1e160}, 0.0, "load: 1e[+]160 is out of the range"),
+        # D is measured on the gaps' datum: F x D ~ 1e10 x 1e300
+        (1e11, {"load": 1e10}, 1e300, r"gap \(its largest magnitude\): 1e[+]300 is out"),
+        (1e11, {"approach": 1e200}, 0.0, "approach: 1e[+]200 is out of the range"),
+    ],
+)
+def test_line_contact_names_the_input_whose_reported_energy_leaves_the_float_range(
+    E_star, control, gap_offset, name
+):
+    x = np.linspace(-1e-3, 1e-3, 41)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(binlin.ParameterError, match=name):
+            line_contact(x, x**2 / 0.02 + gap_offset, E_star, **control)
+
+
+def test_line_contact_energy_fields_are_finite_just_inside_the_range():
+    x = np.linspace(-1e-3, 1e-3, 41)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = line_contact(x, x**2 / 0.02, 1e-290, 1e5)
+    assert r.success and r.energy_fell is True
+    assert np.all(np.isfinite(_fields(r))) and r.stored_energy > 0
+
+
+def test_influence_contact_names_w_when_its_scale_overflows_the_energy():
+    with pytest.raises(
+        binlin.ParameterError, match=r"W \(its largest diagonal entry\): 1.1.*e[+]300 .* energy"
+    ):
+        influence_contact(1e300 * (np.eye(5) + 0.1), np.zeros(5), 1e5)
+
+
+@pytest.mark.parametrize("control", ["load", "approach"])
+def test_line_contact_over_extreme_scales_refuses_or_reports_finite_verified_fields(control):
+    # moduli, load or approach and lengths (grid and gaps alike) each over
+    # hundreds of decades: a ParameterError, or a verified answer whose every
+    # reported field is a finite float (the energy's fall included)
+    rng = np.random.default_rng(20261225)
+    outcomes = {"refused": 0, "solved": 0}
+    for _ in range(60):
+        E_star = 10.0 ** rng.uniform(-300, 300)
+        L = 10.0 ** rng.uniform(-250, 250)
+        value = 10.0 ** rng.uniform(-300, 300)
+        x = np.linspace(-1.0, 1.0, 21) * L
+        gap = 0.1 * (x / L) ** 2 * L
+        kwargs = {"load": value} if control == "load" else {"approach": float(gap.min() + value)}
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                r = line_contact(x, gap, E_star, **kwargs)
+        except binlin.ParameterError:
+            outcomes["refused"] += 1
+            continue
+        assert r.success, (E_star, L, kwargs)
+        assert np.all(np.isfinite(_fields(r))), (E_star, L, kwargs)
+        assert r.energy_fell is (True if control == "load" else None)
+        outcomes["solved"] += 1
+    assert min(outcomes.values()) >= 10
+
+
+@pytest.mark.parametrize("control", ["load", "approach"])
+def test_surface_over_extreme_scales_refuses_or_reports_finite_verified_fields(control):
+    rng = np.random.default_rng(20261226)
+    outcomes = {"refused": 0, "solved": 0}
+    for _ in range(40):
+        E_star = 10.0 ** rng.uniform(-300, 300)
+        L = 10.0 ** rng.uniform(-150, 150)
+        value = 10.0 ** rng.uniform(-300, 300)
+        x = np.linspace(-1.0, 1.0, 8) * L
+        gap = 0.1 * (x[:, None] ** 2 + x[None, :] ** 2) / L
+        kwargs = {"load": value} if control == "load" else {"approach": float(gap.min() + value)}
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                r = surface_contact(x, x, gap, E_star, **kwargs)
+        except binlin.ParameterError:
+            outcomes["refused"] += 1
+            continue
+        assert r.success, (E_star, L, kwargs)
+        assert np.all(np.isfinite(_fields(r))), (E_star, L, kwargs)
+        outcomes["solved"] += 1
+    assert min(outcomes.values()) >= 5
+
+
+def test_surface_names_the_input_whose_stored_energy_leaves_the_float_range():
+    # cells of 1e100 m: pressure, length and their product are representable,
+    # the stored energy F x L (about 1e319) is not
+    x = y = np.linspace(-1.0, 1.0, 16) * 1e100
+    gap = (x[:, None] ** 2 + y[None, :] ** 2) / 1e102
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(binlin.ParameterError, match="load: 1e[+]215 .* energy scale"):
+            surface_contact(x, y, gap, 1e11, 1e215)

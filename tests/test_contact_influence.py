@@ -238,3 +238,25 @@ def test_beam_positions_that_do_not_broadcast_are_named():
 
     with pytest.raises(ProblemError, match=r"x, s: shapes \(2,\) and \(3,\)"):
         simply_supported_beam([0.5, 0.2], [0.5, 0.2, 0.1], 1.0, 1.0)
+
+
+@pytest.mark.parametrize("kernel", [strip_kernel, flamant_kernel])
+def test_far_kernel_entries_are_accurate_to_a_few_ulps(kernel):
+    # positive_definite_datum needs every entry to a few ulps of its size;
+    # the printed form of eq. 49 cancels x ln x terms, k ulps at entry k
+    n = 10**6
+    k = np.array([1_000, 10_000, 100_000, n - 1])
+    c = kernel(n, 1.0, 2.0 / np.pi, 1.0)[k]  # 2 / (pi E*) = 1, R = dx
+    # -int_{-1/2}^{1/2} ln|k - t| dt = -ln k + 1/(24 k^2) + 1/(320 k^4) + ...
+    strip = -np.log(k) + 1.0 / (24.0 * k**2) + 1.0 / (320.0 * k**4)
+    exact = strip if kernel is strip_kernel else -np.log(k)
+    np.testing.assert_allclose(c, exact, rtol=0, atol=1e-13)
+
+
+def test_johnson_strip_in_extreme_units_does_not_overflow_on_the_way():
+    # zones of 1e-250 m on a modulus of 1e-142 Pa: p / E* would be 1e392,
+    # the displacement per unit zone force only about 1e142
+    dx = 1e-250
+    c = strip_kernel(5, dx, 1e-142)
+    assert np.all(np.isfinite(c))
+    np.testing.assert_allclose(c / c[0], strip_kernel(5, 1.0, 1.0) / strip_kernel(5, 1.0, 1.0)[0])

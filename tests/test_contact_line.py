@@ -241,3 +241,45 @@ def test_a_boolean_is_not_a_modulus_or_load():
         line_contact(X, V, True, 1e3)
     with pytest.raises(ProblemError, match="load: must be a positive number, got the boolean"):
         line_contact(X, V, 1e11, True)
+
+
+def test_stored_energy_moves_with_the_datum_by_c_f_squared_over_two():
+    x = np.linspace(-1e-3, 1e-3, 401)
+    gap = x**2 / (2 * R)
+    runs = {ref: line_contact(x, gap, E_STAR, P, ref_radius=ref) for ref in (0.01, 1.0, 100.0)}
+    for r in runs.values():
+        # f'u / 2 = (F D - f'v) / 2: measured on the datum, like D
+        assert r.stored_energy == pytest.approx(0.5 * (P * r.approach - r.force @ gap), rel=1e-9)
+    for a, b in ((0.01, 1.0), (1.0, 100.0)):
+        c = 2.0 / (np.pi * E_STAR) * np.log(b / a)  # added to every entry of W
+        shift = runs[b].stored_energy - runs[a].stored_energy
+        assert shift == pytest.approx(c * P**2 / 2, rel=1e-9)
+        np.testing.assert_allclose(runs[b].force, runs[a].force, rtol=0, atol=1e-9 * P)
+
+
+def test_energy_fell_is_not_applicable_to_lemke_pivots():
+    from binlin.contact.paper import paper_scene
+
+    x, v, E = paper_scene()
+    lemke = line_contact(x, v, E, 150e3, method="lemke")
+    assert lemke.success and lemke.energy_history.size > 2
+    assert not np.all(np.diff(lemke.energy_history) < 0)  # Lemke's F x D need not fall
+    assert lemke.energy_fell is None
+    assert (
+        "energy fell every iteration: n/a (not the paper's reversal iterations)" in lemke.summary()
+    )
+    # the paper's reversals, block or single: U falls at every step (section 5)
+    for policy in ("block", "single"):
+        r = line_contact(x, v, E, 150e3, method="factor", policy=policy)
+        assert r.success and r.energy_fell is True
+    approach = line_contact(x, v, E, approach=lemke.approach)
+    assert approach.energy_fell is None
+    assert "n/a (approach control)" in approach.summary()
+
+
+def test_numbers_given_as_strings_are_read_and_kept_as_floats():
+    x = np.linspace(-1e-3, 1e-3, 41)
+    r = line_contact(x, x**2 / (2 * R), "1e11", "1e5")
+    ref = line_contact(x, x**2 / (2 * R), 1e11, 1e5)
+    assert r.load == 1e5 and isinstance(r.load, float)
+    np.testing.assert_array_equal(r.force, ref.force)

@@ -88,3 +88,22 @@ def test_bad_stack_and_jack_force():
             RollStack(**kwargs)
     with pytest.raises(ProblemError, match="jack_force: must be a number"):
         RollStack().solve("strong")
+
+
+def test_roll_stack_keeps_the_numbers_it_checked():
+    # "1e7" passes positive() as a number, as everywhere in binlin; it is then
+    # held as one (it used to stay a string and break solve())
+    stack = RollStack(rolling_force="1e7", zones=np.int64(40), crown="0", nu="0.3")
+    assert stack.rolling_force == 1e7 and isinstance(stack.rolling_force, float)
+    assert stack.zones == 40 and type(stack.zones) is int
+    assert stack.crown == 0.0 and stack.nu == 0.3
+    ref = RollStack(zones=40).solve(0.5e6)
+    res = stack.solve("5e5")
+    assert res.success
+    np.testing.assert_array_equal(res.in_contact, ref.in_contact)
+
+
+@pytest.mark.parametrize("zones", [1, 10.0, True, "80"])
+def test_roll_stack_needs_an_integer_number_of_zones(zones):
+    with pytest.raises(ProblemError, match="zones: the number of zones must be an integer"):
+        RollStack(zones=zones)

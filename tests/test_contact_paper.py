@@ -72,3 +72,31 @@ def test_main_exits_non_zero_when_a_check_fails(tmp_path, monkeypatch, report):
     monkeypatch.setattr(paper, "run_example", lambda repeat: broken)
     assert paper.main(["--out", str(tmp_path), "--no-plot"]) == 1
     assert "FAIL" in (tmp_path / "table.md").read_text()
+
+
+def test_the_papers_table_2_is_beside_binlins(report, tmp_path, capsys):
+    from binlin.contact.paper import PAPER_TABLE2, PAPER_TABLE2_TOTALS
+
+    # the counts of the paper's Table 2 (section 7), for its three methods
+    assert [len(PAPER_TABLE2[F]["resolve"]) for F in PAPER_LOADS] == [3, 7, 4]
+    assert PAPER_TABLE2_TOTALS[150e3]["resolve"] == 434.59  # as printed
+    for case, F in zip(report["cases"], PAPER_LOADS, strict=True):
+        paper = case["paper_table2"]
+        assert paper["iterations"] == len(PAPER_TABLE2[F]["storage"])
+        assert paper["times_as_printed"]["schur"] == list(PAPER_TABLE2[F]["schur"])
+    ours = [c["methods"]["resolve"]["iterations"] for c in report["cases"]]
+    note = report["paper_comparison"]
+    assert f"binlin {' / '.join(map(str, ours))}" in note and "Table 2 3 / 7 / 4" in note
+    if ours != [3, 7, 4]:
+        assert "they differ" in note and "neither its contour nor its modulus" in note
+
+    assert main(["--out", str(tmp_path), "--no-plot", "--repeat", "1"]) == 0
+    printed = capsys.readouterr().out
+    md = (tmp_path / "table.md").read_text()
+    data = json.loads((tmp_path / "table.json").read_text())
+    for text in (printed, md):
+        assert "Table 2: iterations" in text and "Table 2: total" in text
+        assert "Table 2 3 / 7 / 4" in text
+    assert "= 434.59" in printed and "| 150 | 164 | 3 | 7 | 7 |" in md
+    assert [c["paper_table2"]["iterations"] for c in data["cases"]] == [3, 7, 4]
+    assert data["paper_comparison"] == note

@@ -73,9 +73,9 @@ def test_love_is_even_and_largest_at_the_centre():
     assert U.argmax() == U.size // 2 and np.all(U > 0)
 
 
-@pytest.mark.parametrize("a, b", [(0.0, 1.0), (1.0, -1.0), (np.nan, 1.0)])
-def test_love_rejects_bad_half_widths(a, b):
-    with pytest.raises(binlin.ProblemError, match="half-widths"):
+@pytest.mark.parametrize("a, b, name", [(0.0, 1.0, "a"), (1.0, -1.0, "b"), (np.nan, 1.0, "a")])
+def test_love_rejects_bad_half_widths(a, b, name):
+    with pytest.raises(binlin.ProblemError, match=f"{name}: must be positive and finite"):
         love_rectangle(0.0, 0.0, a, b)
 
 
@@ -135,6 +135,8 @@ def test_block_toeplitz_rejects_bad_kernels_and_zones():
         BlockToeplitzOperator(np.full((3, 3), np.nan))
     with pytest.raises(binlin.ProblemError, match="zones"):
         BlockToeplitzOperator(np.ones((3, 3)), zones=[0, 0])
+    with pytest.raises(binlin.ProblemError, match="symmetric: expected True or False"):
+        BlockToeplitzOperator(np.ones((3, 3)), symmetric="no")  # "no" was read as True
 
 
 # -- surface_contact ----------------------------------------------------------
@@ -394,3 +396,130 @@ def test_max_iter_is_checked(max_iter):
     x, y, gap = _paraboloid_grid()
     with pytest.raises(binlin.ParameterError, match="max_iter: must be a non-negative integer"):
         surface_contact(x, y, gap, 1e11, 1.0, max_iter=max_iter)
+
+
+# -- the lower-level helpers' own checks ----------------------------------------
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: love_rectangle("a", 0.0, 1.0, 1.0), "x: cannot be read as an array of floats"),
+        (lambda: love_rectangle(np.nan, 0.0, 1.0, 1.0), "x: contains NaN or infinite"),
+        (lambda: love_rectangle(0.0, 0.0, "one", 1.0), "a: must be a positive number"),
+        (lambda: love_rectangle(np.ones(3), np.ones(2), 1.0, 1.0), r"x, y: shapes \(3,\) and"),
+        (lambda: love_rectangle(0.0, 0.0, 1.0, 1.0, E_star=-1.0), "E_star: must be positive"),
+        (lambda: love_rectangle(0.0, 0.0, 1.0, 1.0, p=np.inf), "p: must be finite"),
+        (lambda: boussinesq_point(1.0, E_star=-1.0), "E_star: must be positive"),
+        (lambda: boussinesq_point(-1.0), "r: distances from the load must be non-negative"),
+        (lambda: boussinesq_point("r"), "r: cannot be read"),
+        (lambda: love_kernel(0, 3, 1.0, 1.0), "nx: the number of cells must be a positive"),
+        (lambda: love_kernel(1.5, 3, 1.0, 1.0), "nx: the number of cells must be a positive"),
+        (lambda: love_kernel(3, True, 1.0, 1.0), "ny: the number of cells must be a positive"),
+        (lambda: love_kernel(3, 3, 0.0, 1.0), "dx: must be positive"),
+        (lambda: love_kernel(3, 3, 1.0, 1.0, E_star=0.0), "E_star: must be positive"),
+        (lambda: deformation_bound(np.array([]), np.ones(1), 1.0), "gap: needs at least one"),
+        (lambda: deformation_bound([0.0, np.nan], np.ones(3), 1.0), "gap: contains NaN"),
+        (lambda: deformation_bound([0.0, 1.0], np.ones(1), 1.0), "kernel: has 1 entries for 2"),
+        (lambda: deformation_bound([0.0, 1.0], np.ones(3), 0.0), "force: must be positive"),
+        (lambda: BlockToeplitzOperator([["a"]]), "kernel: cannot be read as an array of floats"),
+        (lambda: BlockToeplitzOperator(np.ones((3, 3)), zones=[0.5]), "zones: must be a list of"),
+        (lambda: BlockToeplitzOperator(np.ones((3, 3)), zones=[]), "zones: need distinct"),
+        (
+            lambda: BlockToeplitzOperator(np.ones((3, 3))).convolve_grid(np.ones((5, 5))),
+            r"field: expected the grid's shape \(2, 2\), got \(5, 5\)",
+        ),
+    ],
+)
+def test_lower_level_helpers_name_the_bad_argument(call, match):
+    with pytest.raises(binlin.ProblemError, match=match):
+        call()
+
+
+def test_lower_level_helpers_read_numbers_given_as_strings():
+    # as the scenes do (a load of "1e5"): read as a number, used as one
+    assert love_rectangle(0.0, 0.0, "1", 1.0) == love_rectangle(0.0, 0.0, 1.0, 1.0)
+    assert boussinesq_point("2", E_star="1e11") == boussinesq_point(2.0, E_star=1e11)
+    assert deformation_bound([0.0, 1.0], [1.0, 0.5, 0.2], "2") == deformation_bound(
+        [0.0, 1.0], [1.0, 0.5, 0.2], 2.0
+    )
+    op = BlockToeplitzOperator(np.ones((3, 3)), zones=np.array([True, False, True, True]))
+    np.testing.assert_array_equal(op.zones, [0, 2, 3])
+    res = surface_contact(*_rough(3, 8, 8), "2e11", "3e-3")
+    assert res.success and res.E_star == 2e11 and res.load == 3e-3
+
+
+# -- BLAS threads: binlin's policy (binlin.engine.threads) ----------------------
+def _blas_threads() -> list[int]:
+    from threadpoolctl import threadpool_info
+
+    return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+
+
+@pytest.fixture
+def two_blas_threads(monkeypatch):
+    """The thread policy active with two BLAS threads in force outside it."""
+    from threadpoolctl import threadpool_limits
+
+    from binlin.engine import threads
+
+    if threads._blas() is None or not _blas_threads():
+        pytest.skip("no BLAS library that threadpoolctl can control")
+    monkeypatch.setattr(threads, "_USER_CHOSE", False)
+    monkeypatch.setattr(threads, "ENABLED", True)
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = _blas_threads()
+        if max(before) < 2:
+            pytest.skip("no BLAS library here runs threaded")
+        yield before
+
+
+def _threads_of_factor_calls(monkeypatch) -> list[list[int]]:
+    import binlin.contact.surface as surface
+
+    seen: list[list[int]] = []
+    for name in ("_POTRF", "_TRSM"):
+        inner = getattr(surface, name)
+
+        def spy(*args, _inner=inner, **kwargs):
+            seen.append(_blas_threads())
+            return _inner(*args, **kwargs)
+
+        monkeypatch.setattr(surface, name, spy)
+    return seen
+
+
+def test_surface_factorises_on_one_blas_thread(two_blas_threads, monkeypatch):
+    seen = _threads_of_factor_calls(monkeypatch)
+    x, y, gap = _rough(5, 24, 24)
+    assert surface_contact(x, y, gap, 2e11, 3e-3).success
+    assert seen and all(set(s) == {1} for s in seen)
+    assert _blas_threads() == two_blas_threads  # restored
+
+
+def test_surface_gives_a_large_factorisation_the_threads_back(two_blas_threads, monkeypatch):
+    from binlin.engine import threads
+
+    monkeypatch.setattr(threads, "PARALLEL_FROM", 0.0)  # every call counts as large
+    seen = _threads_of_factor_calls(monkeypatch)
+    x, y, gap = _rough(5, 24, 24)
+    assert surface_contact(x, y, gap, 2e11, 3e-3).success
+    assert seen and all(s == two_blas_threads for s in seen)
+
+
+# -- the fall of the stored energy -----------------------------------------------
+def test_surface_energy_fell_is_none_where_section_5_does_not_apply(monkeypatch):
+    import binlin.contact.surface as surface
+
+    x, y, gap = _rough(7, 14, 12)
+    # the kernel-level reversals: U falls
+    assert surface_contact(x, y, gap, 2e11, 3e-3).energy_fell is True
+    # a prescribed approach has no energy row
+    assert surface_contact(x, y, gap, 2e11, approach=float(gap.min()) + 1e-8).energy_fell is None
+    # the engine's Lemke pivots (forced by a stall at once) are not reversals
+    monkeypatch.setattr(surface, "_MAX_STALL", 0)
+    from binlin.engine import driver
+
+    real_solve = driver.solve
+    monkeypatch.setattr(driver, "solve", lambda p, **kw: real_solve(p, **kw, method="lemke"))
+    res = surface_contact(x, y, gap, 2e11, 3e-3, init=np.zeros(gap.shape, dtype=bool))
+    assert res.success and res.solution.method.startswith("lemke")
+    assert res.energy_fell is None

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ProblemError
-from .checks import finite, positive
+from .checks import count, finite, positive
 from .influence import beam_matrix
 from .scene import ContactResult, influence_contact
 
@@ -127,26 +127,32 @@ class RollStack:
     crown: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in (
-            "barrel_length",
-            "wr_diameter",
-            "bur_diameter",
-            "E",
-            "strip_width",
-            "rolling_force",
-        ):
-            positive(getattr(self, name), name)
+        # the checked values are stored (the dataclass is frozen): "1e7" is
+        # read as a number, as everywhere in binlin, and then held as one
+        checked: dict[str, float | int] = {
+            name: positive(getattr(self, name), name)
+            for name in (
+                "barrel_length",
+                "wr_diameter",
+                "bur_diameter",
+                "E",
+                "strip_width",
+                "rolling_force",
+            )
+        }
         for name in ("wr_span", "bur_span", "crown"):
-            finite(getattr(self, name), name, "in m")
+            checked[name] = finite(getattr(self, name), name, "in m")
         nu = finite(self.nu, "nu", "Poisson's ratio, in (-1, 0.5]")
         if not -1.0 < nu <= 0.5:
             raise ProblemError(f"nu: Poisson's ratio must lie in (-1, 0.5], got {self.nu!r}")
+        checked["nu"] = nu
+        checked["zones"] = count(self.zones, "zones", minimum=2)
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
         if self.wr_span < self.barrel_length or self.bur_span < self.barrel_length:
             raise ProblemError("wr_span, bur_span: the supports must lie outside the barrel")
         if self.strip_width > self.barrel_length:
             raise ProblemError("strip_width: the strip must fit on the barrel")
-        if not isinstance(self.zones, (int, np.integer)) or self.zones < 2:
-            raise ProblemError(f"zones: need an integer of at least 2, got {self.zones!r}")
 
     @property
     def dx(self) -> float:
@@ -200,10 +206,11 @@ class RollStack:
         """Contact along the barrel for a jack force ``J`` per chock (N);
         the total contact force is ``S - 2J``. ``options`` go to
         :func:`~binlin.contact.influence_contact` (``method``, ``init``, ...)."""
-        F = self.rolling_force - 2 * finite(jack_force, "jack_force", "in N per chock")
+        J = finite(jack_force, "jack_force", "in N per chock")
+        F = self.rolling_force - 2 * J
         if not F > 0:
             raise ProblemError(
-                f"jack_force: 2J = {2 * jack_force:.4g} N must be less than the rolling force "
+                f"jack_force: 2J = {2 * J:.4g} N must be less than the rolling force "
                 f"{self.rolling_force:.4g} N, or the rolls separate completely"
             )
         return influence_contact(

@@ -28,7 +28,9 @@ from typing import Any
 import numpy as np
 import scipy.fft as sfft
 
+from ..arrays import real_array, row_indices
 from ..errors import ProblemError
+from ..flags import check_flag
 from ..operators import SYMMETRY_RTOL, AbstractOperator
 
 __all__ = ["BlockToeplitzOperator"]
@@ -44,7 +46,8 @@ class BlockToeplitzOperator(AbstractOperator):
         ``(a, b)``.
     zones : array_like of int, optional
         Flat grid indices (``i * ny + j``) of the zones the operator acts on,
-        in the order of its rows; default all ``nx * ny`` zones.
+        distinct, in the order of its rows (or a boolean mask over the
+        ``nx * ny`` zones); default all of them.
     symmetric : bool, optional
         Declared symmetry; by default detected from the kernel
         (``K[a, b] == K[-a, -b]``, the reciprocal theorem).
@@ -62,7 +65,7 @@ class BlockToeplitzOperator(AbstractOperator):
     def __init__(
         self, kernel: Any, zones: Any = None, symmetric: bool | None = None, _kernel_hat: Any = None
     ) -> None:
-        K = np.ascontiguousarray(kernel, dtype=np.float64)
+        K = np.ascontiguousarray(real_array(kernel, "kernel", copy=False))
         if K.ndim != 2 or K.shape[0] % 2 == 0 or K.shape[1] % 2 == 0:
             raise ProblemError(
                 f"kernel: expected shape (2 nx - 1, 2 ny - 1) (odd sizes), got {K.shape}"
@@ -75,12 +78,13 @@ class BlockToeplitzOperator(AbstractOperator):
         if zones is None:
             self.zones = np.arange(n_grid)
         else:
-            z = np.asarray(zones).astype(np.int64, copy=False).ravel()
-            if z.size == 0 or z.min() < 0 or z.max() >= n_grid or np.unique(z).size != z.size:
+            z = row_indices(zones, n_grid, "zones", what="flat grid indices")
+            if z.size == 0 or np.unique(z).size != z.size:
                 raise ProblemError(f"zones: need distinct flat grid indices in [0, {n_grid})")
             self.zones = z
         self._i, self._j = np.divmod(self.zones, self.ny)
         self.shape = (self.zones.size, self.zones.size)
+        symmetric = check_flag(symmetric, "symmetric", "detect", ProblemError)
         if symmetric is None:
             scale = max(float(np.abs(K).max(initial=0.0)), 1e-300)
             symmetric = bool(np.all(np.abs(K - K[::-1, ::-1]) <= SYMMETRY_RTOL * scale))
@@ -110,7 +114,19 @@ class BlockToeplitzOperator(AbstractOperator):
     # -- grid-level products (used by the scene for the gap on every zone) --
     def convolve_grid(self, field: np.ndarray) -> np.ndarray:
         """``sum_{k,l} K[i-k, j-l] field[k, l]`` on the whole ``nx x ny``
-        grid (the displacement of every zone, in or out of ``zones``)."""
+        grid (the displacement of every zone, in or out of ``zones``).
+
+        Raises
+        ------
+        ProblemError
+            If ``field`` is not a real ``nx x ny`` array (the FFT would pad
+            or crop another shape without a word).
+        """
+        field = real_array(field, "field", copy=False)
+        if field.shape != (self.nx, self.ny):
+            raise ProblemError(
+                f"field: expected the grid's shape ({self.nx}, {self.ny}), got {field.shape}"
+            )
         f_hat = sfft.rfft2(field, s=self.fft_shape)
         return sfft.irfft2(f_hat * self._kernel_hat, s=self.fft_shape)[: self.nx, : self.ny]
 

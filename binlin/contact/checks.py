@@ -5,6 +5,7 @@ scene's internal scales out of the floating-point range)."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -13,10 +14,13 @@ from ..arrays import real_array
 from ..errors import ParameterError, ProblemError
 
 __all__ = [
+    "CONTROL_HINT",
+    "count",
     "finite",
     "finite_array",
     "positive",
     "representable_scales",
+    "scales_in_range",
     "uniform_spacing",
     "UNIFORM_RTOL",
 ]
@@ -53,6 +57,19 @@ def finite_array(x: Any, name: str, copy: bool = True) -> np.ndarray:
     return arr
 
 
+def count(value: Any, name: str, what: str = "zones", minimum: int = 1) -> int:
+    """``value`` as an int of at least ``minimum``; a float (even a whole
+    one: ``1.5`` would be truncated to another grid) or a boolean is refused."""
+    need = "a positive integer" if minimum == 1 else f"an integer of at least {minimum}"
+    if (
+        isinstance(value, (bool, np.bool_))
+        or not isinstance(value, (int, np.integer))
+        or value < minimum
+    ):
+        raise ProblemError(f"{name}: the number of {what} must be {need}, got {value!r}")
+    return int(value)
+
+
 def positive(value: Any, name: str, hint: str = "", allow_inf: bool = False) -> float:
     """``value`` as a positive float (finite unless ``allow_inf``)."""
     tail = f"; {hint}" if hint else ""
@@ -62,12 +79,11 @@ def positive(value: Any, name: str, hint: str = "", allow_inf: bool = False) -> 
     return v
 
 
-def representable_scales(
-    name: str,
-    value: Any,
-    hint: str = "give a value on the scale of the gaps and the grid (or the data in other units)",
-    **scales: float,
-) -> None:
+#: what to change when a load or approach puts a scale out of range
+CONTROL_HINT = "give a value on the scale of the gaps and the grid (or the data in other units)"
+
+
+def representable_scales(name: str, value: Any, hint: str = CONTROL_HINT, **scales: float) -> None:
     """Check that the internal scales a scene derives from its load or
     approach ``value`` (keyword: what the scale is, e.g. ``length=L``) are
     normal floats.
@@ -94,8 +110,63 @@ def representable_scales(
             )
 
 
+def scales_in_range(
+    inputs: Sequence[tuple[str, float, str]], **scales: tuple[float, Sequence[float]]
+) -> None:
+    """Check that a scene's internal and reported scales are normal floats,
+    naming the input to blame for the first that is not.
+
+    Parameters
+    ----------
+    inputs : sequence of (name, magnitude, hint)
+        The inputs the scales derive from (the load or approach, the
+        modulus, a length), each with a representative magnitude in SI
+        units and what to tell the user to change.
+    **scales : (float, sequence of float)
+        ``what=(scale, powers)``: a scale that varies as the product of the
+        inputs' magnitudes raised to ``powers`` (one per input).
+
+    Raises
+    ------
+    ParameterError
+        From :func:`representable_scales`, naming the input that pushes the
+        scale furthest in the direction it lies from 1 (the most decades of
+        the product, in SI units).
+    """
+    tiny = np.finfo(np.float64).tiny
+    for what, (s, powers) in scales.items():
+        if np.isfinite(s) and abs(s) >= tiny:
+            continue
+        direction = 1.0 if abs(s) > 1.0 else -1.0
+        with np.errstate(divide="ignore"):  # a zero magnitude contributes infinitely
+            decades = [
+                p * np.log10(abs(v)) * direction if p else -np.inf
+                for (_, v, _), p in zip(inputs, powers, strict=True)
+            ]
+        name, value, hint = inputs[int(np.argmax(decades))]
+        representable_scales(name, value, hint, **{what: s})
+
+
 def uniform_spacing(x: Any, name: str = "x") -> tuple[np.ndarray, float]:
     """Validate zone centres on a uniform, increasing grid; return ``(x, dx)``.
+
+    The influence matrix of a uniform grid is Toeplitz (one column holds
+    it), which is what the line and surface scenes build on.
+
+    Parameters
+    ----------
+    x : array_like
+        The zone centres (m).
+    name : str
+        The argument's name, for the error message.
+
+    Returns
+    -------
+    x : ndarray
+        The centres as a float copy.
+    dx : float
+        The mean spacing ``(x[-1] - x[0]) / (len(x) - 1)``; every step is
+        within a relative ``UNIFORM_RTOL = 1e-6`` of it.
 
     Raises
     ------

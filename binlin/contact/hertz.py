@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from .checks import positive
+from .checks import finite_array, positive
 
 __all__ = ["HertzLine", "HertzPoint", "hertz_line", "hertz_point"]
 
@@ -51,12 +51,12 @@ class HertzLine:
 
     def pressure(self, x: Any) -> np.ndarray:
         """``p0 sqrt(1 - x^2/a^2)`` inside the contact, 0 outside (Pa)."""
-        s = 1.0 - (np.asarray(x, dtype=np.float64) / self.a) ** 2
+        s = 1.0 - (finite_array(x, "x") / self.a) ** 2
         return self.p0 * np.sqrt(np.maximum(s, 0.0))
 
     def sag(self, x: Any) -> np.ndarray:
         """``u(0) - u(x)``, the datum-free surface sag (m) (module docstring)."""
-        x = np.abs(np.asarray(x, dtype=np.float64))
+        x = np.abs(finite_array(x, "x"))
         a, R = self.a, self.radius
         root = np.sqrt(np.maximum(x**2 - a**2, 0.0))
         outside = x**2 / (2 * R) - (x * root - a**2 * np.log((x + root) / a)) / (2 * R)
@@ -77,7 +77,7 @@ class HertzPoint:
 
     def pressure(self, r: Any) -> np.ndarray:
         """``p0 sqrt(1 - r^2/a^2)`` inside the contact, 0 outside (Pa)."""
-        s = 1.0 - (np.asarray(r, dtype=np.float64) / self.a) ** 2
+        s = 1.0 - (finite_array(r, "r") / self.a) ** 2
         return self.p0 * np.sqrt(np.maximum(s, 0.0))
 
 

@@ -52,9 +52,11 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import scipy.fft
 
 from ..errors import ProblemError
-from .checks import finite, finite_array, positive
+from .checks import count, finite, finite_array, positive
+from .toeplitz import ToeplitzOperator
 
 __all__ = [
     "combined_modulus",
@@ -63,6 +65,7 @@ __all__ = [
     "flamant_line_force",
     "strip_kernel",
     "flamant_kernel",
+    "positive_definite_datum",
     "simply_supported_beam",
     "beam_matrix",
 ]
@@ -77,10 +80,15 @@ def combined_modulus(E1: float, nu1: float, E2: float = np.inf, nu2: float = 0.0
 
     Parameters
     ----------
-    E1, E2 : float
-        Young's moduli in Pa (``E2 = inf``, the default, for a rigid body).
-    nu1, nu2 : float
-        Poisson's ratios, in ``(-1, 0.5]``.
+    E1 : float
+        Young's modulus of the first body (Pa; ``inf`` for a rigid body).
+    nu1 : float
+        Its Poisson's ratio, in ``(-1, 0.5]``.
+    E2 : float
+        Young's modulus of the second body (Pa); default ``inf``, a rigid
+        body, which gives ``E* = E1 / (1 - nu1^2)``, the paper's case.
+    nu2 : float
+        Its Poisson's ratio, in ``(-1, 0.5]`` (immaterial for a rigid body).
 
     Returns
     -------
@@ -133,11 +141,23 @@ def combined_modulus(E1: float, nu1: float, E2: float = np.inf, nu2: float = 0.0
 
 
 def _johnson_bracket(x: np.ndarray, a: float) -> np.ndarray:
-    """``(x+a) ln((x+a)/a)^2 - (x-a) ln((x-a)/a)^2`` with ``0 ln 0 = 0``."""
+    """``(x+a) ln((x+a)/a)^2 - (x-a) ln((x-a)/a)^2`` with ``0 ln 0 = 0``.
+
+    From ``|x| = 2a`` on it is evaluated as
+    ``4a ln|x/a| + 4x atanh(a/x) + 2a log1p(-(a/x)^2)``: the two terms of
+    the printed form grow like ``x ln x`` and cancel to ``O(a ln x)``, which
+    would leave the ``k``-th entry of a kernel with an error of ``k`` ulps
+    (and :func:`positive_definite_datum` relies on entries accurate to a few
+    ulps of their size)."""
     out = np.zeros_like(x, dtype=np.float64)
+    far = np.abs(x) >= 2.0 * a
+    u = a / x[far]
+    out[far] = 4.0 * a * np.log(np.abs(x[far]) / a) + 4.0 * x[far] * np.arctanh(u)
+    out[far] += 2.0 * a * np.log1p(-(u**2))
+    near = ~far
     for sign in (1.0, -1.0):
         s = x + sign * a
-        nz = s != 0.0
+        nz = near & (s != 0.0)
         out[nz] += sign * s[nz] * np.log((s[nz] / a) ** 2)
     return out
 
@@ -149,6 +169,33 @@ def johnson_datum(a: float, ref_radius: float, p: float, E_star: float) -> float
     .. math::
 
         k = \frac{4 a p}{\pi E^*}\left(1 + \ln\frac{R}{a}\right) .
+
+    With it the displacement of :func:`johnson_strip` vanishes at
+    ``|x| ~ R`` for ``R >> a``, as Flamant's does at ``R``: the strip and
+    Flamant kernels (:func:`strip_kernel`, :func:`flamant_kernel`) share
+    one datum.
+
+    Parameters
+    ----------
+    a : float
+        Half-width of the strip (m).
+    ref_radius : float
+        The reference radius ``R`` (m).
+    p : float
+        The pressure on the strip (Pa).
+    E_star : float
+        Effective modulus (Pa), see :func:`combined_modulus`.
+
+    Returns
+    -------
+    float
+        ``k`` (m).
+
+    Raises
+    ------
+    ProblemError
+        For ``a``, ``ref_radius`` or ``E_star`` not positive and finite, or a
+        non-finite ``p``.
     """
     a, ref_radius = positive(a, "a", "in m"), positive(ref_radius, "ref_radius", "in m")
     p, E_star = finite(p, "p", "the pressure in Pa"), positive(E_star, "E_star", "in Pa")
@@ -210,7 +257,9 @@ def johnson_strip(
     else:
         datum = 0.0 if k is None else finite(k, "k", "the datum constant in m")
     x = finite_array(x, "x")
-    return datum - p / (np.pi * E_star) * _johnson_bracket(x, a)
+    # the bracket is a times a function of x / a: scaled so, no intermediate
+    # (p / E*, or the bracket in m) leaves the float range before the result does
+    return datum - (p * a) / (np.pi * E_star) * (_johnson_bracket(x, a) / a)
 
 
 def flamant_line_force(x: Any, E_star: float, ref_radius: float, P: float = 1.0) -> np.ndarray:
@@ -223,6 +272,28 @@ def flamant_line_force(x: Any, E_star: float, ref_radius: float, P: float = 1.0)
 
     zero at the reference radius ``|x| = R`` (the plane-strain displacement
     is defined only up to this datum). Infinite at ``x = 0``.
+
+    Parameters
+    ----------
+    x : array_like
+        Positions relative to the force (m).
+    E_star : float
+        Effective modulus (Pa), see :func:`combined_modulus`.
+    ref_radius : float
+        The reference radius ``R`` (m).
+    P : float
+        The line force (N/m); default 1, an influence coefficient.
+
+    Returns
+    -------
+    ndarray
+        ``u_z`` at ``x`` (m), compression positive; negative beyond ``R``.
+
+    Raises
+    ------
+    ProblemError
+        For ``E_star`` or ``ref_radius`` not positive and finite, or
+        non-finite ``P`` or ``x``.
     """
     E_star = positive(E_star, "E_star")
     R = positive(ref_radius, "ref_radius")
@@ -233,9 +304,7 @@ def flamant_line_force(x: Any, E_star: float, ref_radius: float, P: float = 1.0)
 
 
 def _grid_check(n: int, dx: float) -> tuple[int, float]:
-    if not isinstance(n, (int, np.integer)) or isinstance(n, bool) or n < 1:
-        raise ProblemError(f"n: the number of zones must be a positive integer, got {n!r}")
-    return int(n), positive(dx, "dx")
+    return count(n, "n"), positive(dx, "dx")
 
 
 def strip_kernel(n: int, dx: float, E_star: float, ref_radius: float | None = None) -> np.ndarray:
@@ -259,11 +328,11 @@ def strip_kernel(n: int, dx: float, E_star: float, ref_radius: float | None = No
         Effective modulus (Pa).
     ref_radius : float, optional
         Reference radius of the datum (see :func:`johnson_strip`); default
-        the span of the grid, ``n dx``, for which every entry is positive and
-        ``W`` is positive definite (the logarithmic kernel is positive
-        definite on an interval shorter than four times its reference
-        radius, the interval's logarithmic capacity being a quarter of its
-        length).
+        the span of the grid, ``n dx``, for which every entry is positive.
+        ``W`` is positive definite exactly when ``ref_radius`` exceeds the
+        grid's logarithmic capacity, just under a quarter of the span
+        (:func:`positive_definite_datum`, which also proves it positive
+        definite on forces that sum to zero for every datum).
 
     Returns
     -------
@@ -290,7 +359,30 @@ def flamant_kernel(n: int, dx: float, E_star: float, ref_radius: float | None = 
                  \frac{2}{\pi E^*}\ln\frac{R}{|s|}\,ds
                = \frac{2}{\pi E^*}\left(1 + \ln\frac{2R}{\Delta x}\right).
 
-    Parameters as :func:`strip_kernel` (``ref_radius`` default ``n dx``).
+    Parameters
+    ----------
+    n : int
+        Number of zones.
+    dx : float
+        Zone width (m).
+    E_star : float
+        Effective modulus (Pa).
+    ref_radius : float, optional
+        Reference radius ``R`` of the datum (m); default the span of the
+        grid, ``n dx``. ``W`` is positive definite exactly when ``R``
+        exceeds just under a quarter of the span
+        (:func:`positive_definite_datum`).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        ``c[k] = W[i, i+k]`` in m per (N/m).
+
+    Raises
+    ------
+    ProblemError
+        For ``n`` not a positive integer, or ``dx``, ``E_star`` or
+        ``ref_radius`` not positive and finite.
     """
     n, dx = _grid_check(n, dx)
     E_star = positive(E_star, "E_star")
@@ -299,6 +391,154 @@ def flamant_kernel(n: int, dx: float, E_star: float, ref_radius: float | None = 
     c[0] = 2.0 / (np.pi * E_star) * (1.0 + np.log(2.0 * R / dx))
     c[1:] = flamant_line_force(np.arange(1, n) * dx, E_star, R)
     return c
+
+
+#: lower bound of f'Wf / (kappa |f|^2), kappa = 2 / (pi E*), over the forces f
+#: that sum to zero, for every grid and datum (proof in positive_definite_datum)
+_SUM_FREE_BOUND = {"strip": 32.0 / (9.0 * np.pi), "flamant": 32.0 / (9.0 * np.pi) - 0.1448}
+#: ulps of kappa (|ln(2R/dx)| + ln(2n) + 2) allowed per kernel entry and per
+#: term of an FFT product: the rounding that counts as zero
+_ROUNDING_ULPS = 32.0
+#: preconditioned conjugate-gradient steps before an undecided sign counts as zero
+_PD_MAX_STEPS = 200
+
+
+def positive_definite_datum(
+    n: int, dx: float, ref_radius: float | None = None, influence: str = "strip"
+) -> bool:
+    r"""Whether the plane-strain ``W`` of :func:`strip_kernel` or
+    :func:`flamant_kernel` is positive definite, in ``O(n log n)``.
+
+    Approach control needs it (a prescribed approach has one answer for
+    every gap only then); it depends on ``n`` and ``ref_radius / dx``
+    alone, not on the modulus (a factor of ``W``).
+
+    Parameters
+    ----------
+    n, dx, ref_radius
+        As for :func:`strip_kernel` (``ref_radius`` default ``n dx``).
+    influence : {"strip", "flamant"}
+        The kernel.
+
+    Returns
+    -------
+    bool
+        True if ``W`` is positive definite; False if not, or if its least
+        eigenvalue is within rounding of zero (singular), as
+        :meth:`ToeplitzOperator.positive_definite` counts it.
+
+    Notes
+    -----
+    With ``kappa = 2 / (pi E*)``, ``W = kappa (Phi + ln(R/dx) 11')``, where
+    ``Phi`` is the kernel for ``R = dx``: the strip's
+    ``phi_k = -int_{-1/2}^{1/2} ln|k - t| dt``, Flamant's ``phi_k = -ln k``,
+    both with ``phi_0 = 1 + ln 2``.
+
+    1. *On forces that sum to zero,* ``f'Phi f >= l |f|^2``. For the strip,
+       Frullani's ``-ln|x| = int_0^inf (cos(x s) - e^{-s}) ds / s``
+       averaged over a zone gives
+       ``phi_k = int_0^inf (j(s) cos(k s) - e^{-s}) ds / s`` with
+       ``j(s) = sin(s/2) / (s/2)``, so for ``sum f = 0``
+       ``f'Phi f = 1/2 int_{-pi}^{pi} |F(s)|^2 psi(s) ds``
+       (``F(s) = sum_k f_k e^{iks}``), where on ``(0, pi]``
+
+       .. math::
+
+           \psi(s) = \sum_m \frac{j(s + 2\pi m)}{|s + 2\pi m|}
+           = 2\sin\frac s2\Big[\sum_{m\ge0}\frac{(-1)^m}{(s+2\pi m)^2}
+             + \sum_{p\ge1}\frac{(-1)^{p+1}}{(2\pi p-s)^2}\Big],
+
+       two alternating series of decreasing terms, each at least its first
+       two terms: ``psi >= 32 / (9 pi^2)`` (the bound is least at
+       ``s = pi``), and by Parseval ``l = 32 / (9 pi)``. Flamant's ``Phi``
+       is the strip's less ``delta_k = ln k + 1 - (k+1/2) ln(k+1/2) +
+       (k-1/2) ln(k-1/2)`` off the diagonal (``0 < delta_k <= 0.046``,
+       ``2 sum delta_k < 0.1448``), so ``l = 32 / (9 pi) - 0.1448``. (So
+       load control is well posed for every datum.)
+    2. Hence ``W`` is positive definite exactly when
+       ``mu = min {f'Wf : sum f = 1} > 0``: a force with ``sum f = t != 0``
+       has ``f'Wf >= t^2 mu``, one with ``sum f = 0`` has
+       ``f'Wf >= kappa l |f|^2``. ``mu`` is the approach of a rigid flat
+       punch spanning the grid under a unit load, on the datum; it grows by
+       ``kappa ln(R'/R)`` when the datum moves from ``R`` to ``R'``, so
+       ``W`` is positive definite exactly when ``R`` exceeds the grid's
+       discrete logarithmic capacity (just under a quarter of the span,
+       the continuous interval's).
+    3. ``mu`` is bracketed by conjugate gradients on ``sum f = 1`` (FFT
+       products, T. Chan's circulant preconditioner; a few steps): every
+       such ``f`` has ``mu <= f'Wf``, and with ``g = Wf - mean(Wf)`` (the
+       gradient on the constraint), ``mu >= f'Wf - |g|^2 / (kappa l)``
+       (``e = f_min - f`` sums to zero: ``f_min'W f_min = f'Wf + 2e'g +
+       e'We``). The iteration stops once the bracket excludes zero.
+
+    The test runs on ``W / kappa``. Rounding: its entries are accurate to a
+    few ulps of ``|ln(2R/dx)| + ln(2n) + 2``, so it is within ``2n`` times
+    that of the exact matrix in norm; :data:`_ROUNDING_ULPS` of it per
+    entry is taken off ``l`` and counts as zero. The argument covers every
+    ``n`` below about ``10^12``.
+    """
+    n, dx = _grid_check(n, dx)
+    kernels = {"strip": strip_kernel, "flamant": flamant_kernel}
+    if not isinstance(influence, str) or influence not in kernels:
+        raise ProblemError(f"influence: unknown {influence!r}; choose 'strip' or 'flamant'")
+    R = positive(n * dx if ref_radius is None else ref_radius, "ref_radius")
+    c = kernels[influence](n, dx, 2.0 / np.pi, R)  # E* = 2 / pi: kappa = 1
+    if not c[0] > 0.0:
+        return False
+    size = abs(np.log(2.0 * R / dx)) + np.log(2.0 * n) + 2.0
+    rounding = _ROUNDING_ULPS * 2.0 * n * np.finfo(float).eps * size
+    return _flat_punch_compliance_positive(
+        ToeplitzOperator(c), _SUM_FREE_BOUND[influence] - rounding, rounding
+    )
+
+
+def _flat_punch_compliance_positive(W: ToeplitzOperator, sum_free: float, zero: float) -> bool:
+    """Whether ``mu = min {f'Wf : sum f = 1}`` exceeds ``zero``, given
+    ``f'Wf >= sum_free |f|^2`` on forces summing to zero (step 3 of
+    :func:`positive_definite_datum`)."""
+    c, n = W.kernel, W.n
+    # T. Chan's circulant for W; its eigenvalue on 1 is irrelevant (the
+    # directions sum to zero), a non-positive one is replaced (it only
+    # preconditions)
+    k = np.arange(n)
+    chan = ((n - k) * c + k * np.concatenate([[0.0], c[:0:-1]])) / n
+    eig = scipy.fft.rfft(chan).real
+    eig[0] = 1.0
+    eig[eig <= 0.0] = eig.max()
+
+    def precondition(r: np.ndarray) -> np.ndarray:
+        y = scipy.fft.irfft(scipy.fft.rfft(r) / eig, n=n)
+        return y - y.mean()
+
+    f = np.full(n, 1.0 / n)
+    Wf = W.matvec(f)
+    fresh = True
+    d, rz = np.zeros(n), 1.0  # the first direction is the preconditioned gradient
+    for _ in range(_PD_MAX_STEPS):
+        U = float(f @ Wf)
+        g = Wf - Wf.mean()
+        decided = U <= zero or U - float(g @ g) / sum_free > zero
+        if decided and not fresh:
+            # decide on values recomputed from f, not the recurrences
+            f = f / f.sum()
+            Wf, fresh = W.matvec(f), True
+            continue
+        if decided:
+            return bool(U > zero)
+        fresh = False
+        r = -g
+        z = precondition(r)
+        rz_new = float(r @ z)
+        d = z + (rz_new / rz) * d
+        rz = rz_new
+        Wd = W.matvec(d)
+        curvature = float(d @ Wd)
+        if not curvature > 0.0:
+            return False  # W is not positive definite on the forces summing to zero
+        alpha = rz / curvature
+        f = f + alpha * d
+        Wf = Wf + alpha * Wd
+    return False
 
 
 def simply_supported_beam(
@@ -363,7 +603,34 @@ def beam_matrix(
     positions: Any, length: float, EI: float, offset: float = 0.0, kGA: float | None = None
 ) -> np.ndarray:
     """The dense, symmetric beam-bending ``W`` for loads and deflections at
-    ``positions`` (m, measured in the same frame as ``offset``, the position
-    of the left support); see :func:`simply_supported_beam`."""
+    ``positions``; see :func:`simply_supported_beam`.
+
+    Parameters
+    ----------
+    positions : array_like
+        Where the loads act and the deflections are taken (m, in the same
+        frame as ``offset``); flattened.
+    length : float
+        Span between the supports (m).
+    EI : float
+        Bending stiffness (N m^2).
+    offset : float
+        Position of the left support in the frame of ``positions`` (m), so
+        that zone centres of a mill's roll can be given as they are.
+    kGA : float, optional
+        Shear stiffness (N); ``None`` for Euler-Bernoulli.
+
+    Returns
+    -------
+    ndarray, shape (k, k)
+        ``W[i, j]``, the deflection at ``positions[i]`` per newton at
+        ``positions[j]`` (m/N).
+
+    Raises
+    ------
+    ProblemError
+        For non-finite positions or ``offset``, a position outside the
+        supports, or ``length``, ``EI`` or ``kGA`` not positive and finite.
+    """
     p = finite_array(positions, "positions").ravel() - finite(offset, "offset", "in m")
     return simply_supported_beam(p[:, None], p[None, :], length, EI, kGA)

@@ -56,6 +56,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ProblemError
+from .checks import finite, finite_array, positive
 
 __all__ = ["love_rectangle", "boussinesq_point"]
 
@@ -100,6 +101,13 @@ def love_rectangle(
     ndarray
         ``u_z`` (m), positive into the body (in the direction of ``p``).
 
+    Raises
+    ------
+    ProblemError
+        Naming the argument: ``x`` or ``y`` not finite numbers or not
+        broadcasting together, ``a``, ``b`` or ``E_star`` not positive and
+        finite, ``p`` not finite.
+
     Examples
     --------
     The centre of a square of side ``2a`` moves ``8 a asinh(1) p / (pi E*)``:
@@ -109,16 +117,10 @@ def love_rectangle(
     >>> bool(np.isclose(love_rectangle(0.0, 0.0, 1.0, 1.0), 8 * np.arcsinh(1.0) / np.pi))
     True
     """
-    if not (np.isfinite(a) and np.isfinite(b) and a > 0 and b > 0):
-        raise ProblemError(f"a, b: half-widths must be positive and finite, got a={a!r}, b={b!r}")
-    if not (np.isfinite(E_star) and E_star > 0):
-        raise ProblemError(
-            f"E_star: the combined modulus must be positive and finite, got {E_star!r}"
-        )
-    if not np.isfinite(p):
-        raise ProblemError(f"p: the pressure must be finite, got {p!r}")
-    x = np.asarray(x, dtype=np.float64)
-    y = np.asarray(y, dtype=np.float64)
+    a, b = positive(a, "a", "the half-width in m"), positive(b, "b", "the half-width in m")
+    E_star = positive(E_star, "E_star", "the combined modulus in Pa")
+    p = finite(p, "p", "the pressure in Pa")
+    x, y = _points(x, y)
     G = _primitive
     total = G(x + a, y + b) - G(x - a, y + b) - G(x + a, y - b) + G(x - a, y - b)
     return p / (np.pi * E_star) * total
@@ -127,7 +129,31 @@ def love_rectangle(
 def boussinesq_point(r: Any, E_star: float = 1.0, P: float = 1.0) -> np.ndarray:
     """Boussinesq's surface displacement at distance ``r`` from a normal
     point force ``P`` on a half-space: ``u_z = P / (pi E* r)`` (Johnson
-    1985, section 3.2, with ``1/E* = (1 - nu^2)/E``); singular at ``r = 0``."""
-    r = np.asarray(r, dtype=np.float64)
+    1985, section 3.2, with ``1/E* = (1 - nu^2)/E``); singular at ``r = 0``
+    (infinite there).
+
+    Raises
+    ------
+    ProblemError
+        For a negative or non-finite distance, a non-positive modulus or a
+        non-finite force.
+    """
+    r = finite_array(r, "r")
+    if np.any(r < 0):
+        raise ProblemError("r: distances from the load must be non-negative")
+    E_star = positive(E_star, "E_star", "the combined modulus in Pa")
+    P = finite(P, "P", "the force in N")
     with np.errstate(divide="ignore"):
         return P / (np.pi * E_star * r)
+
+
+def _points(x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Finite surface coordinates ``x`` and ``y`` broadcast together."""
+    x, y = finite_array(x, "x"), finite_array(y, "y")
+    try:
+        return tuple(np.broadcast_arrays(x, y))  # type: ignore[return-value]
+    except ValueError:
+        raise ProblemError(
+            f"x, y: shapes {x.shape} and {y.shape} do not broadcast together "
+            "(give y[None, :] beside x[:, None] for a grid of points)"
+        ) from None

@@ -62,12 +62,48 @@ from ..engine.factor import solve_active_set
 from ..engine.kernel import ACTIVE, LOWER
 from .scene import ContactResult, line_contact
 
-__all__ = ["paper_scene", "run_example", "iterates", "main", "PAPER_LOADS", "PAPER_METHODS"]
+__all__ = [
+    "paper_scene",
+    "run_example",
+    "iterates",
+    "main",
+    "PAPER_LOADS",
+    "PAPER_METHODS",
+    "PAPER_TABLE2",
+    "PAPER_TABLE2_TOTALS",
+]
 
 #: the three loads of the paper's Table 2 (N/m)
 PAPER_LOADS = (300e3, 150e3, 30e3)
 #: the paper's three methods and the default
 PAPER_METHODS = ("resolve", "storage", "schur", "auto")
+#: the paper's Table 2: for each of :data:`PAPER_LOADS`, the time of each
+#: iteration by the methods of sections 2, 4 and 6, as printed (the paper
+#: gives no unit, nor the contour and modulus of its example)
+PAPER_TABLE2: dict[float, dict[str, tuple[float, ...]]] = {
+    300e3: {
+        "resolve": (61.88, 60.60, 60.58),
+        "storage": (14.49, 1.38, 0.66),
+        "schur": (16.49, 0.12, 0.13),
+    },
+    150e3: {
+        "resolve": (64.18, 64.18, 63.79, 61.27, 61.78, 61.38, 61.44),
+        "storage": (7.54, 8.82, 3.59, 1.48, 1.00, 0.75, 0.67),
+        "schur": (19.74, 0.32, 1.43, 2.20, 2.73, 3.04, 3.30),
+    },
+    30e3: {
+        "resolve": (62.67, 62.02, 62.03, 62.24),
+        "storage": (2.51, 0.70, 0.53, 0.54),
+        "schur": (26.82, 11.20, 11.45, 11.65),
+    },
+}
+#: the totals of Table 2 as printed (two differ from the sums of their rows:
+#: 434.59 for 438.02, section 2 at 150; 61.11 for 61.12, section 6 at 30)
+PAPER_TABLE2_TOTALS: dict[float, dict[str, float]] = {
+    300e3: {"resolve": 183.06, "storage": 16.53, "schur": 16.74},
+    150e3: {"resolve": 434.59, "storage": 23.85, "schur": 32.76},
+    30e3: {"resolve": 248.96, "storage": 4.28, "schur": 61.11},
+}
 _SECTIONS = {"resolve": "section 2", "storage": "section 4", "schur": "section 6", "auto": "auto"}
 #: the methods whose iterations the paper says are identical
 _SAME_ITERATIONS = ("resolve", "storage", "schur")
@@ -154,7 +190,7 @@ def run_example(
                 "toggle_sets": _toggle_sets(r),
                 "approach_per_iteration_m": (energy / F).tolist(),
                 "energy_per_iteration_J_per_m": energy.tolist(),
-                "energy_fell": bool(r.energy_fell),
+                "energy_fell": r.energy_fell,
                 "force_balance_error": r.force_balance_error,
                 "certificate_max_relative": r.solution.certificate.max_relative,
             }
@@ -164,9 +200,17 @@ def run_example(
         auto_same = (
             "auto" in runs and same and runs["auto"]["toggle_sets"] == runs[same[0]]["toggle_sets"]
         )
+        table2 = PAPER_TABLE2.get(F)
         cases.append(
             {
                 "load_N_per_m": F,
+                "paper_table2": None
+                if table2 is None
+                else {
+                    "iterations": len(table2["resolve"]),
+                    "times_as_printed": {m: list(t) for m, t in table2.items()},
+                    "totals_as_printed": PAPER_TABLE2_TOTALS[F],
+                },
                 "zones_in_contact": int(ref.in_contact.sum()),
                 "contact_fraction": float(ref.in_contact.mean()),
                 "contact_regions": len(ref.contact_regions),
@@ -187,7 +231,7 @@ def run_example(
         ),
         "identical_iterations_resolve_storage_schur": all(c["identical_iterations"] for c in cases),
         "energy_fell_every_iteration": all(
-            r["energy_fell"] for c in cases for r in c["methods"].values()
+            r["energy_fell"] is True for c in cases for r in c["methods"].values()
         ),
         "three_regimes_appear": all(regimes.values()) if len(loads) == 3 else True,
     }
@@ -205,7 +249,32 @@ def run_example(
         "regimes": regimes,
         "checks": checks,
         "ok": all(checks.values()),
+        "paper_comparison": _comparison(cases),
     }
+
+
+def _comparison(cases: list[dict[str, Any]]) -> str:
+    """How the iteration counts compare with the paper's Table 2, in words."""
+    pairs = [
+        (c["methods"][next(iter(c["methods"]))]["iterations"], c["paper_table2"]["iterations"])
+        for c in cases
+        if c["paper_table2"] is not None
+    ]
+    if not pairs:
+        return "no load of the paper's Table 2 was solved"
+    ours = " / ".join(str(a) for a, _ in pairs)
+    theirs = " / ".join(str(b) for _, b in pairs)
+    verdict = (
+        "the same"
+        if all(a == b for a, b in pairs)
+        else "they differ: the paper gives neither its contour nor its modulus, so this "
+        "scene is designed to show its three regimes, not to reproduce its iterations"
+    )
+    return (
+        f"iterations (solves, the first estimate included) per load: binlin {ours}, "
+        f"the paper's Table 2 {theirs}; {verdict}. The paper's times are as printed "
+        "(no unit given), binlin's in ms on this machine"
+    )
 
 
 def _regimes(cases: list[dict[str, Any]]) -> dict[str, bool]:
@@ -235,6 +304,18 @@ def _table_rows(report: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
             ["", "total"]
             + [f"= {1e3 * c['methods'][m]['seconds_iterations_total']:.3f}" for m in methods]
         )
+        rows.append(["", "iterations"] + [str(c["methods"][m]["iterations"]) for m in methods])
+        paper = c["paper_table2"]
+        if paper is not None:  # the paper's rows, for its three methods
+            printed = paper["totals_as_printed"]
+            rows.append(
+                ["", "Table 2: iterations"]
+                + [str(paper["iterations"]) if m in printed else "" for m in methods]
+            )
+            rows.append(
+                ["", "Table 2: total"]
+                + [f"= {printed[m]:.2f}" if m in printed else "" for m in methods]
+            )
     return header, rows
 
 
@@ -247,7 +328,8 @@ def _markdown(report: dict[str, Any]) -> str:
         f"E* = {report['scene']['E_star_Pa'] / 1e6:g} MPa, {report['scene']['influence']}; "
         f"policy {report['scene']['policy']}.",
         "",
-        "Time of each iteration (ms; minimum over repeats):",
+        "Time of each iteration (ms; minimum over repeats), with the paper's Table 2 "
+        "iteration counts and totals (as printed, no unit given):",
         "",
         "| " + " | ".join(header) + " |",
         "|" + "---|" * len(header),
@@ -255,21 +337,33 @@ def _markdown(report: dict[str, Any]) -> str:
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     lines += [
         "",
-        "| load (kN/m) | zones in contact | regions | iterations | identical iterations "
-        "| D falls |",
+        "| load (kN/m) | zones in contact | regions | iterations | the paper's (Table 2) "
+        "| identical iterations | D falls |",
     ]
-    lines += ["|---|---|---|---|---|---|"]
+    lines += ["|---|---|---|---|---|---|---|"]
     for c in report["cases"]:
         its = c["methods"][next(iter(c["methods"]))]["iterations"]
-        fell = all(r["energy_fell"] for r in c["methods"].values())
+        paper = c["paper_table2"]
         lines.append(
             f"| {c['load_N_per_m'] / 1e3:g} | {c['zones_in_contact']} | "
             f"{c['contact_regions']} | {its} | "
-            f"{'yes' if c['identical_iterations'] else 'NO'} | {'yes' if fell else 'NO'} |"
+            f"{'-' if paper is None else paper['iterations']} | "
+            f"{'yes' if c['identical_iterations'] else 'NO'} | {_fell(c)} |"
         )
-    lines += ["", "Checks:", ""]
+    lines += ["", report["paper_comparison"] + ".", ""]
+    lines += ["Checks:", ""]
     lines += [f"- {name}: {'pass' if ok else 'FAIL'}" for name, ok in report["checks"].items()]
     return "\n".join(lines) + "\n"
+
+
+def _fell(case: dict[str, Any]) -> str:
+    """Whether ``D`` fell at every iteration of every method of ``case``:
+    "n/a" when some method's iterates were not the paper's reversal
+    iterations (:func:`~binlin.contact.scene.reversal_energy_fell`)."""
+    fell = [r["energy_fell"] for r in case["methods"].values()]
+    if any(f is False for f in fell):
+        return "NO"
+    return "yes" if all(fell) else "n/a"
 
 
 def _figure(report: dict[str, Any], path: Path) -> None:
@@ -371,12 +465,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(threads_note)
     _print_table(report)
+    print(report["paper_comparison"])
     for c in report["cases"]:
         print(
             f"F = {c['load_N_per_m'] / 1e3:g} kN/m: {c['zones_in_contact']} zones in contact in "
             f"{c['contact_regions']} region(s); iterations identical across resolve/storage/schur: "
             f"{'yes' if c['identical_iterations'] else 'NO'}; D falls every iteration: "
-            f"{'yes' if all(r['energy_fell'] for r in c['methods'].values()) else 'NO'}"
+            f"{_fell(c)}"
         )
     for name, ok in report["checks"].items():
         print(f"check {name}: {'pass' if ok else 'FAIL'}")

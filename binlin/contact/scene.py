@@ -65,11 +65,18 @@ from ..errors import ProblemError
 from ..operators import AbstractOperator, BorderedOperator, DenseOperator, as_operator
 from ..problem import LCP
 from ..solution import IterationRecord, Solution, Status, certify
-from .checks import finite, finite_array, positive, representable_scales, uniform_spacing
-from .influence import flamant_kernel, strip_kernel
+from .checks import (
+    CONTROL_HINT,
+    finite,
+    finite_array,
+    positive,
+    scales_in_range,
+    uniform_spacing,
+)
+from .influence import flamant_kernel, positive_definite_datum, strip_kernel
 from .toeplitz import ToeplitzOperator
 
-__all__ = ["ContactResult", "line_contact", "influence_contact"]
+__all__ = ["ContactResult", "line_contact", "influence_contact", "reversal_energy_fell"]
 
 #: relative deviation of the spacing allowed before a grid counts as non-uniform
 #: relative slack on the exclusion bound, against rounding in W and v
@@ -107,14 +114,23 @@ class ContactResult:
     contact_regions : list of (float, float)
         ``(x_start, x_end)`` of each separate run of contact, zone edges (m).
     stored_energy : float
-        Elastic strain energy ``f' u / 2`` (J/m for a line contact).
+        Elastic strain energy ``f' u / 2`` (J/m for a line contact), which
+        equals ``(F D - f'v) / 2`` (``u = D - v`` where ``f > 0``). Like
+        ``displacement`` and ``approach`` it is measured on the datum of
+        ``W``: a datum that adds ``c`` to every entry (in plane strain
+        ``c = (2 / (pi E*)) ln(R'/R)`` for a ``ref_radius`` moved from ``R``
+        to ``R'``) adds ``c F^2 / 2``, so only differences at one load are
+        datum-free. (A beam or three-dimensional ``W`` has no such datum.)
     energy_history : ndarray
         The paper's ``U = F x D`` (eq. 26) at each iteration (empty under
         approach control, where there is no equality row).
     energy_fell : bool or None
-        Whether ``U`` decreased strictly at every iteration (vacuously True
-        when the first estimate was already right; None under approach
-        control).
+        Whether ``U`` decreased strictly at every reversal iteration of the
+        paper's method (vacuously True when the first estimate was already
+        right); None where section 5 does not apply: under approach control,
+        or when the iterates are not reversal iterations (``method="lemke"``,
+        or a fallback to Lemke's pivots or to the exhaustive search), see
+        :func:`reversal_energy_fell`.
     n_zones, n_modelled : int
         Zones in the scene, and zones that entered the LCP after leaving
         out those that cannot close.
@@ -169,7 +185,14 @@ class ContactResult:
 
     def summary(self) -> str:
         """A few lines: status, contact, force balance, energy."""
-        fell = {True: "yes", False: "NO", None: "n/a"}[self.energy_fell]
+        if self.energy_fell is None:
+            fell = (
+                "n/a (approach control)"
+                if self.load is None
+                else "n/a (not the paper's reversal iterations)"
+            )
+        else:
+            fell = "yes" if self.energy_fell else "NO"
         return (
             f"{'verified' if self.success else 'NOT verified'} ({self.status.value}); "
             f"{int(self.in_contact.sum())} of {self.n_zones} zones in contact "
@@ -222,7 +245,8 @@ def _closable(
     slack = _BOUND_SLACK * float(np.abs(v).max())
     if load is not None:
         i_star = int(np.argmin(v))
-        bound = load * (rmax[i_star] - rmin)
+        with np.errstate(over="ignore"):  # an infinite bound keeps every zone
+            bound = load * (rmax[i_star] - rmin)
         return np.flatnonzero(v - v[i_star] <= bound * (1 + _BOUND_SLACK) + slack)
     assert approach is not None
     if rmin.min() >= 0.0:  # u >= 0 for every f >= 0
@@ -256,6 +280,36 @@ def _remap_trace(
             )
         )
     return tuple(out)
+
+
+#: trace rules of the paper's reversal iterations (section 4.2): the starts
+#: (the first estimate; the re-evaluation of the answer that polishes it)
+#: and the steps that reverse mis-specified zones, whose stored energy
+#: section 5 shows to fall
+_REVERSAL_STARTS = frozenset({"init", "polish"})
+_REVERSAL_STEPS = frozenset({"block", "single"})
+
+
+def reversal_energy_fell(trace: tuple[IterationRecord, ...]) -> bool | None:
+    """Whether the stored energy ``U = F x D`` (eq. 26) fell strictly at
+    every reversal step of ``trace`` (vacuously True when the first estimate
+    was the answer).
+
+    None where section 5 says nothing: without an energy (no equality row:
+    approach control) or when the trace holds iterates that are not the
+    paper's reversal iterations (Lemke's pivots, the exhaustive search of a
+    small problem), whose energy need not fall.
+    """
+    if not trace or any(r.energy is None for r in trace):
+        return None
+    if any(r.rule not in _REVERSAL_STARTS | _REVERSAL_STEPS for r in trace):
+        return None
+    energy = np.array([r.energy for r in trace], dtype=float)
+    return all(
+        bool(energy[k] < energy[k - 1])
+        for k in range(1, len(trace))
+        if trace[k].rule in _REVERSAL_STEPS
+    )
 
 
 def _init_rows(init: Any, n: int, keep: np.ndarray) -> Any:
@@ -328,9 +382,11 @@ def influence_contact(
         non-positive load or ``dx``, or both or neither of ``load`` and
         ``approach``.
     ParameterError
-        For bad solver options, or a load or approach so far from the
-        scale of ``W`` and the gaps that the scaled problem under- or
-        overflows.
+        For bad solver options, or when a scale of the scene or of what it
+        reports (zone force and length, displacement and approach, stored
+        energy ``F x D``, pressure) leaves the floating-point range; it
+        names the input contributing most to it: ``load`` or ``approach``,
+        ``W``, ``gap`` or ``dx``.
     """
     t0 = time.perf_counter()
     op = as_operator(W)
@@ -342,44 +398,165 @@ def influence_contact(
     v = _finite_vector(gap, n, "gap")
     dx = positive(dx, "dx", "the zone width, for the pressure and the contact width")
     xs = dx * np.arange(n) if x is None else _finite_vector(x, n, "x")
+    F, Dp = _control(load, approach)
+    diag = op.diagonal()
+    if np.any(diag <= 0):
+        raise ProblemError("W: its diagonal must be positive (a zone moves away from its own load)")
+    w_max = float(diag.max())
+    return _scene(
+        op,
+        v,
+        xs,
+        dx,
+        F,
+        Dp,
+        w_max,
+        ("W (its largest diagonal entry)", w_max, 1.0, "give W in m per unit zone force"),
+        ("dx", dx, "give the zone width in m"),
+        t0,
+        reduce=reduce,
+        method=method,
+        init=init,
+        tol=tol,
+        max_iter=max_iter,
+        policy=policy,
+        throw=throw,
+    )
+
+
+def _control(load: Any, approach: Any) -> tuple[float | None, float | None]:
+    """The checked ``(load, approach)``, exactly one of them a float."""
     if (load is None) == (approach is None):
         raise ProblemError(
             "load, approach: give exactly one (a total load, or a prescribed approach)"
         )
     if load is not None:
-        F = positive(load, "load", "a contact needs a compressive total load (load > 0)")
-    else:
-        Dp = finite(approach, "approach", "the prescribed approach of the bodies")
+        return positive(load, "load", "a contact needs a compressive total load (load > 0)"), None
+    return None, finite(approach, "approach", "the prescribed approach of the bodies")
+
+
+def _check_scales(
+    F: float | None,
+    Dp: float | None,
+    m: int,
+    w_max: float,
+    g_max: float,
+    g_all: float,
+    modulus: tuple[str, float, float, str],
+    width: tuple[str, float, str],
+    Fs: float,
+    Ls: float,
+) -> None:
+    """The scene's internal scales, and those of what it reports, as normal
+    floats (:func:`~binlin.contact.checks.scales_in_range`).
+
+    ``modulus`` is ``(name, value, exponent, hint)`` with ``W ~ value^exponent``
+    (``E_star`` and -1 for a line contact, ``W`` itself and 1 otherwise);
+    ``g_max`` is the largest ``|v|`` behind ``L_s``, ``g_all`` that of every
+    zone. Under load control a zone in contact has
+    ``|D| = |v_j + u_j| <= g_max + F w_max`` (``u_j`` at most ``F`` times
+    the largest entry of ``W``, its diagonal's for a positive definite
+    ``W``), so ``F x D`` and ``f'u / 2`` are at most ``F (g_max + F w_max)``;
+    under approach control the modelled zones carry about ``m F_s`` with
+    displacements of about ``L_s``. Each scale's powers are those of the
+    control, the modulus, the gap and the zone width."""
+    name, value, exponent, hint = modulus
+    dx_name, dx, dx_hint = width
+    # numpy floats: a scale out of range comes out inf or 0 (reported below),
+    # not as an exception
+    Fs_, Ls_, w, dx_ = (np.float64(a) for a in (Fs, Ls, w_max, dx))
+    scales: dict[str, tuple[float, tuple[float, ...]]]
+    with np.errstate(all="ignore"):
+        if F is not None:
+            F_ = np.float64(F)
+            # the displacement and D: from the load, or from the gaps' datum
+            by = (1.0, exponent, 0.0) if F_ * w >= g_max else (0.0, 0.0, 1.0)
+            reach = g_max + F_ * w
+            scales = {
+                "force": (Fs_, (1.0, 0.0, 0.0, 0.0)),
+                "length": (Ls_, (1.0, exponent, 0.0, 0.0)),
+                "compliance": (1.0 / w, (0.0, -exponent, 0.0, 0.0)),  # F_s / L_s
+                "displacement": (reach, (*by, 0.0)),
+                # q = v / L_s, next to entries of order 1 (zero gaps are fine)
+                "gap-to-length": (np.maximum(g_all / Ls_, 1.0), (-1.0, -exponent, 1.0, 0.0)),
+                "energy": (F_ * reach, (by[0] + 1.0, by[1], by[2], 0.0)),
+                "pressure": (F_ / dx_, (1.0, 0.0, 0.0, -1.0)),
+            }
+        else:
+            assert Dp is not None
+            by = (1.0, 0.0, 0.0) if abs(Dp) >= g_all else (0.0, 0.0, 1.0)  # L_s
+            total = max(m, 1) * Fs_  # the force the modelled zones carry
+            scales = {
+                "length": (Ls_, (*by, 0.0)),
+                "force": (Fs_, (by[0], -exponent, by[2], 0.0)),
+                "compliance": (1.0 / w, (0.0, -exponent, 0.0, 0.0)),
+                "total-force": (total, (by[0], -exponent, by[2], 0.0)),
+                "energy": (total * Ls_, (2 * by[0], -exponent, 2 * by[2], 0.0)),
+                "pressure": (total / dx_, (by[0], -exponent, by[2], -1.0)),
+            }
+    gap_hint = (
+        "give gaps measured from near the first contact, in m (the approach is measured "
+        "on their datum)"
+    )
+    control = F if F is not None else Dp
+    assert control is not None
+    inputs = (
+        ("load" if F is not None else "approach", control, CONTROL_HINT),
+        (name, value, hint),
+        ("gap (its largest magnitude)", g_all, gap_hint),
+        (dx_name, dx, dx_hint),
+    )
+    scales_in_range(inputs, **scales)
+
+
+def _scene(
+    op: AbstractOperator,
+    v: np.ndarray,
+    xs: np.ndarray,
+    dx: float,
+    F: float | None,
+    Dp: float | None,
+    w_max: float,
+    modulus: tuple[str, float, float, str],
+    width: tuple[str, float, str],
+    t0: float,
+    *,
+    reduce: bool,
+    method: str,
+    init: Any,
+    tol: float | None,
+    max_iter: int | None,
+    policy: str | None,
+    throw: bool,
+) -> ContactResult:
+    """The scene of :func:`influence_contact` for checked inputs (``w_max``:
+    the largest diagonal entry of ``op``, positive); ``modulus`` and
+    ``width`` name the inputs that set the scale of ``W`` and the zone width
+    (see :func:`_check_scales`)."""
+    n = op.n
     # checked even when no zone can close and nothing is solved
     tol_eff, _ = checked_options(method, tol, max_iter, policy)
-    diag = op.diagonal()
-    if np.any(diag <= 0):
-        raise ProblemError("W: its diagonal must be positive (a zone moves away from its own load)")
-    keep = _closable(
-        op, v, F if load is not None else None, None if load is not None else Dp, reduce
-    )
+    keep = _closable(op, v, F, Dp, reduce)
     m = keep.size
     init_rows = _init_rows(init, n, keep)  # checked even when no zone can close
 
-    # scales (section 8): unit force F_s per zone, unit length W_max F_s
-    w_max = float(diag.max())
-    if load is not None:
+    # scales (section 8): unit force F_s per zone, unit length W_max F_s; the
+    # largest gap that sets them (a modelled zone's under load control, any
+    # zone's under approach control)
+    g_all = float(np.abs(v).max())
+    g_max = float(np.abs(v[keep]).max(initial=0.0)) if F is not None else g_all
+    if F is not None:
         Fs = F / max(m, 1)
         Ls = w_max * Fs
     else:
-        Ls = max(Dp - float(v.min()), float(np.abs(v).max()), abs(Dp), np.finfo(float).tiny)
+        assert Dp is not None
+        Ls = max(Dp - float(v.min()), g_all, abs(Dp), np.finfo(float).tiny)
         Fs = Ls / w_max
-    representable_scales(
-        "load" if load is not None else "approach",
-        F if load is not None else Dp,
-        force=Fs,
-        length=Ls,
-        compliance=Fs / Ls,
-        energy=Fs * Ls,  # the stored energy and the energy history
-    )
+    _check_scales(F, Dp, m, w_max, g_max, g_all, modulus, width, Fs, Ls)
+    D_given = 0.0 if Dp is None else Dp  # the approach, under approach control
     Ws = _scaled(op, Fs / Ls)
     vs = v / Ls
-    if load is not None:
+    if F is not None:
         full = LCP(
             BorderedOperator(Ws, np.ones((n, 1))),
             np.append(vs, -F / Fs),
@@ -387,7 +564,7 @@ def influence_contact(
             name="contact (load)",
         )
     else:
-        full = LCP(Ws, vs - Dp / Ls, name="contact (approach)")
+        full = LCP(Ws, vs - D_given / Ls, name="contact (approach)")
 
     if m == 0:  # approach control with no zone able to close: nothing to solve
         z = np.zeros(n)
@@ -409,11 +586,11 @@ def influence_contact(
         )
     else:
         Wk = _restrict(Ws, keep)
-        if load is not None:
+        if F is not None:
             red = LCP(BorderedOperator(Wk, np.ones((m, 1))), np.append(vs[keep], -F / Fs), free=[m])
             rows = np.append(keep, n)
         else:
-            red = LCP(Wk, vs[keep] - Dp / Ls)
+            red = LCP(Wk, vs[keep] - D_given / Ls)
             rows = keep
         rsol = solve(
             red,
@@ -451,16 +628,13 @@ def influence_contact(
         )
 
     f = sol.z[:n] * Fs
-    D = float(-sol.z[n] * Ls) if load is not None else Dp
+    D = float(-sol.z[n] * Ls) if F is not None else D_given
     u = (Ws.matvec(sol.z[:n])) * Ls
     d = sol.w[:n] * Ls
     in_contact = sol.active[:n].copy()
     total = float(f.sum())
-    balance = abs(total - F) / F if load is not None else 0.0
-    energy = sol.energy_history * Fs * Ls if load is not None else np.empty(0)
-    fell = (
-        bool(np.all(np.diff(energy) < 0)) if energy.size > 1 else (None if load is None else True)
-    )
+    balance = abs(total - F) / F if F is not None else 0.0
+    energy = sol.energy_history * Fs * Ls if F is not None else np.empty(0)
     success = bool(sol.success and balance <= max(tol_eff, 1e-12) * 10)
     result = ContactResult(
         x=xs,
@@ -471,12 +645,12 @@ def influence_contact(
         approach=D,
         in_contact=in_contact,
         total_force=total,
-        load=F if load is not None else None,
+        load=F,
         contact_width=float(in_contact.sum() * dx),
         contact_regions=_regions(xs, dx, in_contact),
         stored_energy=float(0.5 * f @ u),
         energy_history=energy,
-        energy_fell=fell,
+        energy_fell=reversal_energy_fell(sol.trace),
         n_zones=n,
         n_modelled=m,
         success=success,
@@ -537,9 +711,11 @@ def line_contact(
     ref_radius : float, optional
         Datum of the plane-strain displacement (m): zero displacement at this
         distance from a load; default the span of the grid. Changes ``D``
-        (and ``displacement``), not the forces. Under approach control it
-        must make ``W`` positive definite, which any ``ref_radius`` of at
-        least the span does.
+        (and ``displacement``, ``stored_energy``), not the forces. Under
+        approach control it must make ``W`` positive definite, i.e. exceed
+        the grid's logarithmic capacity (just under a quarter of the span):
+        tested exactly in a few FFT products
+        (:func:`~binlin.contact.influence.positive_definite_datum`).
     operator : {"toeplitz", "dense"}
         Hold ``W`` as its kernel (lazy, O(n) memory) or as a dense array.
     reduce : bool
@@ -561,9 +737,14 @@ def line_contact(
         load, NaN in the profile, or ``gap`` not shaped like ``x``; for a
         modulus so small that the influence function overflows; for a
         ``ref_radius`` under which a zone moves away from its own load, or,
-        under approach control, a ``ref_radius`` below the span for which
-        ``W`` is not positive definite (a prescribed approach then has more
-        than one answer).
+        under approach control, one for which ``W`` is not positive definite
+        (a prescribed approach then has more than one answer).
+    ParameterError
+        For bad solver options, or when a scale of the scene or of what it
+        reports (zone force and length, displacement and approach, stored
+        energy, pressure) leaves the floating-point range; it names the
+        input contributing most to it: ``load`` or ``approach``,
+        ``E_star``, ``gap`` or ``x``.
 
     Examples
     --------
@@ -574,6 +755,7 @@ def line_contact(
     >>> r.success, round(r.total_force)
     (True, 100000)
     """
+    t0 = time.perf_counter()
     xs, dx = uniform_spacing(x)
     v = _finite_vector(gap, xs.size, "gap")
     E_star = positive(E_star, "E_star", "give the effective modulus in Pa (combined_modulus)")
@@ -600,28 +782,33 @@ def line_contact(
             f"grid's span, {xs.size * dx:.3g} m (the default)"
         )
     toeplitz = ToeplitzOperator(column)
-    span = xs.size * dx
-    # a datum at or beyond the span keeps W positive definite (a positive
-    # constant added to the default datum's W); below it, only the
-    # Levinson-Durbin test can tell
-    if approach is not None and ref_radius is not None and ref_radius < span:
-        if not toeplitz.positive_definite():
-            raise ProblemError(
-                f"ref_radius: with {ref_radius!r} m, below the grid's span {span:.3g} m, "
-                "W is not positive definite, so a prescribed approach has more than one "
-                f"answer; give a ref_radius of at least the span ({span:.3g} m, the default) "
-                "or prescribe the load instead"
-            )
+    F, Dp = _control(load, approach)
+    # approach control needs W positive definite: the exact test costs a few
+    # FFT products (positive_definite_datum), where Levinson's would cost n^2
+    if Dp is not None and not positive_definite_datum(xs.size, dx, ref_radius, influence):
+        span = xs.size * dx
+        R = span if ref_radius is None else ref_radius
+        raise ProblemError(
+            f"ref_radius: with {R!r} m W is not positive definite (the datum must lie beyond "
+            "the grid's logarithmic capacity, just under a quarter of its span "
+            f"{span:.3g} m), so a prescribed approach has more than one answer; give a "
+            f"larger ref_radius (the default is the span, {span:.3g} m) or prescribe the "
+            "load instead"
+        )
     W: AbstractOperator = toeplitz
     if operator == "dense":
         W = DenseOperator(toeplitz.to_dense(), symmetric=True)
-    return influence_contact(
+    return _scene(
         W,
         v,
-        load,
-        approach=approach,
-        x=xs,
-        dx=dx,
+        xs,
+        dx,
+        F,
+        Dp,
+        float(column[0]),
+        ("E_star", E_star, -1.0, "give the modulus in Pa, on the scale of the load and the gaps"),
+        ("x (its zone width)", dx, "give the zone centres in m"),
+        t0,
         reduce=reduce,
         method=method,
         init=init,

@@ -91,13 +91,23 @@ from scipy.linalg import blas, lapack
 
 from ..arrays import real_array
 from ..engine.driver import checked_max_iter
+from ..engine.threads import parallel, serial
 from ..errors import ParameterError, ProblemError
 from ..operators import BorderedOperator, DenseOperator
 from ..problem import LCP
 from ..solution import IterationRecord, Solution, Status, checked_tol
 from .block_toeplitz import BlockToeplitzOperator
-from .checks import finite, positive, representable_scales, uniform_spacing
+from .checks import (
+    CONTROL_HINT,
+    count,
+    finite,
+    finite_array,
+    positive,
+    scales_in_range,
+    uniform_spacing,
+)
 from .love import love_rectangle
+from .scene import reversal_energy_fell
 
 __all__ = ["surface_contact", "SurfaceContact", "love_kernel", "deformation_bound"]
 
@@ -126,7 +136,17 @@ def love_kernel(nx: int, ny: int, dx: float, dy: float, E_star: float = 1.0) -> 
     cells of a uniform grid: ``K[a + nx - 1, b + ny - 1]`` is the displacement
     (m per Pa of pressure) of a cell centre at offset ``(a dx, b dy)`` from a
     ``dx x dy`` cell under unit pressure (Johnson 1985, eq. 3.25). The
-    kernel is even in both offsets, so one quadrant is evaluated."""
+    kernel is even in both offsets, so one quadrant is evaluated.
+
+    Raises
+    ------
+    ProblemError
+        Naming ``nx`` or ``ny`` (not a positive integer), ``dx`` or ``dy``
+        (not positive and finite) or ``E_star``.
+    """
+    nx, ny = count(nx, "nx", "cells"), count(ny, "ny", "cells")
+    dx, dy = positive(dx, "dx", "the cell width in m"), positive(dy, "dy", "the cell width in m")
+    E_star = positive(E_star, "E_star", "in Pa")
     a = np.arange(nx) * dx
     b = np.arange(ny) * dy
     Q = love_rectangle(a[:, None], b[None, :], dx / 2, dy / 2, E_star=E_star)
@@ -134,19 +154,21 @@ def love_kernel(nx: int, ny: int, dx: float, dy: float, E_star: float = 1.0) -> 
     return np.ascontiguousarray(np.concatenate([Q[:, :0:-1], Q], axis=1))
 
 
-def deformation_bound(gap: np.ndarray, kernel: np.ndarray, force: float) -> tuple[float, int]:
+def deformation_bound(gap: Any, kernel: Any, force: float) -> tuple[float, int]:
     r"""The rigorous bound ``delta_b >= D - min(gap)`` of the module
     docstring.
 
     Parameters
     ----------
-    gap : ndarray
-        Initial separation of every zone.
-    kernel : ndarray
+    gap : array_like
+        Initial separation of every zone (finite, at least one zone).
+    kernel : array_like
         Every influence coefficient (``W``'s entries: displacement per unit
-        of the loading variable; for pressures, ``K / (dx dy)`` per newton).
+        of the loading variable; for pressures, ``K / (dx dy)`` per newton),
+        at least as many as there are zones (a row of ``W`` holds each
+        offset at most once).
     force : float
-        The total of the loading variable (the load ``F``).
+        The total of the loading variable (the load ``F``), positive.
 
     Returns
     -------
@@ -154,7 +176,29 @@ def deformation_bound(gap: np.ndarray, kernel: np.ndarray, force: float) -> tupl
         The bound, in the units of ``gap``.
     m : int
         The number of least-gap zones whose uniform weighting attains it.
+
+    Raises
+    ------
+    ProblemError
+        Naming the argument that is empty, not finite, too short or not
+        positive.
     """
+    g = finite_array(gap, "gap", copy=False).ravel()
+    K = finite_array(kernel, "kernel", copy=False).ravel()
+    force = positive(force, "force", "the total load")
+    if g.size == 0:
+        raise ProblemError("gap: needs at least one zone")
+    if K.size < g.size:
+        raise ProblemError(
+            f"kernel: has {K.size} entries for {g.size} zones; give every influence "
+            "coefficient of the grid (a row of W holds each offset at most once)"
+        )
+    return _deformation_bound(g, K, force)
+
+
+def _deformation_bound(gap: np.ndarray, kernel: np.ndarray, force: float) -> tuple[float, int]:
+    """:func:`deformation_bound` of checked arrays (the scene checks the
+    scales of a bound out of range itself)."""
     gp = np.sort((gap - gap.min()).ravel())
     m = np.arange(1, gp.size + 1)
     # the largest kernel entries: a row of W holds each offset at most once
@@ -260,9 +304,12 @@ class SurfaceContact:
 
     @property
     def energy_fell(self) -> bool | None:
-        """Whether ``U`` decreased at every iteration (``None`` without one)."""
-        e = self.energy_history
-        return None if e.size < 2 else bool(np.all(np.diff(e) < 0))
+        """Whether ``U`` decreased strictly at every reversal iteration
+        (vacuously True when the first estimate was the answer; ``None``
+        under approach control, or when the engine's fallback went to
+        iterates that are not the paper's, such as Lemke's pivots: see
+        :func:`binlin.contact.scene.reversal_energy_fell`)."""
+        return reversal_energy_fell(self.solution.trace)
 
     def summary(self) -> str:
         """A short multi-line report."""
@@ -357,15 +404,19 @@ class _ActiveFactor:
         head, tail = new[:k], new[k:]
         U = np.empty((new.size, new.size), dtype=_FACTOR_DTYPE, order="F")
         S = self.level.block(tail, tail)
+        t = float(tail.size)
         if k:
             U11 = self.U if k == old.size else np.asfortranarray(self.U[:k, :k])
             K12 = np.asfortranarray(self.level.block(head, tail))
-            U12 = _TRSM(1.0, U11, K12, trans_a=1)
+            with parallel(float(k) * k * t):
+                U12 = _TRSM(1.0, U11, K12, trans_a=1)
             U[:k, :k] = U11
             U[:k, k:] = U12
             U[k:, :k] = 0.0
-            S -= U12.T @ U12
-        c, info = _POTRF(S, lower=False, clean=True)
+            with parallel(k * t * t):
+                S -= U12.T @ U12
+        with parallel(t**3 / 3.0):
+            c, info = _POTRF(S, lower=False, clean=True)
         if info != 0:
             return False
         U[k:, k:] = c
@@ -549,7 +600,7 @@ def _estimate(level: _Level, tol: float) -> tuple[np.ndarray, np.ndarray, np.nda
         if level.s is None:
             return level.q < 0, -level.q, None
         gp = level.q - level.q.min()
-        _, m = deformation_bound(gp, level.kernel, level.s)
+        _, m = _deformation_bound(gp, level.kernel, level.s)
         mask = np.zeros(nx * ny, dtype=bool)
         mask[np.argsort(gp.ravel(), kind="stable")[:m]] = True
         return mask.reshape(nx, ny), -level.q, None
@@ -571,20 +622,6 @@ def _estimate(level: _Level, tol: float) -> tuple[np.ndarray, np.ndarray, np.nda
         (1 - wj) * pc[np.ix_(i1, j0)] + wj * pc[np.ix_(i1, j1)]
     )
     return pf > 0, pf, pf
-
-
-def _culprit(
-    scale: float, inputs: tuple[tuple[str, Any], ...], powers: tuple[int, ...]
-) -> tuple[str, Any]:
-    """The ``(name, value)`` of ``inputs`` that pushes ``scale``, which
-    varies as the product of their ``powers``, furthest in the direction it
-    lies from 1 (the decades it contributes)."""
-    direction = 1.0 if abs(scale) > 1.0 else -1.0
-    with np.errstate(divide="ignore"):  # a zero input contributes -inf decades
-        decades = [
-            p * np.log10(abs(v)) * direction for (_, v), p in zip(inputs, powers, strict=True)
-        ]
-    return inputs[int(np.argmax(decades))]
 
 
 # -- the entry point -----------------------------------------------------------
@@ -705,11 +742,11 @@ def surface_contact(
     g_min = float(g.min())
     K1 = love_kernel(nx, ny, dx, dy)  # m per Pa for E* = 1
     if load is not None:
-        delta_b, _ = deformation_bound(g - g_min, K1 / (E_star * dA), load)
+        with np.errstate(all="ignore"):  # a bound out of range is reported below
+            delta_b, _ = _deformation_bound(g - g_min, K1 / (E_star * dA), load)
         L = delta_b
         # contact needs g - g_min <= D - g_min <= delta_b (margin for rounding)
         cand = (g - g_min) <= delta_b * (1 + 1e-9)
-        q_grid = (g - g_min) / L
     else:
         assert D_pres is not None
         L = D_pres - g_min
@@ -719,27 +756,43 @@ def surface_contact(
             # no zone closes: no contact, which the reduced problem on the zone
             # of least gap alone certifies; lengths on the scale of the gaps
             delta_b, L, cand = 0.0, float(g.max() - D_pres) or h, g == g_min
-        q_grid = (g - D_pres) / L
     P = E_star * L / h
     # the verification divides by the pressure and length scales and their
-    # product. Each is a power of the controlling input and of E_star (load
-    # control: L ~ F / E*, P ~ F; approach control: L ~ D, P ~ E* D), so
-    # the input named for a scale out of range is the one that contributes
+    # product, and the result reports the total force and the energy (about
+    # F L). Each is a power of the controlling input, E_star and the zone
+    # size h (load control: L ~ F / (E* h), P ~ F / h^2; approach control:
+    # L ~ D, P ~ E* D / h, the force on the nc candidate zones ~ P h^2 nc),
+    # so the input named for a scale out of range is the one that contributes
     # most to it, in SI units
-    control = ("load", load) if load is not None else ("approach", D_pres)
-    powers = (
-        {"length": (1, -1), "pressure": (1, 0), "pressure-length": (2, -1)}
-        if load is not None
-        else {"length": (1, 0), "pressure": (1, 1), "pressure-length": (2, 1)}
+    with np.errstate(all="ignore"):  # a scale out of range is reported below
+        L_, P_ = np.float64(L), np.float64(P)
+        if load is not None:
+            scales = {
+                "length": (L_, (1.0, -1.0, -1.0)),
+                "pressure": (P_, (1.0, 0.0, -2.0)),
+                "pressure-length": (P_ * L_, (2.0, -1.0, -3.0)),
+                "energy": (load * L_, (2.0, -1.0, -1.0)),
+            }
+        else:
+            total = P_ * dA * int(cand.sum())
+            scales = {
+                "length": (L_, (1.0, 0.0, 0.0)),
+                "pressure": (P_, (1.0, 1.0, -1.0)),
+                "pressure-length": (P_ * L_, (2.0, 1.0, -1.0)),
+                "total-force": (total, (1.0, 1.0, 1.0)),
+                "energy": (total * L_, (2.0, 1.0, 1.0)),
+            }
+    control = load if load is not None else D_pres
+    assert control is not None
+    scales_in_range(
+        (
+            ("load" if load is not None else "approach", control, CONTROL_HINT),
+            ("E_star", E_star, "give the modulus in Pa, on the scale of the load and the gaps"),
+            ("x, y (the zone size sqrt(dx dy))", h, "give the zone centres in m"),
+        ),
+        **scales,
     )
-    for what, scale in (("length", L), ("pressure", P), ("pressure-length", P * L)):
-        name, value = _culprit(scale, (control, ("E_star", E_star)), powers[what])
-        hint = (
-            "give the modulus in Pa, on the scale of the load and the gaps"
-            if name == "E_star"
-            else "give a value on the scale of the gaps and the grid (or the data in other units)"
-        )
-        representable_scales(name, value, hint, **{what: scale})
+    q_grid = (g - g_min) / L if load is not None else (g - D_pres) / L
     s = None if load is None else load / (P * dA)
     level = _Level(q_grid, dx, dy, h, s, cand, kernel=K1 / h)
 
@@ -759,40 +812,46 @@ def surface_contact(
             name=f"surface {nx}x{ny}, load control",
         )
 
-    guess = None
-    if init is None:
-        est, score, guess = _estimate(level, tol)
-    else:
-        est = init.in_contact if isinstance(init, SurfaceContact) else np.asarray(init)
-        if est.shape != g.shape or est.dtype != bool:
-            raise ProblemError(f"init: expected a bool mask of shape {g.shape} or a SurfaceContact")
-        if isinstance(init, SurfaceContact):
-            score = guess = init.pressure / P
+    # the thread policy of binlin.solve (binlin.engine.threads): one BLAS thread
+    # for the many modest factor updates and solves, the threads back for a
+    # large one (_ActiveFactor.update)
+    with serial():
+        guess = None
+        if init is None:
+            est, score, guess = _estimate(level, tol)
         else:
-            score = -q_grid
-    est = est & cand
+            est = init.in_contact if isinstance(init, SurfaceContact) else np.asarray(init)
+            if est.shape != g.shape or est.dtype != bool:
+                raise ProblemError(
+                    f"init: expected a bool mask of shape {g.shape} or a SurfaceContact"
+                )
+            if isinstance(init, SurfaceContact):
+                score = guess = init.pressure / P
+            else:
+                score = -q_grid
+        est = est & cand
 
-    def engine(start: np.ndarray) -> Solution:
-        from ..engine.driver import solve
+        def engine(start: np.ndarray) -> Solution:
+            from ..engine.driver import solve
 
-        mask = np.zeros(problem.n, dtype=bool)
-        mask[row_of[np.flatnonzero(start.ravel())]] = True
-        return solve(problem, init=mask, tol=tol)
+            mask = np.zeros(problem.n, dtype=bool)
+            mask[row_of[np.flatnonzero(start.ravel())]] = True
+            return solve(problem, init=mask, tol=tol)
 
-    if method == "engine":
-        sol = engine(est)
-    else:
-        records: list = []
-        status, act, p, D = _iterate(level, est, score, tol, max_iter, records, guess)
-        # a stalled or singular iteration, or an unverified answer: the engine
-        # continues from the last active set
-        if status == "solved":
-            sol = _solution(problem, row_of, s, act, p, D, records, tol, t_start)
-        if status != "solved" or not sol.success:
-            sol = engine(act)
-    return _interpret(
-        sol, x, y, g, E_star, load, D_pres, L, P, g_min, delta_b, level, C, t_start, tol
-    )
+        if method == "engine":
+            sol = engine(est)
+        else:
+            records: list = []
+            status, act, p, D = _iterate(level, est, score, tol, max_iter, records, guess)
+            # a stalled or singular iteration, or an unverified answer: the engine
+            # continues from the last active set
+            if status == "solved":
+                sol = _solution(problem, row_of, s, act, p, D, records, tol, t_start)
+            if status != "solved" or not sol.success:
+                sol = engine(act)
+        return _interpret(
+            sol, x, y, g, E_star, load, D_pres, L, P, g_min, delta_b, level, C, t_start, tol
+        )
 
 
 def _solution(problem, row_of, s, act, p, D, records, tol, t_start) -> Solution:
@@ -851,7 +910,8 @@ def _interpret(
     verification = {
         "penetration": max(0.0, -float(d.min())) / L,
         "tension": max(0.0, -float(pressure.min())) / p_max,
-        "complementarity": float(np.abs(pressure * d).max()) / (p_max * L),
+        # each factor scaled first: their product may underflow where the ratio does not
+        "complementarity": float(np.abs((pressure / p_max) * (d / L)).max()),
         "force": abs(total - load) / load if load is not None else 0.0,
     }
     verification["ok"] = bool(all(v <= tol for v in verification.values()))

@@ -51,6 +51,33 @@ class _Convolver:
         return scipy.fft.irfft(X * self.spectrum, n=self.m)[: self.n]
 
 
+def _kernel(kernel: Any) -> np.ndarray:
+    """The first column of a symmetric Toeplitz ``W``: a read-only copy,
+    checked to be a non-empty finite vector."""
+    c = real_array(kernel, "kernel")
+    if c.ndim != 1:
+        raise ProblemError(
+            f"kernel: give the first column of W as a vector, got an array of shape {c.shape}"
+        )
+    if c.size == 0:
+        raise ProblemError("kernel: must have at least one entry")
+    if not np.all(np.isfinite(c)):
+        raise ProblemError("kernel: contains NaN or infinite entries")
+    c.setflags(write=False)
+    return c
+
+
+def _zones(keep: Any, n: int) -> np.ndarray:
+    """``keep`` (a mask, or indices) as increasing zone indices in ``[0, n)``
+    without repeats, at least one."""
+    K = row_indices(keep, n, "keep", what="zone indices")
+    if K.size == 0:
+        raise ProblemError("keep: at least one zone must be kept")
+    if np.any(np.diff(K) <= 0):
+        raise ProblemError("keep: zone indices must be increasing, without repeats")
+    return K
+
+
 class ToeplitzOperator(AbstractOperator):
     r"""Symmetric Toeplitz ``W[i, j] = c[|i - j|]`` held as its kernel ``c``.
 
@@ -77,18 +104,8 @@ class ToeplitzOperator(AbstractOperator):
     """
 
     def __init__(self, kernel: Any) -> None:
-        c = real_array(kernel, "kernel")
-        if c.ndim != 1:
-            raise ProblemError(
-                f"kernel: give the first column of W as a vector, got an array of shape {c.shape}"
-            )
-        if c.size == 0:
-            raise ProblemError("kernel: must have at least one entry")
-        if not np.all(np.isfinite(c)):
-            raise ProblemError("kernel: contains NaN or infinite entries")
-        c.setflags(write=False)
-        self.kernel = c
-        self.shape = (c.size, c.size)
+        self.kernel = _kernel(kernel)
+        self.shape = (self.kernel.size, self.kernel.size)
         self.symmetric = True
         self._conv: _Convolver | None = None
         self._abs_conv: _Convolver | None = None
@@ -161,7 +178,11 @@ class ToeplitzOperator(AbstractOperator):
         are the ratios ``det W_{k+1} / (c_0 det W_k)`` of its leading
         blocks, so ``W`` is positive definite exactly when ``c_0 > 0`` and
         every ``E_k > 0``; one at most ``n eps`` counts as singular. O(n^2)
-        work and O(n) memory, no dense matrix."""
+        work and O(n) memory, no dense matrix: about 1 s at ``n = 30,000``
+        and 20 s at ``120,000`` (memory-bound; compiled code is no faster).
+        For the plane-strain kernels of :mod:`binlin.contact.influence`,
+        :func:`~binlin.contact.influence.positive_definite_datum` decides
+        the same in ``O(n log n)``."""
         c = self.kernel
         if not c[0] > 0.0:
             return False
@@ -182,11 +203,7 @@ class ToeplitzOperator(AbstractOperator):
         """``W[K, K]`` for the zones ``K`` (increasing indices without
         repeats, or a boolean mask): a Toeplitz operator again when ``K`` is
         contiguous, else a :class:`RestrictedToeplitzOperator`."""
-        K = row_indices(keep, self.n, "keep", what="zone indices")  # a mask, or indices
-        if K.size == 0:
-            raise ProblemError("keep: at least one zone must be kept")
-        if np.any(np.diff(K) <= 0):
-            raise ProblemError("keep: zone indices must be increasing, without repeats")
+        K = _zones(keep, self.n)
         if K[-1] - K[0] + 1 == K.size:
             return ToeplitzOperator(self.kernel[: K.size])
         return RestrictedToeplitzOperator(self.kernel, K)
@@ -198,11 +215,25 @@ class RestrictedToeplitzOperator(AbstractOperator):
     The product scatters ``x`` onto the span ``K[0] .. K[-1]`` of the grid,
     convolves there by FFT and gathers the ``K`` entries back, so it costs
     O(span log span) and never forms the ``|K| x |K|`` matrix.
+
+    Parameters
+    ----------
+    kernel : array_like, shape (n,)
+        The first column ``c`` of ``W`` (finite), as for
+        :class:`ToeplitzOperator`.
+    keep : array_like
+        The zones ``K``: increasing indices in ``[0, n)`` without repeats,
+        at least one, or a boolean mask over the ``n`` zones.
+
+    Raises
+    ------
+    ProblemError
+        Naming ``kernel`` or ``keep`` (as :meth:`ToeplitzOperator.restrict`).
     """
 
-    def __init__(self, kernel: np.ndarray, keep: np.ndarray) -> None:
-        self.kernel = np.asarray(kernel, dtype=np.float64)
-        K = np.asarray(keep, dtype=np.int64)
+    def __init__(self, kernel: Any, keep: Any) -> None:
+        self.kernel = _kernel(kernel)
+        K = _zones(keep, self.kernel.size)
         self.local = K - K[0]  # positions on the span
         self.span = int(self.local[-1]) + 1
         self.keep = K
