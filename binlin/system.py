@@ -63,9 +63,9 @@ class BinarySystem(ABC):
         ------
         ProblemError
             Naming ``_build_lcp`` if it returned something other than a
-            :class:`~binlin.LCP`, or ``n_zones`` if that is not an integer;
-            also if the LCP's number of complementarity rows is not
-            ``n_zones``.
+            :class:`~binlin.LCP`, or ``n_zones`` if that is not a
+            non-negative integer; also if the LCP's number of
+            complementarity rows is not ``n_zones``.
         """
         problem = self._build_lcp()
         if not isinstance(problem, LCP):
@@ -73,18 +73,27 @@ class BinarySystem(ABC):
                 f"{type(self).__name__}._build_lcp: must return a binlin.LCP, "
                 f"got {type(problem).__name__}"
             )
+        zones = self._zone_count()
+        n_comp = int(problem.complementarity.sum())
+        if n_comp != zones:
+            raise ProblemError(
+                f"{type(self).__name__}: its LCP has {n_comp} complementarity rows "
+                f"but the system declares {zones} zones"
+            )
+        return problem
+
+    def _zone_count(self) -> int:
+        """:attr:`n_zones`, checked to be a non-negative integer."""
         zones = self.n_zones
         if not isinstance(zones, (int, np.integer)) or isinstance(zones, bool):
             raise ProblemError(
                 f"{type(self).__name__}.n_zones: must be an integer, got {type(zones).__name__}"
             )
-        n_comp = int(problem.complementarity.sum())
-        if n_comp != zones:
+        if zones < 0:
             raise ProblemError(
-                f"{type(self).__name__}: its LCP has {n_comp} complementarity rows "
-                f"but the system declares {self.n_zones} zones"
+                f"{type(self).__name__}.n_zones: must be a number of zones (>= 0), got {zones}"
             )
-        return problem
+        return int(zones)
 
     def interpret(self, solution: Any) -> Any:
         """Domain quantities from a :class:`~binlin.Solution` of this system's LCP.
@@ -151,15 +160,29 @@ class BinarySystem(ABC):
         return self.interpret(solve(self.to_lcp(), **options))
 
     def describe_branches(self) -> str:
-        """One line naming the two branches and the paired variables."""
+        """One line naming the two branches and the paired variables, for
+        instance ``"7 zones; branch 'in contact': gap = 0, reaction >= 0;
+        branch 'lifted off': reaction = 0, gap >= 0"``.
+
+        Raises
+        ------
+        ProblemError
+            If ``branch_names`` or ``variable_names`` is not a tuple of two
+            non-empty strings, or ``n_zones`` not a non-negative integer.
+        """
         for attr in ("branch_names", "variable_names"):
             pair = getattr(self, attr)
-            if not (isinstance(pair, tuple) and len(pair) == 2):
+            if not (
+                isinstance(pair, tuple)
+                and len(pair) == 2
+                and all(isinstance(s, str) and s for s in pair)
+            ):
                 raise ProblemError(
-                    f"{type(self).__name__}.{attr}: must be a pair of names, got {pair!r}"
+                    f"{type(self).__name__}.{attr}: must be a pair of names (a tuple of two "
+                    f"non-empty strings), got {pair!r}"
                 )
         (a, b), (z, w) = self.branch_names, self.variable_names
         return (
-            f"{self.n_zones} zones; branch '{a}': {w} = 0, {z} >= 0; "
+            f"{self._zone_count()} zones; branch '{a}': {w} = 0, {z} >= 0; "
             f"branch '{b}': {z} = 0, {w} >= 0"
         )

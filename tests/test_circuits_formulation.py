@@ -530,6 +530,78 @@ def test_add_diode_checks_the_model_name():
     assert not c.elements
 
 
+def _divider() -> Circuit:
+    c = Circuit.from_netlist("T\nV1 in 0 5\nR1 in a 1k\nD1 a 0 DM\n.model DM D(VF=0.7 RON=0.05)\n")
+    c.add_resistor("R2", "a", "0", 1e3)
+    return c
+
+
+@pytest.mark.parametrize("model", ["DM", "dm"])
+def test_add_diode_shares_a_model_by_name(model):
+    """model= with vf and ron omitted once defined VF=0 RON=0 under that name,
+    which clashed with the existing model (so sharing never worked)."""
+    c = _divider()
+    d2 = c.add_diode("D2", "a", "0", model=model)
+    assert d2.model is c["D1"].model and (d2.vf, d2.ron) == (0.7, 0.05)
+    # parameters that agree with the model are accepted, others refused
+    assert c.add_diode("D3", "a", "0", vf=0.7, model=model).ron == 0.05
+    with pytest.raises(
+        ProblemError, match=f"D4: model '{model}' is already used by D1 with VF=0.7"
+    ):
+        c.add_diode("D4", "a", "0", ron=1.0, model=model)
+    text = c.to_netlist()
+    assert text.count(".model") == 1 and Circuit.from_netlist(text)["D3"].model.ron == 0.05
+
+
+def test_add_diode_refuses_an_undefined_model():
+    """A model name no diode uses, without parameters, silently became an
+    ideal diode; as in a netlist, an undefined model is an error."""
+    c = _divider()
+    with pytest.raises(
+        ProblemError, match=r"D2: no diode model named 'ZZ' in the circuit.*vf=\.\., ron=\.\."
+    ):
+        c.add_diode("D2", "a", "0", model="ZZ")
+    assert "D2" not in c
+    ideal = c.add_diode("D2", "a", "0", vf=0.0, ron=0.0, model="ZZ")
+    assert (ideal.vf, ideal.ron) == (0.0, 0.0)
+    assert c.add_diode("D3", "a", "0", vf=0.3, model="D3M").ron == 0.0  # a new model
+    assert (c.add_diode("D4", "a", "0").vf, c["D4"].ron) == (0.0, 0.0)  # its own, ideal
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "value"),
+    [("R1", "2.2k", 2200.0), ("R1", "1kOhm", 1000.0), ("V1", "5", 5.0), ("V1", "10m", 0.01)],
+)
+def test_set_value_reads_text_as_the_netlist_does(name, text, value):
+    """set_value took "5" (float()) and refused "1k"; text now reads as a
+    netlist value, in add_* and a diode's vf/ron too."""
+    c = _divider()
+    c.set_value(name, text)
+    assert c[name].value == value and c[name].line is not None
+    c.add_resistor("R3", "in", "0", text.replace("m", "k"))
+    assert c.add_diode("D5", "a", "0", vf="0.6", ron="50m").ron == 0.05
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "match"),
+    [
+        ("R1", "1 k", r"^R1: cannot read resistance '1 k' as a number"),
+        ("R1", "inf", r"^R1: cannot read resistance 'inf'"),
+        ("R1", -1.0, r"^R1: resistance must be > 0"),
+        ("V1", float("nan"), r"^V1: voltage must be finite"),
+        ("V1", b"5", r"^V1: voltage must be a number or text \(str\), got b'5'"),
+    ],
+)
+def test_set_value_errors_name_the_element_not_the_netlist_line(name, value, match):
+    """The value is the caller's: the message once cited the element's
+    netlist line ("line 3 (R1): ...")."""
+    c = _divider()
+    before = c[name]
+    with pytest.raises(ProblemError, match=match):
+        c.set_value(name, value)
+    assert c[name] is before
+
+
 @pytest.mark.parametrize("value", [1e-320, 0.0 + 5e-324, 1e308])
 def test_resistance_out_of_the_normal_range_is_refused_naming_the_resistor(value):
     with pytest.raises(ProblemError, match="R1: resistance .* is out of range"):

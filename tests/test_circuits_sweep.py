@@ -115,6 +115,20 @@ def test_sweep_bad_input() -> None:
         c.dc_sweep("V1", [1.0, np.nan])
 
 
+@pytest.mark.parametrize("values", [[[1.0, 2.0], [3.0, 4.0]], 3.0, np.ones((3, 1))])
+def test_sweep_values_must_be_one_dimensional(values) -> None:
+    """A 2-D values was flattened into one sweep in silence."""
+    with pytest.raises(ParameterError, match=r"values: expected a 1-D sequence .*got shape"):
+        lib.half_wave_rectifier().dc_sweep("V1", values)
+
+
+def test_a_step_out_of_range_says_how_many_there_are() -> None:
+    sweep = lib.half_wave_rectifier().dc_sweep("V1", [1.0, 2.0, 3.0])
+    assert sweep[-1] is sweep.points[2] and len(list(sweep)) == 3
+    with pytest.raises(IndexError, match=r"^step 3: the sweep has 3 steps \(0\.\.2"):
+        sweep[3]
+
+
 def test_plot_sweep(tmp_path) -> None:
     pytest.importorskip("matplotlib")
     import matplotlib
@@ -264,3 +278,42 @@ def test_a_failed_step_names_its_proof_with_the_step_value() -> None:
     c = Circuit.from_netlist("V1 a 0 0\nR1 a 0 1k\nD1 a b DM\nV2 b 0 0.5\n.model DM D(VF=0.2)\n")
     with pytest.raises(SolveError, match="V1, V2 force 2.5 V across D1"):
         c.dc_sweep("V1", [0.0, 3.0])
+
+
+def test_the_sweep_method_shows_its_options_as_the_sweep_function_does() -> None:
+    # help(circuit.dc_sweep) and inspect.signature must show the options:
+    # the same keyword-only names and defaults as binlin.circuits.dc_sweep
+    import inspect
+
+    from binlin.circuits import dc_sweep
+
+    method = inspect.signature(Circuit.dc_sweep).parameters
+    function = inspect.signature(dc_sweep).parameters
+    assert list(method)[1:] == list(function)[1:]
+    for name in ("method", "tol", "warm_start", "progress", "throw"):
+        assert method[name].kind is inspect.Parameter.KEYWORD_ONLY
+        assert method[name].default == function[name].default
+    assert method["options"].kind is inspect.Parameter.VAR_KEYWORD
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"warm_start": False},
+        {"method": "factor", "tol": 1e-10},
+        {"max_iter": 50, "policy": "block"},
+    ],
+)
+def test_the_sweep_method_passes_its_options_on(options: dict) -> None:
+    from binlin.circuits import dc_sweep
+
+    c = lib.bridge_rectifier(vf=0.7, ron=0.05)
+    values = np.linspace(-5, 5, 11)
+    by_method = c.dc_sweep("V1", values, **options)
+    by_function = dc_sweep(c, "V1", values, **options)
+    np.testing.assert_array_equal(by_method.iterations, by_function.iterations)
+    assert by_method.methods == by_function.methods
+    np.testing.assert_allclose(by_method.currents["RL"], by_function.currents["RL"], atol=0.0)
+    tol = options.get("tol", 1e-9)
+    assert all(p.solution.certificate.tol == tol for p in by_method.points)

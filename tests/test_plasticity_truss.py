@@ -436,6 +436,75 @@ def test_interpret_refuses_a_solution_of_another_problem():
     assert system.interpret(binlin.solve(system)).verified
 
 
+@pytest.mark.parametrize("formulation", ["box", "multiplier"])
+@pytest.mark.parametrize("over", [1.01, 2.0])
+def test_the_system_beyond_collapse_is_collapse_as_truss_solve_says(formulation, over):
+    """The system's interpret read an infeasible solution's iterate as a
+    state (multiplier form at twice collapse: forces three times the yield
+    force, the engine's generic message); now it is Truss.solve's collapse."""
+    th = np.deg2rad(45.0)
+    truss = three_bar_truss(th, L, A, E, SY)
+    Pc = three_bar_collapse_load(th, A, SY)
+    system = truss.system(LOAD, over * Pc, formulation)
+    sol = binlin.solve(system)
+    assert sol.status is binlin.Status.INFEASIBLE
+    res = system.interpret(sol)
+    assert res.status == "collapse" and res.collapsed and not res.verified
+    assert res.solution is sol and rel(res.collapse_factor, Pc) <= RTOL
+    assert res.message == truss.solve(LOAD, over * Pc, formulation=formulation).message
+    for field in (res.member_forces, res.plastic_elongation, res.displacements):
+        assert np.all(np.isnan(field))
+
+
+@pytest.mark.parametrize("formulation", ["box", "multiplier"])
+def test_an_unsuccessful_solution_reports_no_state(formulation):
+    truss = three_bar_truss(np.deg2rad(45.0))
+    system = truss.system(LOAD, 5e4, formulation)
+    res = system.solve(method="lemke", max_iter=1)
+    assert res.solution.status is binlin.Status.MAX_ITERATIONS
+    assert res.status == "max_iterations" and not res.verified and not res.collapsed
+    assert res.message.startswith("no state: iteration limit reached")
+    assert np.all(np.isnan(res.member_forces)) and not res.yield_state.any()
+    assert np.all(np.isnan(res.displacements)) and res.residuals == {}
+
+
+def test_infeasible_within_rounding_of_collapse_is_not_called_collapse(monkeypatch):
+    """A proof of infeasibility at a factor the load path puts within
+    rounding of collapse (the rounded data can have no solution there) is
+    not collapse, and nor is one where the load path fails: no state, the
+    reason in the message."""
+    import dataclasses
+
+    truss = three_bar_truss(np.deg2rad(45.0))
+    Pc = truss.collapse_factor(LOAD)
+    infeasible = binlin.solve(truss.system(LOAD, 2 * Pc))
+    at_collapse = truss.system(LOAD, Pc)
+    sol = dataclasses.replace(infeasible, problem=at_collapse.to_lcp())
+    res = at_collapse.interpret(sol)
+    assert res.status == "infeasible" and not res.collapsed
+    assert "within rounding of collapse" in res.message and np.all(np.isnan(res.member_forces))
+
+    def fail(*args, **kwargs):
+        raise binlin.NumericalError("load path: stuck")
+
+    monkeypatch.setattr(Truss, "_continuation", fail)
+    res = at_collapse.interpret(sol)
+    assert res.status == "infeasible" and "the load path, which would tell" in res.message
+
+
+def test_first_yield_beyond_factor_max_is_not_reached():
+    """A path stopped by factor_max before any member yields reported
+    first_yield_factor = inf ("nothing yields"); it is nan, as collapse is."""
+    truss = three_bar_truss(np.deg2rad(45.0))
+    Py = three_bar_first_yield_load(np.deg2rad(45.0), truss.area[0], truss.yield_stress[0])
+    short = truss.load_path(LOAD, factor_max=0.5 * Py)
+    assert np.isnan(short.first_yield_factor) and np.isnan(short.collapse_factor)
+    assert short.events == () and short.factors.tolist() == [0.0, 0.5 * Py]
+    assert rel(truss.load_path(LOAD, factor_max=1.5 * Py).first_yield_factor, Py) <= RTOL
+    # nothing ever yields: a load the (unloaded) truss does not feel
+    assert truss.load_path({1: (0.0, -1.0)}, factor_max=10.0).first_yield_factor == np.inf
+
+
 @pytest.mark.parametrize(
     "node, direction, match",
     [

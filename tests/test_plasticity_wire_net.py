@@ -122,3 +122,15 @@ def test_throw_applies_after_the_load_path_fallback(size, max_iter):
             loads, 1.01 * alpha_c, max_iter=max_iter, throw=True, formulation=formulation
         )
         assert beyond.collapsed and beyond.collapse_factor == pytest.approx(alpha_c, rel=1e-9)
+
+
+@pytest.mark.parametrize("formulation", ["box", "multiplier"])
+def test_the_nets_system_beyond_collapse_is_collapse(net, formulation):
+    """binlin.solve of the net's system beyond collapse proves it infeasible;
+    its interpret once read the iterate as a state (forces beyond yield)."""
+    truss, loads, _, path = net
+    system = truss.system(loads, 1.3 * path.collapse_factor, formulation)
+    res = system.interpret(binlin.solve(system))
+    assert res.collapsed and res.solution.status is binlin.Status.INFEASIBLE
+    assert res.collapse_factor == pytest.approx(path.collapse_factor, rel=1e-12)
+    assert np.all(np.isnan(res.member_forces)) and np.all(np.isnan(res.displacements))

@@ -115,11 +115,23 @@ def test_a_zone_count_that_is_not_an_integer_is_refused(zones):
         TwoDiodes(1.0, zones=zones).to_lcp()
 
 
-def test_branch_names_that_are_not_a_pair_are_refused():
+@pytest.mark.parametrize("attr", ["branch_names", "variable_names"])
+@pytest.mark.parametrize("pair", [("on",), ["a", "b"], (1, 2), ("a", ""), ("a", None)])
+def test_names_that_are_not_a_pair_of_strings_are_refused(attr, pair):
     system = TwoDiodes(1.0)
-    system.branch_names = ("on",)  # type: ignore[assignment]
-    with pytest.raises(binlin.ProblemError, match="branch_names: must be a pair"):
+    setattr(system, attr, pair)
+    with pytest.raises(binlin.ProblemError, match=f"TwoDiodes.{attr}: must be a pair of names"):
         system.describe_branches()
+
+
+@pytest.mark.parametrize("zones", ["x", 2.0, True, None, -1])
+def test_describe_branches_checks_the_zone_count(zones):
+    """n_zones="x" gave "x zones; ..."; it is checked as to_lcp checks it."""
+    system = TwoDiodes(1.0, zones=zones)
+    with pytest.raises(binlin.ProblemError, match=r"^TwoDiodes.n_zones: must be"):
+        system.describe_branches()
+    with pytest.raises(binlin.ProblemError, match=r"^TwoDiodes.n_zones: must be"):
+        system.to_lcp()
 
 
 def test_a_sweep_refuses_options_it_does_not_have():

@@ -10,8 +10,9 @@ analysis; :mod:`binlin.circuits.mna` assembles the symmetric MLCP and
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
 import scipy.sparse as sp
@@ -45,6 +46,9 @@ from .mna import (
     nonsingular_choice,
     value_of,
 )
+
+if TYPE_CHECKING:
+    from .sweep import DCSweep
 
 __all__ = ["Circuit", "OperatingPoint", "NameMap", "DENSE_MAX"]
 
@@ -217,7 +221,9 @@ class Circuit(BinarySystem):
                 if fold(d.model.name) == fold(m.name) and (d.vf, d.ron) != (m.vf, m.ron):
                     raise ProblemError(
                         f"{where(element.line, element.name)}model {m.name!r} is already used by "
-                        f"{d.name} with VF={d.vf}, RON={d.ron}; give this diode another model name"
+                        f"{d.name} with VF={d.vf}, RON={d.ron}; give this diode another model "
+                        "name, or that model's parameters (add_diode shares it when vf and ron "
+                        "are omitted)"
                     )
         key = fold(element.name)
         if key in self._names:
@@ -232,39 +238,107 @@ class Circuit(BinarySystem):
         self._invalidate()
         return element
 
-    def add_resistor(self, name: str, n1: str, n2: str, resistance: float) -> Resistor:
-        """``R n1 n2 resistance`` (ohms)."""
-        return self.add(Resistor(name, n1, n2, resistance))  # type: ignore[return-value]
+    # values are numbers or SPICE text, which the elements read themselves
+    # (their fields are typed as the floats they keep: hence the casts)
 
-    def add_voltage_source(self, name: str, pos: str, neg: str, voltage: float) -> VoltageSource:
-        """``V pos neg voltage``: ``v(pos) - v(neg) = voltage``."""
-        return self.add(VoltageSource(name, pos, neg, voltage))  # type: ignore[return-value]
+    def add_resistor(self, name: str, n1: str, n2: str, resistance: float | str) -> Resistor:
+        """``R n1 n2 resistance`` (ohms: a number or SPICE text, ``"1k"``)."""
+        return self.add(Resistor(name, n1, n2, cast(float, resistance)))  # type: ignore[return-value]
 
-    def add_current_source(self, name: str, pos: str, neg: str, current: float) -> CurrentSource:
-        """``I pos neg current``: ``current`` flows from ``pos`` through the source to ``neg``."""
-        return self.add(CurrentSource(name, pos, neg, current))  # type: ignore[return-value]
+    def add_voltage_source(
+        self, name: str, pos: str, neg: str, voltage: float | str
+    ) -> VoltageSource:
+        """``V pos neg voltage``: ``v(pos) - v(neg) = voltage`` (volts: a number or
+        SPICE text, ``"5V"``)."""
+        return self.add(VoltageSource(name, pos, neg, cast(float, voltage)))  # type: ignore[return-value]
+
+    def add_current_source(
+        self, name: str, pos: str, neg: str, current: float | str
+    ) -> CurrentSource:
+        """``I pos neg current``: ``current`` flows from ``pos`` through the source
+        to ``neg`` (amperes: a number or SPICE text, ``"2mA"``)."""
+        return self.add(CurrentSource(name, pos, neg, cast(float, current)))  # type: ignore[return-value]
 
     def add_diode(
         self,
         name: str,
         anode: str,
         cathode: str,
-        vf: float = 0.0,
-        ron: float = 0.0,
+        vf: float | str | None = None,
+        ron: float | str | None = None,
         model: str | None = None,
     ) -> Diode:
-        """A piecewise-linear diode (``vf = ron = 0``: ideal)."""
-        if model is None:  # the default model is named after the diode: blame the diode
-            check_name(name, "name: a diode's name")
-        m = DiodeModel(model or f"{name}_model", vf=vf, ron=ron)
+        """``D name anode cathode model``: a piecewise-linear diode.
+
+        Parameters
+        ----------
+        name, anode, cathode : str
+            The diode's name and nodes; the current flows from anode to
+            cathode.
+        vf, ron : float or str, optional
+            Forward voltage (V) and on-resistance (ohm), numbers or SPICE
+            values (``"50m"``); an omitted one is 0 (``vf = ron = 0``: the
+            ideal diode), except when ``model`` names a model already in
+            the circuit, which supplies it.
+        model : str, optional
+            The model's name. Default: a model of this diode's own
+            (``<name>_model``). A name some diode of the circuit already uses
+            (case-insensitively, as in SPICE) shares that model; ``vf`` and
+            ``ron``, if given, must then be its parameters. A new name
+            defines a model and needs ``vf`` or ``ron``.
+
+        Raises
+        ------
+        ProblemError
+            Naming the diode: a new ``model`` name without ``vf`` or ``ron``
+            (an undefined model, as a netlist's diode naming no ``.model``
+            card), parameters that differ from those of the existing model
+            of that name, or a bad name, node or parameter.
+        """
+        # the diode's name first: the default model is named after it, and messages name it
+        check_name(name, "name: a diode's name")
+        known: DiodeModel | None = None
+        if model is None:
+            model = f"{name}_model"
+        else:
+            check_name(model, "model: a diode model's name")
+            known = next((d.model for d in self.diodes if fold(d.model.name) == fold(model)), None)
+            if known is None and vf is None and ron is None:
+                raise ProblemError(
+                    f"{name}: no diode model named {model!r} in the circuit (no diode uses one), "
+                    "as a netlist's diode naming no .model card; define it with its parameters, "
+                    f"add_diode({name!r}, {anode!r}, {cathode!r}, vf=.., ron=.., model={model!r}) "
+                    "(vf=0, ron=0: the ideal diode), or omit model for a model of the diode's own"
+                )
+        if known is not None and vf is None and ron is None:
+            m = known
+        else:
+            # parameters given for a known model: add() refuses them if they differ
+            vf0, ron0 = (0.0, 0.0) if known is None else (known.vf, known.ron)
+            m = DiodeModel(
+                model,
+                vf=vf0 if vf is None else cast(float, vf),
+                ron=ron0 if ron is None else cast(float, ron),
+            )
         return self.add(Diode(name, anode, cathode, m))  # type: ignore[return-value]
 
-    def set_value(self, name: str, value: float) -> None:
-        """Change a resistor's resistance or a source's value."""
+    def set_value(self, name: str, value: float | str) -> None:
+        """Change a resistor's resistance or a source's value: a number, or a
+        SPICE value read as a netlist's (``"1k"``, ``"2.2meg"``, ``"5V"``).
+
+        Raises
+        ------
+        ProblemError
+            Naming the element (not its netlist line: the value is the
+            caller's), for an unknown name, a diode, or a value the element
+            refuses.
+        """
         old = self[name]
         if isinstance(old, Diode):
             raise ProblemError(f"{name}: a diode has no single value; rebuild it with add_diode")
-        new = type(old)(old.name, old.n1, old.n2, value, old.line)
+        checked = type(old)(old.name, old.n1, old.n2, cast(float, value))
+        # the element, its nodes included, is still the one its line declared
+        new = dataclasses.replace(checked, line=old.line)
         self._elements[self._elements.index(old)] = new
         self._names[fold(name)] = new
         self._invalidate()
@@ -559,11 +633,77 @@ class Circuit(BinarySystem):
         options.setdefault("throw", False)
         return self.operating_point(**options)
 
-    def dc_sweep(self, source: str, values: Any, **options: Any):
-        """Sweep a source; see :func:`binlin.circuits.sweep.dc_sweep`."""
+    def dc_sweep(
+        self,
+        source: str,
+        values: Any,
+        *,
+        method: str = "auto",
+        tol: float | None = None,
+        warm_start: bool = True,
+        progress: bool | None = None,
+        throw: bool = True,
+        **options: Any,
+    ) -> DCSweep:
+        """Operating points as ``source`` takes each of ``values``, each step
+        warm-started from the previous one's diode states (see
+        :func:`binlin.circuits.sweep.dc_sweep`).
+
+        Parameters
+        ----------
+        source : str
+            Name of a voltage or current source.
+        values : array_like, 1-D
+            The source values (volts or amperes), in sweep order.
+        method : str
+            Passed to :func:`binlin.solve`; with ``"auto"`` (default) the
+            steps share one factor kernel (:class:`binlin.Sweep`).
+        tol : float, optional
+            Relative tolerance of each step's certificate (default ``1e-9``).
+        warm_start : bool
+            Start each step from the previous step's diode states (default);
+            ``False`` starts every step from :meth:`initial_estimate`.
+        progress : bool, optional
+            Show a progress bar on stderr. Default: when stderr is a terminal
+            and the sweep has at least 100 steps.
+        throw : bool
+            Raise :class:`~binlin.SolveError` naming the step if one is not
+            verified (default).
+        **options
+            Further options of :func:`binlin.solve` (``max_iter``,
+            ``policy``, ``max_stall``); not ``init`` or ``problem``, which the
+            sweep sets at each step.
+
+        Returns
+        -------
+        DCSweep
+
+        Raises
+        ------
+        ProblemError
+            For a ``source`` that is not a voltage or current source of this
+            circuit.
+        ParameterError
+            For ``values`` that are not a non-empty 1-D sequence of finite
+            numbers, a flag that is not a bool (``progress`` may be None),
+            ``init`` or ``problem``, or an option :func:`binlin.solve` does
+            not take.
+        SolveError
+            If a step has no verified operating point and ``throw`` is true.
+        """
         from .sweep import dc_sweep
 
-        return dc_sweep(self, source, values, **options)
+        return dc_sweep(
+            self,
+            source,
+            values,
+            method=method,
+            tol=tol,
+            warm_start=warm_start,
+            progress=progress,
+            throw=throw,
+            **options,
+        )
 
     # ------------------------------------------------------------------ output
     def to_netlist(self) -> str:

@@ -2,7 +2,10 @@
 
 Each element is a frozen record of its name, its two nodes, its value and,
 when it came from a netlist, the line it was declared on (so that every
-error can point at that line). Sign conventions are SPICE's:
+error can point at that line). A value (a diode model's ``vf`` and ``ron``
+too) is given as a number or as text read as a netlist reads it
+(``"1k"``, ``"50m"``: :func:`~binlin.circuits.netlist.parse_value`), and
+kept as a float. Sign conventions are SPICE's:
 
 * ``R n1 n2 value``: the current is ``(v(n1) - v(n2)) / R``, from ``n1`` to
   ``n2`` through the resistor;
@@ -27,7 +30,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..errors import ParameterError, ProblemError
+from ..errors import ProblemError
+from ..flags import check_flag
 
 __all__ = [
     "Element",
@@ -73,35 +77,6 @@ def is_ground(node: str) -> bool:
     return fold(node) in GROUND_NAMES
 
 
-def check_flag(value: object, what: str, none: str | None = None) -> bool | None:
-    """``value`` as a bool, if it is one (Python's or numpy's).
-
-    Parameters
-    ----------
-    value : object
-        The option's value.
-    what : str
-        The option's name, for the message.
-    none : str, optional
-        What ``None`` means, where the option takes it; without it, ``None``
-        is refused too.
-
-    Raises
-    ------
-    ParameterError
-        Naming ``what``, for anything else: a truthy string such as ``"no"``
-        would otherwise be read as True.
-    """
-    if value is None and none is not None:
-        return None
-    if not isinstance(value, (bool, np.bool_)):
-        also = f", or None ({none})" if none is not None else ""
-        raise ParameterError(
-            f"{what}: expected True or False{also}, got {type(value).__name__} {value!r}"
-        )
-    return bool(value)
-
-
 def where(line: int | None, name: str | None = None) -> str:
     """The prefix of an error message: ``"line 7 (R3): "``, ``"R3: "`` or ``""``."""
     if line is not None and name:
@@ -111,13 +86,27 @@ def where(line: int | None, name: str | None = None) -> str:
     return f"{name}: " if name else ""
 
 
-def _finite(value: float, what: str, line: int | None, name: str) -> float:
+def _finite(value: float | str, what: str, line: int | None, name: str) -> float:
+    """``value`` as a finite float: a number, or text read as a netlist
+    reads a value (``"1k"``; ``float`` would take ``"5"`` and refuse
+    ``"1k"``)."""
     if isinstance(value, (bool, np.bool_)):  # float() would read it as 0 or 1
         raise ProblemError(f"{where(line, name)}{what} must be a number, got the boolean {value}")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ProblemError(f"{where(line, name)}{what} must be a number, got {value!r}") from None
+    if isinstance(value, (bytes, bytearray)):  # float() would read b"5", not b"1k"
+        raise ProblemError(
+            f"{where(line, name)}{what} must be a number or text (str), got {value!r}"
+        )
+    if isinstance(value, str):
+        from .netlist import parse_value  # the reader builds elements: imported when used
+
+        x = parse_value(value, line, name, what)
+    else:
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            raise ProblemError(
+                f"{where(line, name)}{what} must be a number, got {value!r}"
+            ) from None
     if not math.isfinite(x):
         raise ProblemError(f"{where(line, name)}{what} must be finite, got {x}")
     return x
@@ -155,7 +144,10 @@ def _node(node: str, line: int | None, name: str) -> str:
 class DiodeModel:
     """A piecewise-linear diode model, ``.model NAME D(VF=0.7 RON=0.05)``.
 
-    Parameters
+    Built from its fields, in this order; ``vf`` and ``ron`` may be given
+    as netlist text (``"50m"``) and are kept as floats.
+
+    Attributes
     ----------
     name : str
         The model name diodes refer to.
@@ -164,8 +156,14 @@ class DiodeModel:
     ron : float
         On-resistance in ohms, ``>= 0``; default 0 (with ``vf = 0`` the ideal
         diode).
-    line : int, optional
-        Netlist line of the ``.model`` card.
+    line : int or None
+        Netlist line of the ``.model`` card; None when built in code.
+
+    Raises
+    ------
+    ProblemError
+        For a name a netlist could not hold, a non-finite ``vf`` or
+        ``ron``, or a negative ``ron``.
     """
 
     name: str
@@ -215,7 +213,35 @@ class Element:
 
 @dataclass(frozen=True)
 class Resistor(Element):
-    """``R n1 n2 resistance`` (ohms, > 0)."""
+    """``R n1 n2 resistance`` (ohms, > 0).
+
+    Built from its fields, in this order; ``value`` may be given as netlist
+    text (``"1k"``) and is kept as a float.
+
+    Attributes
+    ----------
+    name : str
+        Starts with ``R`` (SPICE's element letter).
+    n1, n2 : str
+        The nodes; the current ``(v(n1) - v(n2)) / R`` flows from ``n1`` to
+        ``n2``.
+    value : float
+        The resistance (ohms): it and the conductance ``1/R`` must be normal
+        floats, since the formulation holds ``1/R``. A short is a 0 V
+        source.
+    line : int or None
+        Netlist line of the card; None when built in code.
+    resistance : float
+        ``value``.
+    nodes : tuple of str
+        ``(n1, n2)``.
+
+    Raises
+    ------
+    ProblemError
+        For a name that does not start with ``R`` or nodes a netlist could
+        not hold, or a resistance that is not positive or out of range.
+    """
 
     letter = "R"
     quantity = "resistance"
@@ -245,7 +271,34 @@ class Resistor(Element):
 
 @dataclass(frozen=True)
 class VoltageSource(Element):
-    """``V n+ n- [DC] voltage``: ``v(n+) - v(n-) = voltage``."""
+    """``V n+ n- [DC] voltage``: ``v(n+) - v(n-) = voltage``.
+
+    Built from its fields, in this order; ``value`` may be given as netlist
+    text (``"5V"``) and is kept as a float.
+
+    Attributes
+    ----------
+    name : str
+        Starts with ``V``; :meth:`Circuit.dc_sweep` refers to it by name.
+    n1, n2 : str
+        The nodes ``n+`` and ``n-``. Its current is the one flowing into
+        ``n+`` from the circuit, through the source, out of ``n-`` (ngspice's
+        ``i(v1)``: negative for a source that delivers power).
+    value : float
+        The voltage (V), finite.
+    line : int or None
+        Netlist line of the card; None when built in code.
+    voltage : float
+        ``value``.
+    nodes : tuple of str
+        ``(n1, n2)``.
+
+    Raises
+    ------
+    ProblemError
+        For a name that does not start with ``V``, nodes a netlist could not
+        hold, or a non-finite voltage.
+    """
 
     letter = "V"
     quantity = "voltage"
@@ -258,7 +311,33 @@ class VoltageSource(Element):
 @dataclass(frozen=True)
 class CurrentSource(Element):
     """``I n+ n- [DC] current``: ``current`` flows from ``n+`` through the
-    source to ``n-``."""
+    source to ``n-``.
+
+    Built from its fields, in this order; ``value`` may be given as netlist
+    text (``"2mA"``) and is kept as a float.
+
+    Attributes
+    ----------
+    name : str
+        Starts with ``I``; :meth:`Circuit.dc_sweep` refers to it by name.
+    n1, n2 : str
+        The nodes ``n+`` and ``n-``: a positive current leaves the source
+        into the circuit at ``n-``.
+    value : float
+        The current (A), finite.
+    line : int or None
+        Netlist line of the card; None when built in code.
+    current : float
+        ``value``.
+    nodes : tuple of str
+        ``(n1, n2)``.
+
+    Raises
+    ------
+    ProblemError
+        For a name that does not start with ``I``, nodes a netlist could not
+        hold, or a non-finite current.
+    """
 
     letter = "I"
     quantity = "current"
@@ -274,7 +353,33 @@ class Diode:
 
     Branch *on*: ``v(anode) - v(cathode) = vf + ron * i`` with ``i >= 0``;
     branch *off*: ``i = 0`` with reverse margin
-    ``vf + ron * i - (v(anode) - v(cathode)) >= 0``.
+    ``vf + ron * i - (v(anode) - v(cathode)) >= 0``. The pair ``(i, margin)``
+    is one complementarity row of the circuit's LCP.
+
+    Built from its fields, in this order.
+
+    Attributes
+    ----------
+    name : str
+        Starts with ``D``.
+    n1, n2 : str
+        The anode and the cathode; the current flows from anode to cathode.
+    model : DiodeModel
+        Its ``vf`` and ``ron``.
+    line : int or None
+        Netlist line of the card; None when built in code.
+    anode, cathode : str
+        ``n1`` and ``n2``.
+    vf, ron : float
+        The model's.
+    nodes : tuple of str
+        ``(n1, n2)``.
+
+    Raises
+    ------
+    ProblemError
+        For a name that does not start with ``D``, nodes a netlist could not
+        hold, or a ``model`` that is not a DiodeModel.
     """
 
     letter: ClassVar[str] = "D"

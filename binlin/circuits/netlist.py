@@ -124,6 +124,27 @@ def parse_value(
     """A SPICE number: mantissa, optional exponent, optional scale suffix,
     then any unit letters (ignored).
 
+    The suffixes are case-insensitive (``M`` is milli, ``MEG`` mega, as in
+    SPICE; see :data:`SCALE_SUFFIXES`), and the suffixed value is the float
+    nearest the exact decimal product (``10u`` is ``10e-6``).
+
+    Parameters
+    ----------
+    token : str
+        The number as written in a netlist (``"2.2k"``, ``"5V"``).
+    line : int, optional
+        The netlist line, for error messages.
+    name : str, optional
+        The element or model the value belongs to, for error messages.
+    what : str
+        What the value is (``"resistance"``), for error messages.
+
+    Returns
+    -------
+    float
+        An exponent beyond the float range gives ``inf`` or ``0``, as
+        ``float()`` does.
+
     Raises
     ------
     ProblemError

@@ -96,7 +96,21 @@ class DCSweep:
         return len(self.points)
 
     def __getitem__(self, k: int) -> OperatingPoint:
-        return self.points[k]
+        """Step ``k``'s operating point (negative ``k`` from the end).
+
+        Raises
+        ------
+        IndexError
+            For a step the sweep does not have (as a sequence does: it also
+            ends iteration over the sweep).
+        """
+        try:
+            return self.points[k]
+        except IndexError:
+            raise IndexError(
+                f"step {k}: the sweep has {len(self)} steps (0..{len(self) - 1}, or "
+                f"-{len(self)}..-1 from the end)"
+            ) from None
 
     def _stack(self, attr: str) -> NameMap:
         first = getattr(self.points[0], attr)
@@ -156,10 +170,14 @@ def dc_sweep(
         The circuit (not modified).
     source : str
         Name of a voltage or current source.
-    values : array_like
+    values : array_like, 1-D
         The source values (volts or amperes), in sweep order.
-    method, tol
-        Passed to :func:`binlin.solve`.
+    method : str
+        Passed to :func:`binlin.solve`; with ``"auto"`` (default) the steps
+        share one factor kernel (:class:`binlin.Sweep`), so a step whose
+        diodes keep their states reuses the factorisation of the step before.
+    tol : float, optional
+        Relative tolerance of each step's certificate (default ``1e-9``).
     warm_start : bool
         Start each step from the previous step's diode states (default);
         ``False`` starts every step from the circuit's initial estimate.
@@ -170,8 +188,9 @@ def dc_sweep(
         Raise :class:`~binlin.SolveError` naming the step if one is not
         verified (default).
     **options
-        Further options of :func:`binlin.solve` (``max_iter``, ``policy``);
-        not ``init`` or ``problem``, which the sweep sets at each step.
+        Further options of :func:`binlin.solve` (``max_iter``, ``policy``,
+        ``max_stall``); not ``init`` or ``problem``, which the sweep sets at
+        each step.
 
     Returns
     -------
@@ -179,10 +198,14 @@ def dc_sweep(
 
     Raises
     ------
+    ProblemError
+        For a ``source`` that is not a voltage or current source of the
+        circuit.
     ParameterError
-        For ``values`` that are not finite numbers, ``warm_start``,
-        ``progress`` or ``throw`` that is not a bool (``progress`` may be
-        None), or an option the sweep sets itself.
+        For ``values`` that are not a non-empty 1-D sequence of finite
+        numbers, ``warm_start``, ``progress`` or ``throw`` that is not a
+        bool (``progress`` may be None), an option the sweep sets itself, or
+        one :func:`binlin.solve` does not take.
     SolveError
         If a step has no verified operating point and ``throw`` is true
         (see :meth:`Circuit.operating_point`).
@@ -202,7 +225,12 @@ def dc_sweep(
         )
     xs = real_array(
         values, "values", "a sequence of numbers (the source values)", error=ParameterError
-    ).ravel()
+    )
+    if xs.ndim != 1:
+        raise ParameterError(
+            f"values: expected a 1-D sequence of source values, got shape {xs.shape} "
+            "(one sweep per call: give each sweep its own values)"
+        )
     if xs.size == 0 or not np.all(np.isfinite(xs)):
         raise ParameterError("values: need at least one value, all finite")
     problem = circuit.to_lcp()

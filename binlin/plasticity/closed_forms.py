@@ -71,11 +71,41 @@ def three_bar_truss(
     member 0 is vertical, members 1 and 2 inclined. Load it with
     ``{0: (0, -P)}``.
 
+    The reference case of the plasticity module: its first yield and
+    collapse have the closed forms of this module, against which the
+    engine's load path is checked.
+
+    Parameters
+    ----------
+    theta : float
+        Angle of the inclined members to the vertical (rad), strictly
+        between 0 and ``pi / 2``.
+    length : float
+        Length ``L`` of the vertical member (m); the inclined ones are
+        ``L / cos theta``.
+    area, E, yield_stress : float
+        Cross-section area (m^2), Young's modulus (Pa) and yield stress
+        (Pa) of every member.
+    two_sided : bool
+        Bars yielding in tension and compression (default), or wires
+        yielding in tension only.
+    hardening : float
+        Linear hardening modulus ``h >= 0`` (Pa per unit plastic strain);
+        default 0, perfectly plastic, the case of the closed forms.
+
+    Returns
+    -------
+    Truss
+
     Raises
     ------
     ParameterError
         If ``theta`` is not strictly between 0 and ``pi / 2`` or ``length``
         is not a positive finite number.
+    ProblemError
+        For member properties :class:`Truss` refuses (``area``, ``E`` or
+        ``yield_stress`` not positive and finite, a negative ``hardening``,
+        a ``two_sided`` that is not a flag).
     """
     th = _angle(theta)
     if th.ndim:
@@ -121,7 +151,27 @@ def _result(names: str, formula: Callable[[], Any]) -> Any:
 
 
 def three_bar_elastic_forces(P: float, theta: float) -> np.ndarray:
-    """Member forces ``(N_v, N_i, N_i)`` of the elastic truss under ``P``.
+    r"""Member forces ``(N_v, N_i, N_i)`` of the elastic truss under ``P``:
+    with ``c = cos theta``,
+
+    .. math::
+
+        N_v = \frac{P}{1 + 2c^3}, \qquad N_i = \frac{P c^2}{1 + 2c^3}.
+
+    Parameters
+    ----------
+    P : float
+        The vertical load at the free node (N), positive downwards (the
+        members in tension).
+    theta : float or array_like
+        Angle of the inclined members to the vertical (rad), strictly
+        between 0 and ``pi / 2``.
+
+    Returns
+    -------
+    ndarray, shape (3,) or (3,) + theta.shape
+        In the members' order of :func:`three_bar_truss` (N, tension
+        positive).
 
     Raises
     ------
@@ -144,7 +194,23 @@ def _checked_bar(theta: float, area: float, yield_stress: float) -> tuple[Any, f
 
 
 def three_bar_first_yield_load(theta: float, area: float, yield_stress: float) -> float:
-    """``P_y = sigma_y A (1 + 2 cos^3 theta)``.
+    """The load at which the vertical member yields,
+    ``P_y = sigma_y A (1 + 2 cos^3 theta)``.
+
+    Parameters
+    ----------
+    theta : float or array_like
+        Angle of the inclined members to the vertical (rad), strictly
+        between 0 and ``pi / 2``.
+    area : float
+        Cross-section area of every member (m^2).
+    yield_stress : float
+        Yield stress (Pa).
+
+    Returns
+    -------
+    float or ndarray
+        ``P_y`` (N), one per angle.
 
     Raises
     ------
@@ -157,14 +223,50 @@ def three_bar_first_yield_load(theta: float, area: float, yield_stress: float) -
 
 
 def three_bar_collapse_load(theta: float, area: float, yield_stress: float) -> float:
-    """``P_c = sigma_y A (1 + 2 cos theta)``; a ParameterError for the
-    arguments that :func:`three_bar_first_yield_load` refuses."""
+    """The collapse load, ``P_c = sigma_y A (1 + 2 cos theta)``: every
+    member yields and the truss becomes a mechanism.
+
+    Parameters
+    ----------
+    theta : float or array_like
+        Angle of the inclined members to the vertical (rad), strictly
+        between 0 and ``pi / 2``.
+    area : float
+        Cross-section area of every member (m^2).
+    yield_stress : float
+        Yield stress (Pa).
+
+    Returns
+    -------
+    float or ndarray
+        ``P_c`` (N), one per angle.
+
+    Raises
+    ------
+    ParameterError
+        For the arguments that :func:`three_bar_first_yield_load` refuses.
+    """
     c, A, sy = _checked_bar(theta, area, yield_stress)
     return _result("area, yield_stress", lambda: sy * A * (1.0 + 2.0 * c))
 
 
 def three_bar_first_yield_deflection(length: float, E: float, yield_stress: float) -> float:
-    """``delta_y = sigma_y L / E``.
+    """The deflection of the loaded node at first yield,
+    ``delta_y = sigma_y L / E``.
+
+    Parameters
+    ----------
+    length : float
+        Length ``L`` of the vertical member (m).
+    E : float
+        Young's modulus (Pa).
+    yield_stress : float
+        Yield stress (Pa).
+
+    Returns
+    -------
+    float
+        ``delta_y`` (m).
 
     Raises
     ------
@@ -181,7 +283,26 @@ def three_bar_first_yield_deflection(length: float, E: float, yield_stress: floa
 def three_bar_collapse_deflection(
     theta: float, length: float, E: float, yield_stress: float
 ) -> float:
-    """``delta_c = sigma_y L / (E cos^2 theta)``.
+    """The deflection of the loaded node at collapse,
+    ``delta_c = sigma_y L / (E cos^2 theta)``: the inclined members' yield
+    elongation ``sigma_y L / (E cos theta)`` divided by ``cos theta``.
+
+    Parameters
+    ----------
+    theta : float or array_like
+        Angle of the inclined members to the vertical (rad), strictly
+        between 0 and ``pi / 2``.
+    length : float
+        Length ``L`` of the vertical member (m).
+    E : float
+        Young's modulus (Pa).
+    yield_stress : float
+        Yield stress (Pa).
+
+    Returns
+    -------
+    float or ndarray
+        ``delta_c`` (m), one per angle.
 
     Raises
     ------

@@ -92,6 +92,28 @@ class BoxForm:
     ``M`` stays symmetric, and its blocks are of order one, so its
     condition number reflects the structure rather than the units (in SI
     units ``F`` is ``1e-8`` m/N beside ``C`` of order one).
+
+    Attributes
+    ----------
+    M : ndarray or scipy.sparse.csc_matrix, shape (m + d, m + d)
+        The scaled symmetric matrix; sparse from ``SPARSE_FROM = 128`` rows
+        (below it dense blocks are gathered faster).
+    q_load : ndarray, shape (m + d,)
+        ``q`` at unit load factor: ``(0, P / force_scale)``.
+    lower, upper : ndarray, shape (m + d,)
+        The bounds of ``zeta / force_scale``: ``-r`` (a bar) or ``-inf`` (a
+        wire) and ``r``, in ``force_scale``; infinite on the displacement
+        rows.
+    free : ndarray of bool, shape (m + d,)
+        The displacement rows (equilibrium, the equality rows).
+    m : int
+        Members: the first ``m`` rows.
+    force_scale : float
+        The largest yield force (N).
+    length_scale : float
+        The largest yield elongation ``F r`` (m).
+    operator : AbstractOperator
+        ``M``, wrapped once for every solve.
     """
 
     M: np.ndarray | sp.csc_matrix
@@ -111,6 +133,7 @@ class BoxForm:
         return as_operator(self.M, symmetric=True)
 
     def problem(self, factor: float = 1.0, name: str = "") -> LCP:
+        """The scaled MLCP at load factor ``factor``."""
         return LCP(
             self.operator,
             factor * self.q_load,
@@ -133,17 +156,40 @@ class BoxForm:
 
 @dataclass(frozen=True, eq=False)
 class MultiplierForm:
-    """Maier's LCP in plastic multipliers at unit load factor."""
+    """Maier's LCP in plastic multipliers at unit load factor, in the truss's
+    units: ``phi = M lambda + r - alpha NQ`` for ``k`` yield modes.
+
+    Attributes
+    ----------
+    M : ndarray, shape (k, k)
+        ``H + N' Z N``, symmetric positive semidefinite.
+    r : ndarray, shape (k,)
+        The yield force of each mode's member (N).
+    NQ : ndarray, shape (k,)
+        ``N' Q_E``: each mode's share of the elastic forces at unit load.
+    N : ndarray, shape (m, k)
+        The yield normals: ``+1`` for tension of a member, ``-1`` for its
+        compression (bars only).
+    Z : ndarray, shape (m, m)
+        The self-stress matrix: member forces per unit plastic elongation
+        (``0`` for a statically determinate truss).
+    Q_E : ndarray, shape (m,)
+        The elastic member forces at unit load factor (N).
+    u_E : ndarray, shape (d,)
+        The elastic displacements of the free degrees of freedom at unit
+        load factor (m).
+    """
 
     M: np.ndarray
     r: np.ndarray
-    NQ: np.ndarray  # N' Q_E for the unit load factor
-    N: np.ndarray  # m x k yield normals
+    NQ: np.ndarray
+    N: np.ndarray
     Z: np.ndarray
     Q_E: np.ndarray
     u_E: np.ndarray
 
     def problem(self, factor: float = 1.0, name: str = "") -> LCP:
+        """The LCP at load factor ``factor``."""
         return LCP(self.M, self.r - factor * self.NQ, symmetric=True, name=name)
 
     def recover(
@@ -239,12 +285,27 @@ def box_form(truss: Any, P: Any) -> BoxForm:
 
 
 def multiplier_form(truss: Any, P: Any) -> MultiplierForm:
-    """Maier's LCP (see the module docstring) for free-dof loads ``P``;
-    parameters and errors as for :func:`box_form`.
+    """Maier's LCP (see the module docstring) for free-dof loads ``P``.
+
+    Dense: the self-stress matrix ``Z`` couples every pair of members of a
+    redundant truss.
+
+    Parameters
+    ----------
+    truss : Truss
+    P : array_like, shape (d,)
+        Finite loads on the ``d`` free degrees of freedom
+        (:meth:`Truss.load_vector <binlin.plasticity.Truss.load_vector>`).
 
     Returns
     -------
     MultiplierForm
+
+    Raises
+    ------
+    ProblemError
+        If ``truss`` is not a Truss or ``P`` is not a finite vector of its
+        free degrees of freedom.
     """
     P = checked_load(truss, P)
     C, f = truss.C, truss.flexibility

@@ -37,7 +37,7 @@ from ..engine.linalg import Factor, factorize
 from ..engine.sparse import SparseFactor
 from ..errors import NumericalError, ParameterError, ProblemError, SolveError
 from ..problem import LCP
-from ..solution import DEFAULT_TOL, Solution
+from ..solution import DEFAULT_TOL, Solution, Status
 from ..system import BinarySystem
 from .formulation import (
     FORMULATIONS,
@@ -157,15 +157,19 @@ class TrussResult:
     status : str
         ``"solved"``, ``"collapse"`` (the loads exceed the collapse load: no
         state satisfies equilibrium and the yield conditions) or the
-        engine's status value if it failed.
+        engine's status value if it failed. Unless ``"solved"``, no state is
+        reported: the forces, elongations and displacements are NaN and
+        ``yield_state`` is 0.
     verified : bool
         True when the LCP solution carries binlin's certificate *and* the
         domain check (equilibrium, compatibility, yield conditions, flow
         rule, each to ``DOMAIN_TOL`` relative) holds.
     residuals : dict
-        The domain check's relative residuals.
+        The domain check's relative residuals (empty when no state is
+        reported).
     solution : Solution or None
-        The binlin solution of the LCP (None at collapse).
+        The binlin solution of the LCP; at collapse the infeasible one whose
+        certificate proves it, or None when the load path showed it.
     formulation : str
         ``"box"`` or ``"multiplier"``.
     collapse_factor : float or None
@@ -216,9 +220,23 @@ class TrussResult:
 
 @dataclass(frozen=True)
 class PathEvent:
-    """One event of proportional loading: member ``member`` changes branch
-    (``old`` -> ``new``, ``-1``/``0``/``+1`` as in ``yield_state``) at load
-    factor ``factor``."""
+    """One event of proportional loading: a member changes branch.
+
+    Attributes
+    ----------
+    factor : float
+        The load factor ``alpha`` of the event: where the member's force
+        reaches its yield force (it yields), or its plastic elongation
+        returns to zero (holonomic unloading: it is elastic again).
+    member : int
+        The member's index.
+    old, new : int
+        Its branch before and after, as in ``yield_state``: ``+1`` yielding
+        in tension, ``-1`` in compression, ``0`` elastic.
+    kind : str
+        ``"yields in tension"``, ``"yields in compression"`` or
+        ``"unloads (elastic again)"``.
+    """
 
     factor: float
     member: int
@@ -252,7 +270,8 @@ class LoadPath:
         ``eps * cond`` may then move a zone across its bound and the last
         point can fail its check, which it reports rather than hides.
     first_yield_factor : float
-        Load factor of the first yield (``inf`` if nothing yields).
+        Load factor of the first yield; ``inf`` if nothing ever yields;
+        ``nan`` if ``factor_max`` was reached first.
     collapse_factor : float
         Load factor at which the yielded truss becomes a mechanism; ``inf`` if
         it never does (hardening, or loads the members carry elastically);
@@ -286,7 +305,42 @@ class LoadPath:
 class TrussSystem(BinarySystem):
     """A truss under given loads and load factor, as a binlin BinarySystem
     (one zone per member for the box form, one per yield mode for the
-    multiplier form)."""
+    multiplier form). :meth:`Truss.system` builds it from a dict of loads.
+
+    Parameters
+    ----------
+    truss : Truss
+        The truss; not copied.
+    P : array_like, shape (d,)
+        Finite loads on its ``d`` free degrees of freedom
+        (:meth:`Truss.load_vector`), scaled by ``factor``.
+    factor : float
+        The load factor ``alpha``, finite and non-negative.
+    formulation : {"box", "multiplier"}
+        The box MLCP in member forces (three-branch zones), or Maier's LCP
+        in plastic multipliers (see :mod:`binlin.plasticity.formulation`).
+
+    Attributes
+    ----------
+    truss : Truss
+    P : ndarray, shape (d,)
+        The checked loads.
+    factor : float
+    formulation : str
+    form : BoxForm or MultiplierForm
+        The formulation's matrices at unit load factor.
+    n_zones : int
+        Members (box form) or yield modes (multiplier form).
+
+    Raises
+    ------
+    ProblemError
+        If ``truss`` is not a Truss, or ``P`` is not a finite vector of its
+        free degrees of freedom.
+    ParameterError
+        For a negative or non-finite ``factor``, or an unknown
+        ``formulation``.
+    """
 
     branch_names = ("elastic", "yielding")
     variable_names = ("member force / plastic multiplier", "plastic elongation / yield margin")
@@ -588,12 +642,13 @@ class Truss:
         r"""The state of the truss under ``factor * loads`` (holonomic: it
         depends on the final loads only).
 
-        The engine first solves from ``init``; if that gives no verified
-        state (principal pivoting met a singular elastic set, or ran out of
-        iterations), the branch choice is taken from the load path
-        (:meth:`load_path`), which also decides whether the loads exceed
-        collapse, and the engine solves and certifies from it
-        (``from_load_path``).
+        The engine first solves from ``init``; if that gives neither a
+        verified state nor collapse (a proof of infeasibility that the load
+        path confirms), for instance because principal pivoting met a
+        singular elastic set or ran out of iterations, the branch choice is
+        taken from the load path (:meth:`load_path`), which also decides
+        whether the loads exceed collapse, and the engine solves and
+        certifies from it (``from_load_path``).
 
         Parameters
         ----------
@@ -606,19 +661,28 @@ class Truss:
             zones for bars and the displacements as equality rows.
             ``"multiplier"``: Maier's LCP ``M = H + N'ZN`` in plastic
             multipliers, two one-sided rows per bar.
-        method, tol, max_iter, policy, max_stall
+        method : str
             Passed to :func:`binlin.solve`, for the first solve and the
-            load-path fallback alike.
+            load-path fallback alike (as are ``tol``, ``max_iter``,
+            ``policy`` and ``max_stall``).
         init : optional
             The first solve's start, anything :func:`binlin.solve` takes
             (for instance the ``solution`` of an earlier result of the same
             formulation and truss). Default: every member elastic for the
             box form, binlin's estimate for the multiplier form. The
             fallback starts from the load path's branch choice instead.
+        tol : float, optional
+            Relative tolerance of the certificate (default ``1e-9``).
+        max_iter : int, optional
+            Iteration limit of each solve, as for :func:`binlin.solve`.
         throw : bool
             Raise :class:`~binlin.SolveError` if the final outcome, after the
             fallback, is not a verified state. Collapse is a result, not a
             failure: it is returned with ``throw=True`` too.
+        policy : str or AbstractPolicy, optional
+            As for :func:`binlin.solve`.
+        max_stall : int
+            As for :func:`binlin.solve`.
 
         Returns
         -------
@@ -656,7 +720,7 @@ class Truss:
             init = np.ones(problem.n, dtype=bool)
         sol = engine_solve(problem, init=init, **options)
         result = system.interpret(sol)
-        if not result.verified:
+        if not (result.verified or result.collapsed):
             result = self._from_load_path(system, sol, options)
         if throw and not (result.verified or result.collapsed):
             raise SolveError(
@@ -672,9 +736,8 @@ class Truss:
         # the multiplier LCP's M = N'ZN, singular but for rounding, can admit a
         # certified "solution" that the domain check rejects: follow the load
         # path instead, which also decides whether the loads exceed collapse
-        path = self._continuation(system.P, stop=system.factor)
-        # a factor within rounding of the collapse factor is the collapse state itself
-        if system.factor > path.collapse_factor * (1.0 + 1e-12):
+        path, beyond = self._path_to(system)
+        if beyond:
             return self._collapse_result(system, path.collapse_factor)
         if system.factor > path.collapse_factor:
             # an ulp or so above collapse: the rounding of the larger factor
@@ -687,7 +750,24 @@ class Truss:
         sol = engine_solve(system.to_lcp(), init=warm, **options)
         return dataclasses.replace(system.interpret(sol), from_load_path=True)
 
-    def _collapse_result(self, system: TrussSystem, alpha_c: float) -> TrussResult:
+    def _path_to(self, system: TrussSystem) -> tuple[_Path, bool]:
+        """The load path of ``system``'s loads up to its factor, and whether
+        that factor lies beyond collapse: by more than ``1e-12`` of the
+        collapse factor, a factor within rounding of it being the collapse
+        state itself."""
+        path = self._continuation(system.P, stop=system.factor)
+        return path, system.factor > path.collapse_factor * (1.0 + 1e-12)
+
+    def _stateless(
+        self,
+        system: TrussSystem,
+        status: str,
+        message: str,
+        solution: Solution | None,
+        collapse_factor: float | None = None,
+    ) -> TrussResult:
+        """A result that reports no state: NaN forces, elongations and
+        displacements, every member marked elastic."""
         m = self.n_members
         return TrussResult(
             member_forces=_read_only(np.full(m, np.nan)),
@@ -695,35 +775,72 @@ class Truss:
             displacements=_read_only(np.full((self.n_nodes, self.dim), np.nan)),
             yield_state=_read_only(np.zeros(m, dtype=np.int8)),
             load_factor=system.factor,
-            status="collapse",
+            status=status,
             verified=False,
             residuals={},
-            solution=None,
+            solution=solution,
             formulation=system.formulation,
-            collapse_factor=alpha_c,
-            message=(
+            collapse_factor=collapse_factor,
+            message=message,
+        )
+
+    def _collapse_result(
+        self, system: TrussSystem, alpha_c: float, solution: Solution | None = None
+    ) -> TrussResult:
+        return self._stateless(
+            system,
+            "collapse",
+            (
                 f"collapse: the load factor {system.factor:.12g} exceeds the collapse factor "
                 f"{alpha_c:.12g}; no state satisfies equilibrium and the yield conditions "
                 "(a mechanism forms). Scale the loads down or strengthen the members."
             ),
+            solution,
+            alpha_c,
         )
 
+    def _failed_result(self, system: TrussSystem, sol: Solution) -> TrussResult:
+        """The result of an unsuccessful solution: its iterate is no state,
+        so none is reported. A proof that the LCP has no solution is collapse
+        when the load path puts the factor beyond it (which also gives the
+        collapse factor); the path decides because the proof is of the
+        rounded data, which a factor within rounding of collapse can fail."""
+        message = sol.status.message
+        if sol.status is Status.INFEASIBLE:
+            try:
+                path, beyond = self._path_to(system)
+            except NumericalError as exc:
+                message += (
+                    f"; the load path, which would tell whether this is collapse, failed: {exc}"
+                )
+            else:
+                if beyond:
+                    return self._collapse_result(system, path.collapse_factor, sol)
+                message += (
+                    f"; the load path puts the load factor {system.factor:.12g} at or within "
+                    f"rounding of collapse (collapse factor {path.collapse_factor:.12g}; nan: "
+                    "not reached), where the rounded LCP can have no solution: Truss.solve "
+                    "gives the state there"
+                )
+        return self._stateless(system, sol.status.value, f"no state: {message}", sol)
+
     def _result(self, system: TrussSystem, sol: Solution) -> TrussResult:
+        if not sol.success:
+            return self._failed_result(system, sol)
         form = system.form
         if isinstance(form, BoxForm):
             Q, p, u = form.recover(self, sol.z, sol.w)
         else:
             Q, p, u = form.recover(self, sol.z, system.factor)
         res = self.check(Q, p, u, system.P * system.factor)
-        ok = bool(sol.success and max(res.values()) <= DOMAIN_TOL)
+        ok = bool(max(res.values()) <= DOMAIN_TOL)
         disp = np.zeros((self.n_nodes, self.dim))
         disp.reshape(-1)[self.free_dofs] = u
-        status = "solved" if sol.success else sol.status.value
         msg = (
             "solved and verified (LCP certificate and the truss's equilibrium, "
             "compatibility and yield conditions)"
             if ok
-            else (sol.status.message if not sol.success else f"domain check failed: {res}")
+            else f"domain check failed: {res}"
         )
         # Q, p, disp and the member state are new arrays, the result's own
         return TrussResult(
@@ -732,7 +849,7 @@ class Truss:
             displacements=_read_only(disp),
             yield_state=_read_only(system.member_state(sol)),
             load_factor=system.factor,
-            status=status,
+            status="solved",
             verified=ok,
             residuals=res,
             solution=sol,
@@ -900,11 +1017,11 @@ class Truss:
                 if np.isfinite(stop) and stop > alpha:
                     factors.append(float(stop))
                     states.append(state[:m].copy())
-                # no further event: nothing ever collapses; otherwise collapse lies beyond stop
-                first = events[0].factor if events else np.inf
-                return _Path(
-                    factors, states, events, first, np.inf if not np.isfinite(nxt) else np.nan
-                )
+                # no further event: what has not happened (first yield, collapse)
+                # never does; otherwise it lies beyond stop, not reached
+                unreached = np.inf if not np.isfinite(nxt) else np.nan
+                first = events[0].factor if events else unreached
+                return _Path(factors, states, events, first, unreached)
             old = int(state[k])
             new = (UPPER if to_upper[k] else LOWER) if old == ACTIVE else ACTIVE
             state[k] = new
