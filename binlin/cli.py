@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import json
 import os
 import sys
@@ -197,11 +198,14 @@ def _solve(args: argparse.Namespace) -> int:
     return EXIT_OK if sol.success else EXIT_FAILED
 
 
-def _delegate(module: str, argv: list[str], hint: str, from_cwd: bool = False) -> int:
+def _delegate(
+    module: str, argv: list[str], hint: str, from_cwd: bool = False, prog: str | None = None
+) -> int:
     """Run ``module.main(argv)``, imported only now (it may be absent).
     ``from_cwd``: the module belongs to a clone of the repository, so the
     current directory is searched too (a console script does not put it on
-    ``sys.path``)."""
+    ``sys.path``). ``prog``: the command as typed, passed on to a ``main``
+    that takes a ``prog`` so that its usage and error lines name it."""
     top = module.split(".")[0]
     if from_cwd and (Path.cwd() / top).is_dir() and str(Path.cwd()) not in sys.path:
         sys.path.insert(0, str(Path.cwd()))
@@ -212,7 +216,10 @@ def _delegate(module: str, argv: list[str], hint: str, from_cwd: bool = False) -
             print(f"binlin: {module} is not available: {hint}", file=sys.stderr)
             return EXIT_INPUT
         raise
-    rc = mod.main(argv)
+    if prog is not None and "prog" in inspect.signature(mod.main).parameters:
+        rc = mod.main(argv, prog=prog)
+    else:
+        rc = mod.main(argv)
     return int(rc) if rc is not None else EXIT_OK
 
 
@@ -229,6 +236,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             args_list[1:],
             "run from a clone of the repository: python -m validation",
             from_cwd=True,
+            prog="binlin validate",
         )
     parser = _parser()
     args = parser.parse_args(args_list)

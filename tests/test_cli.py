@@ -157,6 +157,33 @@ def test_delegation_missing(monkeypatch, capsys, command, module, fragment):
     assert rc == 2 and fragment in err
 
 
+def test_validate_usage_and_errors_name_binlin_validate(tmp_path, capsys):
+    pytest.importorskip("validation.__main__")
+    with pytest.raises(SystemExit) as info:
+        cli.main(["validate", "--help"])
+    out = capsys.readouterr().out
+    assert info.value.code == 0 and out.startswith("usage: binlin validate [-h]")
+    with pytest.raises(SystemExit) as info:
+        cli.main(["validate", "--out", str(tmp_path), "--repeats", "0"])
+    err = capsys.readouterr().err.splitlines()
+    assert info.value.code == 2 and err[0].startswith("usage: binlin validate")
+    assert err[-1] == "binlin validate: error: argument --repeats: 0 must be at least 1"
+
+
+def test_delegation_gives_its_name_to_a_main_that_takes_one(monkeypatch):
+    seen = {}
+    fake = types.ModuleType("validation.__main__")
+
+    def main(argv, prog="python -m validation"):
+        seen.update(argv=argv, prog=prog)
+        return 0
+
+    fake.main = main
+    monkeypatch.setitem(sys.modules, "validation.__main__", fake)
+    assert cli.main(["validate", "--quick"]) == 0
+    assert seen == {"argv": ["--quick"], "prog": "binlin validate"}
+
+
 def test_module_entry_point_subprocess():
     out = subprocess.run(
         [sys.executable, "-m", "binlin.cli", "solve", "contact_mlcp", "--json"],

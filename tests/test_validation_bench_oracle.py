@@ -79,3 +79,23 @@ def test_qp_peers_and_the_fastest_accurate_one():
         assert "fastest_qp" not in row
     nonsym = bench_oracle.run_case("pnonsym", 60, 0.3, repeats=1, resolve_max=0, qp_max=60, seed=2)
     assert "qp_peers" not in nonsym  # no QP for a non-symmetric M
+
+
+def test_merge_of_two_runs(tmp_path):
+    # the reports main writes pass the --merge check; a later run's case
+    # replaces the same case of an earlier one, and the last sweep is kept
+    common = ["--sizes", "60", "--families", "spd", "--repeats", "1", "--qp-max", "0"]
+    common += ["--resolve-max", "0", "--sweep-n", "200"]
+    a, b, out = tmp_path / "a", tmp_path / "b", tmp_path / "out"
+    argv = [*common, "--fractions", "0.3", "0.6", "--sweep-steps", "1", "--out", str(a)]
+    assert bench_oracle.main(argv) == 0
+    argv = [*common, "--fractions", "0.3", "--sweep-steps", "2", "--out", str(b)]
+    assert bench_oracle.main(argv) == 0
+    assert bench_oracle.main(["--out", str(out), "--merge", str(a), str(b)]) == 0
+    first, second, merged = (json.loads((d / "bench_oracle.json").read_text()) for d in (a, b, out))
+    by_fraction = {r["fraction"]: r for r in merged["cases"]}
+    assert sorted(by_fraction) == [0.3, 0.6]
+    assert by_fraction[0.3] == second["cases"][0] and by_fraction[0.6] == first["cases"][1]
+    assert merged["sweep"] == second["sweep"] and merged["sweep"]["steps"] == 2
+    assert merged["load"] == f"{first['load']} / {second['load']}"
+    assert "Median ratio" in (out / "bench_oracle.md").read_text()

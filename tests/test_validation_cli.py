@@ -197,3 +197,158 @@ def test_hertz_resolutions_reach_the_study(monkeypatch, capsys):
     with pytest.raises(SystemExit):
         hl.main([])
     assert seen["res"] == hl.RESOLUTIONS
+
+
+def _merge_report():
+    """A report as ``bench_oracle`` writes it, with one case."""
+    from validation import bench_oracle
+
+    case = dict.fromkeys(bench_oracle.CASE_KEYS, 1.0)
+    case.update(family="spd", n=100, fraction=0.3, time_split={}, err_vs_planted=None)
+    report = dict.fromkeys(bench_oracle.REPORT_KEYS, "x")
+    report.update(cases=[case], sweep=None)
+    return report
+
+
+def _case(**changes):
+    """A change of the report's case."""
+    return lambda report: report["cases"][0].update(changes)
+
+
+@pytest.mark.parametrize(
+    "content, fragment",
+    [
+        (None, "{bad} is not a folder"),  # no such path
+        ("", "{bad} has no bench_oracle.json (not an output folder of this benchmark)"),
+        ('{"cases": [', "{json} is not valid JSON (Expecting value"),
+        (b"\xff\xfe\x00", "{json} is not valid JSON ('utf-8' codec"),
+        ("[]", "{json} is not a JSON object"),
+        ('{"rows": []}', "{json} has no machine, threads, load, repeats, cases, skipped"),
+        (lambda r: r.update(cases=[]), "{json} has no cases (a list of at least one)"),
+        (lambda r: r.update(cases={"a": 1}), "{json} has no cases (a list of at least one)"),
+        (lambda r: r.update(cases=[3]), "{json} has a case 0 that is not a JSON object"),
+        (lambda r: r.update(sweep=[1]), "{json} has a sweep that is not a JSON object"),
+        (lambda r: r.update(sweep={"n": 5}), "{json} has a sweep without family, steps, ratio_"),
+        (lambda r: r["cases"][0].pop("ratio"), "{json} has a case 0 without ratio"),
+        (_case(family="nope"), "{json} has a case 0 of family 'nope', not one of contact, line"),
+        (_case(family=["spd"]), "{json} has a case 0 of family ['spd'], not one of"),
+        (_case(n="100"), "{json} has a case 0 whose n '100' is not an integer"),
+        (_case(n=True), "{json} has a case 0 whose n True is not an integer"),
+        (_case(fraction="0.3"), "{json} has a case 0 whose fraction '0.3' is not a number"),
+    ],
+)
+def test_bench_oracle_merge_refuses_a_folder_without_a_usable_report(
+    tmp_path, capsys, no_runs, content, fragment
+):
+    import json
+
+    good, bad = tmp_path / "good", tmp_path / "bad"
+    good.mkdir()
+    (good / "bench_oracle.json").write_text(json.dumps(_merge_report()))
+    if content is not None:
+        bad.mkdir()
+        if callable(content):
+            report = _merge_report()
+            content(report)
+            content = json.dumps(report)
+        if isinstance(content, bytes):
+            (bad / "bench_oracle.json").write_bytes(content)
+        elif content:
+            (bad / "bench_oracle.json").write_text(content)
+    argv = ["--out", str(tmp_path / "out"), "--merge", str(good), str(bad)]
+    fragment = fragment.format(bad=bad, json=bad / "bench_oracle.json")
+    _refused(capsys, "validation.bench_oracle", argv, f"argument --merge: {fragment}")
+
+
+def test_bench_oracle_merge_refuses_a_file_or_no_name_as_a_folder(tmp_path, capsys, no_runs):
+    afile = tmp_path / "bench_oracle.json"
+    afile.write_text("{}")
+    argv = ["--out", str(tmp_path / "out"), "--merge"]
+    _refused(capsys, "validation.bench_oracle", [*argv, str(afile)], f"{afile} is not a folder")
+    _refused(capsys, "validation.bench_oracle", [*argv, ""], "the folder name is empty")
+
+
+#: every command of the validation suite
+_COMMANDS = (
+    "validation.__main__",
+    "validation.bench_kernels",
+    "validation.bench_memory",
+    "validation.bench_nonp",
+    "validation.bench_oracle",
+    "validation.bench_sparse",
+    "validation.bench_surface",
+    "validation.bench_threads",
+    "validation.hertz_line",
+    "validation.hertz_sphere",
+    "validation.ngspice_check",
+    "validation.trusses",
+)
+
+
+def _parser_of(monkeypatch, module):
+    """The parser ``module.main`` builds, caught when it parses."""
+    import argparse
+
+    seen = []
+
+    def caught(self, args=None, namespace=None):
+        seen.append(self)
+        raise SystemExit(0)
+
+    monkeypatch.setattr(argparse.ArgumentParser, "parse_args", caught)
+    with pytest.raises(SystemExit):
+        importlib.import_module(module).main([])
+    return seen[0]
+
+
+@pytest.mark.parametrize("module", _COMMANDS)
+def test_help_descriptions_are_whole_plain_sentences(monkeypatch, module):
+    text = _parser_of(monkeypatch, module).description
+    assert text and text.endswith(".") and "\n" not in text
+    assert "`" not in text and "**" not in text and ":mod:" not in text and ":func:" not in text
+
+
+def test_hertz_line_description_is_not_cut():
+    from validation import hertz_line
+    from validation.arguments import description
+
+    assert description(hertz_line.__doc__) == (
+        "Hertz validation of binlin.contact.line_contact: a cylinder on a flat in plane strain."
+    )
+
+
+@pytest.mark.parametrize(
+    "doc, text",
+    [
+        (":class:`~binlin.engine.sparse.SparseFactor` and :mod:`x <a.b>`", "SparseFactor and x"),
+        ("*emphasis*, **strong**, `default`, ``literal``, E* and a * b", None),
+        (
+            "\n    First line\n    and its rest.\n\n    Second paragraph.\n",
+            "First line and its rest.",
+        ),
+        (None, ""),
+    ],
+)
+def test_description_is_the_first_paragraph_as_plain_text(doc, text):
+    from validation.arguments import description
+
+    expected = "emphasis, strong, default, literal, E* and a * b" if text is None else text
+    assert description(doc) == expected
+
+
+@pytest.mark.parametrize(
+    "module",
+    [
+        "validation.bench_kernels",
+        "validation.bench_oracle",
+        "validation.bench_sparse",
+        "validation.bench_threads",
+        "validation.bench_nonp",
+    ],
+)
+def test_every_benchmark_option_has_help(monkeypatch, module):
+    import argparse
+
+    parser = _parser_of(monkeypatch, module)
+    silent = [a.dest for a in parser._actions if not a.help]
+    assert not silent and all(a.help is argparse.SUPPRESS or a.help for a in parser._actions)

@@ -250,6 +250,19 @@ def test_missing_shared_data_is_reported_not_skipped(monkeypatch, tmp_path):
     assert not any(isinstance(c, problems.Case) for c in cases)
 
 
+def test_an_unreadable_siconos_file_is_reported_with_its_reader(monkeypatch, tmp_path):
+    # the reason names the binlin.io function that refused the file
+    io = pytest.importorskip("binlin.io")
+    for folder, name in (("siconos-lcp", "lcp_bad"), ("siconos-mlcp", "bad_mlcp")):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / f"{name}.dat").write_text("not a number\n")
+    monkeypatch.setattr(problems, "DATA_DIR", tmp_path)
+    reasons = {c.name: c.reason for c in problems._siconos_cases(quick=True)}
+    assert set(reasons) == {"lcp_bad", "bad_mlcp"}
+    for name, reader in (("lcp_bad", "read_siconos_lcp"), ("bad_mlcp", "read_siconos_mlcp")):
+        assert reasons[name].startswith(f"{reader}: ") and callable(getattr(io, reader))
+
+
 def test_crosscheck_records_what_settles_a_failure():
     cases, _ = _tiny_collection()
     rec = suite.crosscheck(cases[0])

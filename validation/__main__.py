@@ -1,7 +1,7 @@
-"""``python -m validation [--quick] [--out DIR] [--parts suite,speed,hard]``.
+"""The whole validation report (Markdown, JSON and PNG plots) in one command.
 
-Regenerates the whole validation report (Markdown, JSON and PNG plots) in
-one command; ``binlin validate`` dispatches here. See docs/validation.md.
+``python -m validation [--quick] [--out DIR] [--parts suite,speed,hard]``;
+``binlin validate`` dispatches here. See docs/validation.md.
 """
 
 from __future__ import annotations
@@ -28,8 +28,9 @@ import subprocess  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from .arguments import out_folder, positive_float, positive_int  # noqa: E402
+from .arguments import description, out_folder, positive_float, positive_int  # noqa: E402
 
+PROG = "python -m validation"
 DEFAULT_OUT = Path(__file__).resolve().parent / "out" / "report"
 PARTS = ("suite", "speed", "hard")
 
@@ -54,8 +55,8 @@ def _parts(text: str) -> list[str]:
     return parts
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m validation", description=__doc__.splitlines()[0])
+def _parser(prog: str = PROG) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=prog, description=description(__doc__))
     p.add_argument(
         "--quick", action="store_true", help="small sizes, for a CI smoke run (about two minutes)"
     )
@@ -93,10 +94,24 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the chosen parts and write the report; returns the exit code
-    (0 when every binlin answer in the report is correct, 1 otherwise)."""
-    args = _parser().parse_args(argv)
+def main(argv: list[str] | None = None, prog: str = PROG) -> int:
+    """Run the chosen parts and write the report.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command-line arguments (default ``sys.argv[1:]``).
+    prog : str, optional
+        The command's name in its usage and error lines: ``binlin
+        validate`` gives its own.
+
+    Returns
+    -------
+    int
+        The exit code: 0 when every binlin answer in the report is correct,
+        1 otherwise (2, through ``SystemExit``, for a bad argument).
+    """
+    args = _parser(prog).parse_args(argv)
     if _LATE:
         return _fresh_interpreter(sys.argv[1:] if argv is None else list(argv))
     from .report import write_report
@@ -109,8 +124,7 @@ def main(argv: list[str] | None = None) -> int:
             "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores, "
             f"python {platform.python_version()}",
             "quick": args.quick,
-            "command": "python -m validation "
-            + " ".join(argv if argv is not None else sys.argv[1:]),
+            "command": f"{PROG} " + " ".join(argv if argv is not None else sys.argv[1:]),
             "blas_threads": os.environ["OPENBLAS_NUM_THREADS"],
             "load_average_start": list(os.getloadavg()),
         }

@@ -1,6 +1,7 @@
-"""Argument types shared by the command lines of the validation scripts.
+"""Argument types shared by the command lines of the validation scripts,
+and their help descriptions.
 
-Each is an ``argparse`` ``type=``: a bad value becomes the parser's
+Each type is an ``argparse`` ``type=``: a bad value becomes the parser's
 one-line usage error (exit 2) before any run starts, not a traceback
 minutes into it. The module imports no numpy: some scripts set the BLAS
 thread variables after parsing, and those are read when numpy loads.
@@ -9,11 +10,13 @@ thread variables after parsing, and those are read when numpy loads.
 from __future__ import annotations
 
 import argparse
+import inspect
 import math
+import re
 import tempfile
 from pathlib import Path
 
-__all__ = ["positive_int", "positive_float", "fraction", "out_folder"]
+__all__ = ["positive_int", "positive_float", "fraction", "out_folder", "description"]
 
 
 def positive_int(text: str) -> int:
@@ -77,3 +80,49 @@ def out_folder(text: str) -> Path:
             f"{out} cannot be written into ({exc.strerror or exc})"
         ) from None
     return out
+
+
+#: a Sphinx role, ``:func:`target```, ``:class:`~a.b.C``` or
+#: ``:mod:`title <target>```
+_ROLE = re.compile(r":[\w-]+(?::[\w-]+)?:`(~?)([^`]+)`")
+#: inline markup: ``**strong**``, ``*emphasis*``, double-backquoted literals
+#: and single-backquoted (default role) text
+_INLINE = re.compile(r"\*\*(.+?)\*\*|\*(?!\s)(.+?)(?<!\s)\*|``(.+?)``|`([^`]+)`")
+
+
+def _role_text(match: re.Match[str]) -> str:
+    """What Sphinx shows for a role: its title, else its target (only the
+    last dotted name of a ``~target``)."""
+    tilde, text = match.groups()
+    if text.endswith(">") and "<" in text:
+        return text[: text.index("<")].rstrip()
+    return text.rsplit(".", 1)[-1] if tilde else text
+
+
+def description(doc: str | None) -> str:
+    """The help description of a command: the first paragraph of its
+    module docstring as plain text.
+
+    Parameters
+    ----------
+    doc : str or None
+        The docstring (``__doc__``, which is ``None`` under ``python -OO``).
+
+    Returns
+    -------
+    str
+        The first paragraph on one line, its reStructuredText roles and
+        inline markup replaced by the text they display (``--help`` shows
+        no rendering).
+
+    Examples
+    --------
+    >>> description('''Hertz validation of :func:`binlin.contact.line_contact`:
+    ... a ``cylinder`` on a flat.
+    ...
+    ... More.''')
+    'Hertz validation of binlin.contact.line_contact: a cylinder on a flat.'
+    """
+    first = re.split(r"\n\s*\n", inspect.cleandoc(doc or ""), maxsplit=1)[0]
+    plain = _INLINE.sub(lambda m: next(g for g in m.groups() if g), _ROLE.sub(_role_text, first))
+    return " ".join(plain.split())

@@ -55,10 +55,22 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     """The checked arguments; sets the BLAS threads, which must come before
     numpy loads, and binlin (which loads it) names the methods."""
     ap = argparse.ArgumentParser(
-        prog="python -m validation.bench_kernels", description=__doc__.split("\n")[0]
+        prog="python -m validation.bench_kernels", description=arguments.description(__doc__)
     )
-    ap.add_argument("--sizes", type=arguments.positive_int, nargs="+", default=[300, 1000, 3000])
-    ap.add_argument("--fractions", type=arguments.fraction, nargs="+", default=[0.9, 0.5, 0.1])
+    ap.add_argument(
+        "--sizes",
+        type=arguments.positive_int,
+        nargs="+",
+        default=[300, 1000, 3000],
+        help="zones n of the bordered contact problems (default: %(default)s)",
+    )
+    ap.add_argument(
+        "--fractions",
+        type=arguments.fraction,
+        nargs="+",
+        default=[0.9, 0.5, 0.1],
+        help="share of the zones in contact in the planted solution (default: %(default)s)",
+    )
     ap.add_argument(
         "--methods",
         nargs="+",
@@ -81,11 +93,14 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
         default=5.0,
         help="a configuration slower than this (s) is run once",
     )
-    ap.add_argument("--seed", type=int, default=2024)
+    ap.add_argument(
+        "--seed", type=int, default=2024, help="seed of the planted problems (default: %(default)s)"
+    )
     ap.add_argument(
         "--out",
         type=arguments.out_folder,
         default=str(Path(__file__).resolve().parent / "out" / "bench_kernels"),
+        help="output folder, created at the start (default: %(default)s)",
     )
     args = ap.parse_args(argv)
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):

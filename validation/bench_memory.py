@@ -33,6 +33,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from .arguments import description
+
 OUT = Path(__file__).resolve().parent / "out" / "bench_memory"
 GIB = 1024**3
 RADIUS, E_STAR, SPAN, BAND = 0.01, 1.15e11, 1.0, 0.03
@@ -229,7 +231,7 @@ def _plot(report: dict, out: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     """``python -m validation.bench_memory [--quick]``."""
     p = argparse.ArgumentParser(
-        prog="python -m validation.bench_memory", description=__doc__.splitlines()[0]
+        prog="python -m validation.bench_memory", description=description(__doc__)
     )
     p.add_argument("--quick", action="store_true", help="four cases only")
     p.add_argument("--child", nargs=2, metavar=("MODE", "N"), help=argparse.SUPPRESS)

@@ -45,7 +45,7 @@ import numpy as np  # noqa: E402
 import binlin  # noqa: E402
 from binlin.engine.driver import _default_max_iter  # noqa: E402
 
-from .arguments import out_folder, positive_int  # noqa: E402
+from .arguments import description, out_folder, positive_int  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "out" / "bench_nonp"
 FAMILIES = ("indefinite", "gaussian", "psd_lowrank")
@@ -146,12 +146,35 @@ def markdown(rows: list[dict], few: dict, meta: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.bench_nonp")
-    ap.add_argument("--sizes", type=positive_int, nargs="+", default=[100, 300, 500])
-    ap.add_argument("--seeds", type=positive_int, default=2)
-    ap.add_argument("--repeats", type=positive_int, default=1)
+    ap = argparse.ArgumentParser(
+        prog="python -m validation.bench_nonp", description=description(__doc__)
+    )
+    ap.add_argument(
+        "--sizes",
+        type=positive_int,
+        nargs="+",
+        default=[100, 300, 500],
+        help="zones n of the indefinite, gaussian and psd_lowrank problems (default: %(default)s)",
+    )
+    ap.add_argument(
+        "--seeds",
+        type=positive_int,
+        default=2,
+        help="problems per family and size, seeded 0, 1, ... (default: %(default)s)",
+    )
+    ap.add_argument(
+        "--repeats",
+        type=positive_int,
+        default=1,
+        help="timed runs per configuration (minimum CPU time kept; default: %(default)s)",
+    )
     ap.add_argument("--quick", action="store_true", help="n = 60, one seed")
-    ap.add_argument("--out", type=out_folder, default=str(OUT))
+    ap.add_argument(
+        "--out",
+        type=out_folder,
+        default=str(OUT),
+        help="output folder, created at the start (default: %(default)s)",
+    )
     args = ap.parse_args(argv)
     sizes, seeds = ([60], 1) if args.quick else (args.sizes, args.seeds)
     rows = run(sizes, seeds, args.repeats)

@@ -98,7 +98,7 @@ from binlin.engine.kernel import ACTIVE  # noqa: E402
 from binlin.engine.sequence import Sweep  # noqa: E402
 from binlin.operators import BorderedOperator, DenseOperator  # noqa: E402
 
-from .arguments import fraction, out_folder, positive_int  # noqa: E402
+from .arguments import description, fraction, out_folder, positive_int  # noqa: E402
 
 OUT = Path(__file__).parent / "out" / "bench_oracle"
 TARGET_MEDIAN, TARGET_WORST, TARGET_SWEEP = 2.5, 5.0, 1.5
@@ -635,11 +635,106 @@ def plot(report: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def merge(folders: list[Path], out: Path) -> int:
+#: what :func:`merge` and :func:`markdown` read of a report (``summary`` is
+#: recomputed), of each of its cases and of its sweep (absent or null when
+#: the run had none)
+REPORT_KEYS = ("machine", "threads", "load", "repeats", "cases", "skipped")
+CASE_KEYS = (
+    "family",
+    "n",
+    "fraction",
+    "active",
+    "iterations",
+    "binlin_s",
+    "oracle_s",
+    "ratio",
+    "time_split",
+    "peak_mb_binlin",
+    "peak_mb_oracle",
+    "err_vs_oracle",
+    "err_vs_planted",
+)
+SWEEP_KEYS = (
+    "family",
+    "n",
+    "steps",
+    "ratio_total",
+    "ratio_median_step",
+    "ratio_worst_step",
+    "cold_ratio_total",
+    "iterations_mean",
+    "fresh",
+    "refactorizations",
+    "appends",
+    "updates",
+)
+
+
+def _report_fault(report: Any) -> str | None:
+    """What keeps ``report`` (a decoded ``bench_oracle.json``) from being
+    merged, or ``None``."""
+    if not isinstance(report, dict):
+        return "is not a JSON object"
+    missing = [k for k in REPORT_KEYS if k not in report]
+    if missing:
+        return f"has no {', '.join(missing)}"
+    sweep = report.get("sweep")  # falsy: the run had no sweep
+    if sweep and not isinstance(sweep, dict):
+        return "has a sweep that is not a JSON object"
+    missing = [k for k in SWEEP_KEYS if k not in sweep] if sweep else []
+    if missing:
+        return f"has a sweep without {', '.join(missing)}"
+    cases = report["cases"]
+    if not isinstance(cases, list) or not cases:
+        return "has no cases (a list of at least one)"
+    for i, case in enumerate(cases):
+        if not isinstance(case, dict):
+            return f"has a case {i} that is not a JSON object"
+        missing = [k for k in CASE_KEYS if k not in case]
+        if missing:
+            return f"has a case {i} without {', '.join(missing)}"
+        # the merge's key and sort order
+        family, n, share = case["family"], case["n"], case["fraction"]
+        if not (isinstance(family, str) and family in FAMILIES):
+            return f"has a case {i} of family {family!r}, not one of {', '.join(FAMILIES)}"
+        if isinstance(n, bool) or not isinstance(n, int):
+            return f"has a case {i} whose n {n!r} is not an integer"
+        if isinstance(share, bool) or not isinstance(share, int | float):
+            return f"has a case {i} whose fraction {share!r} is not a number"
+    return None
+
+
+def _earlier_run(text: str) -> dict:
+    """An argparse type: the report of an earlier run in the folder ``text``,
+    read and checked now, so that a folder without one, or with a damaged
+    one, is a usage error before anything is written."""
+    if not text:  # Path("") is the current folder
+        raise argparse.ArgumentTypeError("the folder name is empty")
+    folder = Path(text)
+    path = folder / "bench_oracle.json"
+    if not folder.is_dir():
+        raise argparse.ArgumentTypeError(f"{folder} is not a folder")
+    if not path.is_file():
+        raise argparse.ArgumentTypeError(
+            f"{folder} has no {path.name} (not an output folder of this benchmark)"
+        )
+    try:
+        report = json.loads(path.read_text())
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"{path} cannot be read ({exc.strerror or exc})") from None
+    except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
+        raise argparse.ArgumentTypeError(f"{path} is not valid JSON ({exc})") from None
+    fault = _report_fault(report)
+    if fault:
+        raise argparse.ArgumentTypeError(f"{path} {fault}")
+    return report
+
+
+def merge(parts: list[dict], out: Path) -> int:
     """One report from several runs (for instance the largest size run in a
-    second process): a case measured in a later folder replaces the same
-    case (family, n, fraction) of an earlier one; the last sweep is kept."""
-    parts = [json.loads((f / "bench_oracle.json").read_text()) for f in folders]
+    second process), given as their reports (:func:`_earlier_run`): a case
+    measured in a later run replaces the same case (family, n, fraction) of
+    an earlier one; the last sweep is kept."""
     cases = {(r["family"], r["n"], r["fraction"]): r for p in parts for r in p["cases"]}
     rows = sorted(
         cases.values(), key=lambda r: (r["n"], list(FAMILIES).index(r["family"]), r["fraction"])
@@ -662,10 +757,22 @@ def merge(folders: list[Path], out: Path) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m validation.bench_oracle", description=__doc__.split("\n\n")[0]
+        prog="python -m validation.bench_oracle", description=description(__doc__)
     )
-    ap.add_argument("--sizes", type=positive_int, nargs="+", default=[1000, 2000, 5000, 10000])
-    ap.add_argument("--fractions", type=fraction, nargs="+", default=[0.05, 0.3, 0.6, 0.9])
+    ap.add_argument(
+        "--sizes",
+        type=positive_int,
+        nargs="+",
+        default=[1000, 2000, 5000, 10000],
+        help="zones n of every family's problems (default: %(default)s)",
+    )
+    ap.add_argument(
+        "--fractions",
+        type=fraction,
+        nargs="+",
+        default=[0.05, 0.3, 0.6, 0.9],
+        help="share of the zones in contact in the answer (default: %(default)s)",
+    )
     ap.add_argument(
         "--families",
         nargs="+",
@@ -673,18 +780,49 @@ def main(argv: list[str] | None = None) -> int:
         choices=list(FAMILIES),
         help="default: the target families (add pnonsym for the LU path)",
     )
-    ap.add_argument("--repeats", type=positive_int, default=3)
+    ap.add_argument(
+        "--repeats",
+        type=positive_int,
+        default=3,
+        help="timed rounds of binlin and the oracle, alternated (minimum kept; "
+        "more rounds while a case is cheap; default: %(default)s)",
+    )
     ap.add_argument(
         "--large", type=int, default=10000, help="from this n on, one timed run per case"
     )
-    ap.add_argument("--resolve-max", type=int, default=2000)
-    ap.add_argument("--qp-max", type=int, default=1000, help="QP peers up to this n")
-    ap.add_argument("--sweep-n", type=positive_int, default=1000)
-    ap.add_argument("--sweep-steps", type=int, default=100)
-    ap.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
-    ap.add_argument("--out", type=out_folder, default=str(OUT))
     ap.add_argument(
-        "--merge", type=Path, nargs="+", help="merge the JSON reports in these folders into --out"
+        "--resolve-max",
+        type=int,
+        default=2000,
+        help="time the section 2 method (method='resolve') up to this n (default: %(default)s)",
+    )
+    ap.add_argument("--qp-max", type=int, default=1000, help="QP peers up to this n")
+    ap.add_argument(
+        "--sweep-n",
+        type=positive_int,
+        default=1000,
+        help="zones of the load sweep's line contact (default: %(default)s)",
+    )
+    ap.add_argument(
+        "--sweep-steps",
+        type=int,
+        default=100,
+        help="load steps of the sweep, 0 for none (default: %(default)s)",
+    )
+    ap.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
+    ap.add_argument(
+        "--out",
+        type=out_folder,
+        default=str(OUT),
+        help="output folder, created at the start (default: %(default)s)",
+    )
+    ap.add_argument(
+        "--merge",
+        type=_earlier_run,
+        nargs="+",
+        metavar="DIR",
+        help="merge the reports (bench_oracle.json) of earlier runs in these folders into "
+        "--out instead of running; a later folder's case replaces an earlier one's",
     )
     args = ap.parse_args(argv)
     if args.merge:

@@ -45,7 +45,7 @@ import numpy as np  # noqa: E402
 
 import binlin  # noqa: E402
 
-from .arguments import out_folder, positive_int  # noqa: E402
+from .arguments import description, out_folder, positive_int  # noqa: E402
 from .problems import obstacle, tridiagonal  # noqa: E402
 
 FAMILIES = {"tridiagonal": tridiagonal, "obstacle": obstacle}
@@ -117,15 +117,37 @@ def markdown(rows: list[dict], meta: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.bench_sparse")
-    ap.add_argument("--sizes", type=positive_int, nargs="+", default=[2500, 10000, 40000])
-    ap.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
-    ap.add_argument("--repeats", type=positive_int, default=3)
+    ap = argparse.ArgumentParser(
+        prog="python -m validation.bench_sparse", description=description(__doc__)
+    )
+    ap.add_argument(
+        "--sizes",
+        type=positive_int,
+        nargs="+",
+        default=[2500, 10000, 40000],
+        help="rows n of each problem; obstacle takes the largest square grid of at most n "
+        "points (default: %(default)s)",
+    )
+    ap.add_argument(
+        "--families",
+        nargs="+",
+        default=list(FAMILIES),
+        choices=list(FAMILIES),
+        help="problem families (default: all)",
+    )
+    ap.add_argument(
+        "--repeats",
+        type=positive_int,
+        default=3,
+        help="timed solves per storage, sparse and dense alternated (minimum kept; "
+        "default: %(default)s)",
+    )
     ap.add_argument("--dense-max", type=int, default=10000, help="largest n also stored dense")
     ap.add_argument(
         "--out",
         type=out_folder,
         default=str(Path(__file__).resolve().parent / "out" / "bench_sparse"),
+        help="output folder, created at the start (default: %(default)s)",
     )
     args = ap.parse_args(argv)
     rows = run(args.sizes, args.families, args.repeats, args.dense_max)

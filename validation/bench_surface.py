@@ -53,6 +53,8 @@ import numpy as np  # noqa: E402
 
 from binlin.contact.surface import surface_contact  # noqa: E402
 
+from .arguments import description  # noqa: E402
+
 __all__ = ["run", "main", "GRIDS"]
 
 OUT = Path(__file__).resolve().parent / "out" / "bench_surface"
@@ -360,7 +362,7 @@ def main(argv: list[str] | None = None) -> int:
     """``python -m validation.bench_surface [--quick | --large]`` (quick: Hertz
     64 and 128, one rough load, 3 repeats; large: Hertz 512 as well)."""
     parser = argparse.ArgumentParser(
-        prog="python -m validation.bench_surface", description=__doc__.splitlines()[0]
+        prog="python -m validation.bench_surface", description=description(__doc__)
     )
     size = parser.add_mutually_exclusive_group()
     size.add_argument(

@@ -37,7 +37,7 @@ import sys
 import time
 from pathlib import Path
 
-from .arguments import fraction, out_folder, positive_int
+from .arguments import description, fraction, out_folder, positive_int
 
 OUT = Path(__file__).resolve().parent / "out" / "bench_threads"
 CONFIGS = ("library", "binlin", "one")
@@ -180,12 +180,37 @@ def markdown(rows: list[dict], meta: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.bench_threads")
-    ap.add_argument("--cases", type=_case, nargs="+", default=list(DEFAULT_CASES), metavar="CASE")
-    ap.add_argument("--repeats", type=positive_int, default=5)
-    ap.add_argument("--rounds", type=positive_int, default=2)
+    ap = argparse.ArgumentParser(
+        prog="python -m validation.bench_threads", description=description(__doc__)
+    )
+    ap.add_argument(
+        "--cases",
+        type=_case,
+        nargs="+",
+        default=list(DEFAULT_CASES),
+        metavar="CASE",
+        help="family:n:fraction[:method], a family of bench_oracle and a method of "
+        f"binlin.METHODS, auto unless given (default: {' '.join(DEFAULT_CASES)})",
+    )
+    ap.add_argument(
+        "--repeats",
+        type=positive_int,
+        default=5,
+        help="timed solves per process after a warm-up (minimum kept; default: %(default)s)",
+    )
+    ap.add_argument(
+        "--rounds",
+        type=positive_int,
+        default=2,
+        help="rounds of the three configurations, alternated (minimum kept; default: %(default)s)",
+    )
     ap.add_argument("--quick", action="store_true", help="one small case, one round")
-    ap.add_argument("--out", type=out_folder, default=str(OUT))
+    ap.add_argument(
+        "--out",
+        type=out_folder,
+        default=str(OUT),
+        help="output folder, created at the start (default: %(default)s)",
+    )
     ap.add_argument(
         "--child", nargs=3, metavar=("CONFIG", "CASE", "REPEATS"), help=argparse.SUPPRESS
     )

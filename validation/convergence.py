@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .arguments import positive_int
+from .arguments import description, positive_int
 
 
 def observed_orders(rows: list[dict], control: str, key: str) -> list[float | None]:
@@ -103,9 +103,9 @@ def main_of(
 ) -> int:
     """``python -m validation.hertz_* [a/dx ...]``: parse the resolutions
     (``resolutions`` if none is given), run, print the report, exit 0 only
-    if every target is met. ``prog`` and the first line of ``doc`` head the
-    command's help."""
-    parser = argparse.ArgumentParser(prog=prog, description=doc.splitlines()[0])
+    if every target is met. ``prog`` and the first paragraph of ``doc`` head
+    the command's help."""
+    parser = argparse.ArgumentParser(prog=prog, description=description(doc))
     parser.add_argument(
         "resolutions",
         nargs="*",

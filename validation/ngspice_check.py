@@ -52,7 +52,7 @@ from binlin.circuits import Circuit, Resistor
 from binlin.circuits import library as lib
 from binlin.circuits.ngspice import ROFF, RSW, NgspiceError, find_ngspice, run_ngspice
 
-from .arguments import out_folder, positive_int
+from .arguments import description, out_folder, positive_int
 
 DEFAULT_OUT = Path(__file__).resolve().parent / "out" / "ngspice"
 RTOL = 1e-4
@@ -368,7 +368,7 @@ def _plot(sweep: dict[str, Any], path: Path) -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
-        prog="python -m validation.ngspice_check", description=__doc__.splitlines()[0]
+        prog="python -m validation.ngspice_check", description=description(__doc__)
     )
     p.add_argument(
         "--quick", action="store_true", help="10 random networks per kind instead of 100"

@@ -324,7 +324,7 @@ def _siconos_cases(quick: bool) -> list[Case]:
             try:
                 p = read(path)
             except binlin.BinlinError as exc:  # the reader's refusal is reported per file
-                out.append(Unavailable(path.stem, family, f"read_siconos: {exc}"))
+                out.append(Unavailable(path.stem, family, f"{read.__name__}: {exc}"))
                 continue
             cov, why = theorem_coverage(p)
             out.append(Case(path.stem, family, p, covered=cov, coverage=why))

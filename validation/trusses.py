@@ -41,6 +41,8 @@ from binlin.plasticity.closed_forms import (
     three_bar_first_yield_load,
 )
 
+from .arguments import description
+
 OUT = Path(__file__).resolve().parent / "out" / "trusses"
 L, A, E, SY = 1.3, 1.5e-4, 2.05e11, 3.2e8
 THETAS_DEG = (10.0, 20.0, 30.0, 40.0, 45.0, 50.0, 60.0, 70.0)
@@ -322,7 +324,7 @@ def main(argv: list[str] | None = None) -> int:
     """``python -m validation.trusses [--quick]``: run, print the report,
     exit 0 only if every target is met."""
     parser = argparse.ArgumentParser(
-        prog="python -m validation.trusses", description=__doc__.splitlines()[0]
+        prog="python -m validation.trusses", description=description(__doc__)
     )
     parser.add_argument(
         "--quick", action="store_true", help="smaller wire nets and fewer timed repeats"
