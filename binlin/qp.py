@@ -359,6 +359,8 @@ class QPResult:
         The solve time the solver reports, where it reports one.
     certificate : Certificate
         binlin's certificate of ``z`` against the original LCP.
+    problem : LCP
+        The original LCP (``form.problem``), the one ``certificate`` judges.
     """
 
     z: np.ndarray

@@ -103,7 +103,17 @@ def _check_real(
 
 
 class Planted(NamedTuple):
-    """An LCP with the solution it was built from."""
+    """An LCP with the solution it was built from.
+
+    Attributes
+    ----------
+    problem : LCP
+    z, w : ndarray
+        The planted pair (the exact solution of the unrounded ``q``).
+    active : ndarray of bool
+        The rows where ``z`` is basic: the active zones and the equality
+        rows.
+    """
 
     problem: LCP
     z: np.ndarray
@@ -152,6 +162,17 @@ def planted(
         Equality rows.
     name : str
         The problem's name.
+
+    Returns
+    -------
+    Planted
+
+    Raises
+    ------
+    ParameterError
+        For an ``rng`` that is not a Generator, a ``fraction`` or
+        ``n_degenerate`` out of range, or an ``active`` mask of the wrong
+        length.
     """
     generator(rng)
     _check_real("fraction", fraction, 0.0, 1.0)
@@ -187,7 +208,27 @@ def planted(
 def spd_matrix(n: int, rng: np.random.Generator, cond: float = 1e3) -> np.ndarray:
     """Symmetric positive definite ``Q diag(lambda) Q'`` with a random
     orthogonal ``Q`` and eigenvalues spread log-uniformly over ``[1, cond]``
-    (so the condition number is ``cond``, finite and at least 1)."""
+    (so the condition number is ``cond``, finite and at least 1).
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    rng : numpy.random.Generator
+        The source of every draw (never a global seed).
+    cond : float
+        The 2-norm condition number, finite and at least 1.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+
+    Raises
+    ------
+    ParameterError
+        For an ``n`` that is not an integer of at least 1, an ``rng`` that is
+        not a Generator, or a ``cond`` out of range.
+    """
     n, rng = _check_n(n), generator(rng)
     _check_real("cond", cond, 1.0)
     Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
@@ -199,7 +240,28 @@ def spd_matrix(n: int, rng: np.random.Generator, cond: float = 1e3) -> np.ndarra
 def pd_nonsym_matrix(n: int, rng: np.random.Generator, skew: float = 2.0) -> np.ndarray:
     """``B B'/n + I + S`` with ``S`` skew-symmetric of size ``skew``: the
     symmetric part is positive definite, so every principal minor is positive
-    (a P-matrix), but ``M`` is far from symmetric. ``skew`` must be finite."""
+    (a P-matrix), but ``M`` is far from symmetric.
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    rng : numpy.random.Generator
+        The source of every draw (never a global seed).
+    skew : float
+        Size of the skew-symmetric part beside the unit-order symmetric
+        one (finite; 0 gives a symmetric ``M``).
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+
+    Raises
+    ------
+    ParameterError
+        For an ``n`` that is not an integer of at least 1, an ``rng`` that is
+        not a Generator, or a non-finite ``skew``.
+    """
     n, rng = _check_n(n), generator(rng)
     _check_real("skew", skew)
     B = rng.standard_normal((n, n))
@@ -217,8 +279,31 @@ def triangular_p_matrix(
     without a safeguard can cycle. The ``1 / sqrt(n)`` scaling keeps the
     condition number moderate (random triangular matrices with entries of
     fixed size are exponentially ill-conditioned, Viswanath and Trefethen
-    1998, which would test the rounding, not the pivoting). ``lower`` must be
-    a bool and ``spread`` finite and non-negative."""
+    1998, which would test the rounding, not the pivoting).
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    rng : numpy.random.Generator
+        The source of every draw (never a global seed).
+    lower : bool
+        Lower (default) or upper triangular.
+    spread : float
+        Largest off-diagonal entry times ``sqrt(n)``; finite and
+        non-negative.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+
+    Raises
+    ------
+    ParameterError
+        For an ``n`` that is not an integer of at least 1, an ``rng`` that is
+        not a Generator, a ``lower`` that is not a bool, or a ``spread`` out
+        of range.
+    """
     n, rng = _check_n(n), generator(rng)
     if not isinstance(lower, (bool, np.bool_)):
         raise ParameterError(f"lower: must be a bool, got {lower!r}")
@@ -245,8 +330,28 @@ def hidden_minkowski_matrix(n: int, rng: np.random.Generator, density: float = 0
     ``Y`` for ``i`` in ``a`` and from ``X`` otherwise; every ``R_a`` is a
     Z-matrix with ``R_a 1 > 0``, hence a non-singular M-matrix with positive
     determinant. So ``M`` is hidden Minkowski (hidden K), though ``M`` itself
-    is neither a Z-matrix nor symmetric. ``density``, the share of non-zero
-    off-diagonal entries of ``X`` and ``Y``, lies in ``[0, 1]``."""
+    is neither a Z-matrix nor symmetric.
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    rng : numpy.random.Generator
+        The source of every draw (never a global seed).
+    density : float
+        The share of non-zero off-diagonal entries of ``X`` and ``Y``, in
+        ``[0, 1]``.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+
+    Raises
+    ------
+    ParameterError
+        For an ``n`` that is not an integer of at least 1, an ``rng`` that is
+        not a Generator, or a ``density`` out of range.
+    """
     n, rng = _check_n(n), generator(rng)
     _check_real("density", density, 0.0, 1.0)
     X = _dominant_z_matrix(n, rng, density)
@@ -261,7 +366,26 @@ def contact_kernel(n: int, length: float = 0.1, stiffness: float = 1.0) -> np.nd
     Symmetric positive definite (the exponential covariance), largest on the
     diagonal and decaying monotonically away from it, as the paper's section
     5 assumes of ``W``; its condition number grows like ``2 length n``.
-    ``length`` and ``stiffness`` must be positive and finite."""
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    length : float
+        The decay length, positive and finite (on the unit interval).
+    stiffness : float
+        Divides every entry; positive and finite.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+
+    Raises
+    ------
+    ParameterError
+        For an ``n`` that is not an integer of at least 1, or a ``length``
+        or ``stiffness`` out of range.
+    """
     n = _check_n(n)
     _check_real("length", length, 0.0, open_low=True)
     _check_real("stiffness", stiffness, 0.0, open_low=True)
@@ -274,26 +398,103 @@ def contact_kernel(n: int, length: float = 0.1, stiffness: float = 1.0) -> np.nd
 
 def random_spd(n: int, rng: np.random.Generator, cond: float = 1e3) -> LCP:
     """LCP with a random SPD matrix (:func:`spd_matrix`) and a planted
-    solution with about half the zones active."""
+    solution with about half the zones active.
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    rng : numpy.random.Generator
+        The source of every draw (never a global seed).
+    cond : float
+        The condition number of ``M``, finite and at least 1.
+
+    Returns
+    -------
+    LCP
+        Its solution is unique; compare with the tolerance of
+        :func:`planted`.
+
+    Raises
+    ------
+    ParameterError
+        As for :func:`spd_matrix`.
+    """
     return planted(spd_matrix(n, rng, cond), rng, name=f"random_spd(n={n}, cond={cond:g})").problem
 
 
 def random_p_pd_nonsym(n: int, rng: np.random.Generator) -> LCP:
     """LCP with a positive definite non-symmetric P-matrix
-    (:func:`pd_nonsym_matrix`), planted solution."""
+    (:func:`pd_nonsym_matrix`), planted solution.
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    rng : numpy.random.Generator
+        The source of every draw (never a global seed).
+
+    Returns
+    -------
+    LCP
+        Its solution is unique.
+
+    Raises
+    ------
+    ParameterError
+        As for :func:`pd_nonsym_matrix`.
+    """
     return planted(pd_nonsym_matrix(n, rng), rng, name=f"random_p_pd_nonsym(n={n})").problem
 
 
 def random_p_triangular(n: int, rng: np.random.Generator, lower: bool = True) -> LCP:
     """LCP with a triangular P-matrix (:func:`triangular_p_matrix`), planted
-    solution."""
+    solution.
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    rng : numpy.random.Generator
+        The source of every draw (never a global seed).
+    lower : bool
+        Lower (default) or upper triangular.
+
+    Returns
+    -------
+    LCP
+        Its solution is unique.
+
+    Raises
+    ------
+    ParameterError
+        As for :func:`triangular_p_matrix`.
+    """
     M = triangular_p_matrix(n, rng, lower)
     return planted(M, rng, name=f"random_p_triangular(n={n}, lower={lower})").problem
 
 
 def random_p_hidden_minkowski(n: int, rng: np.random.Generator) -> LCP:
     """LCP with a hidden Minkowski P-matrix (:func:`hidden_minkowski_matrix`),
-    planted solution."""
+    planted solution.
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    rng : numpy.random.Generator
+        The source of every draw (never a global seed).
+
+    Returns
+    -------
+    LCP
+        Its solution is unique.
+
+    Raises
+    ------
+    ParameterError
+        As for :func:`hidden_minkowski_matrix`.
+    """
     return planted(
         hidden_minkowski_matrix(n, rng), rng, name=f"random_p_hidden_minkowski(n={n})"
     ).problem
@@ -324,7 +525,9 @@ def bordered_contact_planted(
     Parameters
     ----------
     n : int
-        Number of zones (the LCP has ``n + 1`` rows).
+        Number of zones, at least 2 (the LCP has ``n + 1`` rows).
+    rng : numpy.random.Generator
+        The source of every draw (never a global seed).
     fraction : float in (0, 1]
         Share of zones in contact at the solution (1 = full contact).
     length : float
@@ -332,6 +535,18 @@ def bordered_contact_planted(
     dense : bool
         Store ``M`` as one dense array instead of a
         :class:`~binlin.BorderedOperator`.
+
+    Returns
+    -------
+    Planted
+        The problem, the planted ``z = (f, -D)`` and ``w = (gaps, 0)``, and
+        the active rows (the band and the free row).
+
+    Raises
+    ------
+    ParameterError
+        For an ``n`` that is not an integer of at least 2, an ``rng`` that is
+        not a Generator, or a ``fraction`` or ``length`` out of range.
     """
     n, rng = _check_n(n, 2), generator(rng)
     _check_real("fraction", fraction, 0.0, 1.0, open_low=True)
@@ -375,7 +590,31 @@ def bordered_contact(
     length: float = 0.1,
     dense: bool = False,
 ) -> LCP:
-    """The paper's contact MLCP (see :func:`bordered_contact_planted`)."""
+    """The paper's contact MLCP (see :func:`bordered_contact_planted`).
+
+    Parameters
+    ----------
+    n : int
+        Number of zones, at least 2 (the LCP has ``n + 1`` rows).
+    rng : numpy.random.Generator
+        The source of every draw (never a global seed).
+    fraction : float in (0, 1]
+        Share of zones in contact at the solution.
+    length : float
+        Decay length of the influence function.
+    dense : bool
+        Store ``M`` as one dense array instead of a
+        :class:`~binlin.BorderedOperator`.
+
+    Returns
+    -------
+    LCP
+
+    Raises
+    ------
+    ParameterError
+        As for :func:`bordered_contact_planted`.
+    """
     return bordered_contact_planted(n, rng, fraction, length, dense).problem
 
 
@@ -397,6 +636,24 @@ def murty(n: int, orientation: str = "lower") -> LCP:
     ``z = 0`` takes exactly ``2^n - 1`` pivots on the upper orientation and
     one on the lower (checked in ``tests/test_engine_methods.py``). A
     P-matrix (triangular, unit diagonal), so the solution is unique.
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    orientation : {"lower", "upper"}
+        The side of the diagonal that holds the ``2``.
+
+    Returns
+    -------
+    LCP
+        Its solution is :func:`exponential_solution`.
+
+    Raises
+    ------
+    ParameterError
+        For an ``n`` that is not an integer of at least 1, or another
+        ``orientation``.
     """
     n = _check_n(n)
     M = _unit_triangular(n, _lower(orientation))
@@ -413,6 +670,24 @@ def fathi(n: int, orientation: str = "lower") -> LCP:
     symmetric positive definite matrices complementary pivoting can need
     ``2^n`` pivots; the least-index count of :func:`murty` (``2^n - 1`` on
     the upper orientation from ``z = 0``) holds for it as well.
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    orientation : {"lower", "upper"}
+        ``L L'`` or ``L' L``.
+
+    Returns
+    -------
+    LCP
+        Its solution is :func:`exponential_solution`.
+
+    Raises
+    ------
+    ParameterError
+        For an ``n`` that is not an integer of at least 1, or another
+        ``orientation``.
     """
     n = _check_n(n)
     L = _unit_triangular(n, lower=True)
@@ -428,7 +703,25 @@ def _lower(orientation: str) -> bool:
 
 def exponential_solution(n: int, orientation: str = "lower") -> np.ndarray:
     """The known solution ``z`` of :func:`murty` and :func:`fathi`: ``e_1``
-    for ``"lower"``, ``e_n`` for ``"upper"``."""
+    for ``"lower"``, ``e_n`` for ``"upper"``.
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 1.
+    orientation : {"lower", "upper"}
+        As given to :func:`murty` or :func:`fathi`.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+
+    Raises
+    ------
+    ParameterError
+        For an ``n`` that is not an integer of at least 1, or another
+        ``orientation``.
+    """
     z = np.zeros(_check_n(n))
     z[0 if _lower(orientation) else -1] = 1.0
     return z
@@ -438,7 +731,27 @@ def degenerate(n: int, rng: np.random.Generator, n_degenerate: int | None = None
     """An SPD LCP whose planted solution has ``n_degenerate`` zones (default
     ``n // 4``, at least one) with ``z_i = w_i = 0``: either branch is
     correct there, so a solver that toggles on the sign of a zero would loop.
-    ``n_degenerate`` may not exceed the ``n - n // 2`` inactive zones.
+
+    Parameters
+    ----------
+    n : int
+        Size, at least 2; ``n // 2`` zones are active at the solution.
+    rng : numpy.random.Generator
+        The source of every draw (never a global seed).
+    n_degenerate : int, optional
+        Degenerate zones, at most the ``n - n // 2`` inactive ones; default
+        ``max(1, n // 4)``.
+
+    Returns
+    -------
+    LCP
+        ``M`` of condition number 100 (:func:`spd_matrix`).
+
+    Raises
+    ------
+    ParameterError
+        For an ``n`` that is not an integer of at least 2, an ``rng`` that is
+        not a Generator, or an ``n_degenerate`` out of range.
     """
     n, rng = _check_n(n, 2), generator(rng)
     M = spd_matrix(n, rng, 1e2)
