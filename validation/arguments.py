@@ -19,15 +19,25 @@ from pathlib import Path
 __all__ = ["positive_int", "positive_float", "fraction", "out_folder", "description"]
 
 
-def positive_int(text: str) -> int:
-    """An argparse type: ``text`` as an integer of at least 1."""
+def _integer(text: str, least: int) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} must be at least 1")
+    if value < least:
+        raise argparse.ArgumentTypeError(f"{value} must be at least {least}")
     return value
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: ``text`` as an integer of at least 1."""
+    return _integer(text, 1)
+
+
+def count(text: str) -> int:
+    """An argparse type: ``text`` as an integer of at least 0 (a size limit
+    or a number of steps, where 0 means none)."""
+    return _integer(text, 0)
 
 
 def _number(text: str) -> float:

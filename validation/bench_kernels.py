@@ -84,7 +84,10 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
         help="timed runs per configuration (median kept)",
     )
     ap.add_argument(
-        "--resolve-max", type=int, default=3000, help="skip resolve above this many zones"
+        "--resolve-max",
+        type=arguments.count,
+        default=3000,
+        help="skip resolve above this many zones",
     )
     ap.add_argument("--threads", type=arguments.positive_int, default=1, help="BLAS threads")
     ap.add_argument(

@@ -98,7 +98,7 @@ from binlin.engine.kernel import ACTIVE  # noqa: E402
 from binlin.engine.sequence import Sweep  # noqa: E402
 from binlin.operators import BorderedOperator, DenseOperator  # noqa: E402
 
-from .arguments import description, fraction, out_folder, positive_int  # noqa: E402
+from .arguments import count, description, fraction, out_folder, positive_int  # noqa: E402
 
 OUT = Path(__file__).parent / "out" / "bench_oracle"
 TARGET_MEDIAN, TARGET_WORST, TARGET_SWEEP = 2.5, 5.0, 1.5
@@ -788,15 +788,15 @@ def main(argv: list[str] | None = None) -> int:
         "more rounds while a case is cheap; default: %(default)s)",
     )
     ap.add_argument(
-        "--large", type=int, default=10000, help="from this n on, one timed run per case"
+        "--large", type=positive_int, default=10000, help="from this n on, one timed run per case"
     )
     ap.add_argument(
         "--resolve-max",
-        type=int,
+        type=count,
         default=2000,
         help="time the section 2 method (method='resolve') up to this n (default: %(default)s)",
     )
-    ap.add_argument("--qp-max", type=int, default=1000, help="QP peers up to this n")
+    ap.add_argument("--qp-max", type=count, default=1000, help="QP peers up to this n")
     ap.add_argument(
         "--sweep-n",
         type=positive_int,
@@ -805,7 +805,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument(
         "--sweep-steps",
-        type=int,
+        type=count,
         default=100,
         help="load steps of the sweep, 0 for none (default: %(default)s)",
     )

@@ -45,7 +45,7 @@ import numpy as np  # noqa: E402
 
 import binlin  # noqa: E402
 
-from .arguments import description, out_folder, positive_int  # noqa: E402
+from .arguments import count, description, out_folder, positive_int  # noqa: E402
 from .problems import obstacle, tridiagonal  # noqa: E402
 
 FAMILIES = {"tridiagonal": tridiagonal, "obstacle": obstacle}
@@ -142,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
         help="timed solves per storage, sparse and dense alternated (minimum kept; "
         "default: %(default)s)",
     )
-    ap.add_argument("--dense-max", type=int, default=10000, help="largest n also stored dense")
+    ap.add_argument("--dense-max", type=count, default=10000, help="largest n also stored dense")
     ap.add_argument(
         "--out",
         type=out_folder,
