@@ -228,7 +228,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
     if args_list and args_list[0] == "paper":
         return _delegate(
-            "binlin.contact.paper", args_list[1:], "this installation has no contact study"
+            "binlin.contact.paper",
+            args_list[1:],
+            "this installation has no contact study",
+            prog="binlin paper",
         )
     if args_list and args_list[0] == "validate":
         return _delegate(

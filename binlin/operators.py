@@ -168,6 +168,17 @@ class AbstractOperator(ABC):
     def block(self, rows: Any, cols: Any) -> np.ndarray:
         """Dense ``M[rows][:, cols]`` as a float64 array.
 
+        Parameters
+        ----------
+        rows : sequence of int or bool mask of length n
+            Row indices.
+        cols : sequence of int or bool mask of length n
+            Column indices.
+
+        Returns
+        -------
+        ndarray, shape (len(rows), len(cols))
+
         Raises
         ------
         ProblemError
@@ -180,7 +191,25 @@ class AbstractOperator(ABC):
 
     def sparse_block(self, rows: Any, cols: Any) -> sp.csc_matrix:
         """``M[rows][:, cols]`` as a scipy CSC matrix (for an operator that
-        is not :attr:`sparse`, its dense block converted)."""
+        is not :attr:`sparse`, its dense block converted).
+
+        Parameters
+        ----------
+        rows : sequence of int or bool mask of length n
+            Row indices.
+        cols : sequence of int or bool mask of length n
+            Column indices.
+
+        Returns
+        -------
+        scipy.sparse.csc_matrix, shape (len(rows), len(cols))
+
+        Raises
+        ------
+        ProblemError
+            For bad indices, or if the subclass's ``_sparse_block`` returns
+            anything but a real matrix of that shape.
+        """
         r = _as_index(rows, self.n, "rows")
         c = _as_index(cols, self.n, "cols")
         raw = self._sparse_block(r, c)
@@ -194,12 +223,37 @@ class AbstractOperator(ABC):
         return sp.csc_matrix(raw, dtype=np.float64)
 
     def columns(self, cols: Any) -> np.ndarray:
-        """Dense ``M[:, cols]``: the columns the kernel needs for ``w``."""
+        """Dense ``M[:, cols]``: the columns the kernel needs for ``w``.
+
+        Parameters
+        ----------
+        cols : sequence of int or bool mask of length n
+            Column indices.
+
+        Returns
+        -------
+        ndarray, shape (n, len(cols))
+        """
         c = _as_index(cols, self.n, "cols")
         return self._returned(self._columns(c), (self.n, c.size), "_columns")
 
     def matvec(self, x: Any) -> np.ndarray:
-        """``M @ x`` for a vector of length ``n``."""
+        """``M @ x`` for a vector of length ``n``.
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+            A real vector.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+
+        Raises
+        ------
+        ProblemError
+            If ``x`` is not a real vector of length ``n``.
+        """
         return self._returned(self._matvec(self._vector(x)), (self.n,), "_matvec")
 
     def fast_matvec(self, x: Any) -> np.ndarray:
@@ -209,14 +263,34 @@ class AbstractOperator(ABC):
         differs from :meth:`matvec`'s. binlin never uses it for ``w``, a
         residual or a certificate: with it there, the final refinement of
         the SPD benchmark family at n = 5000, 90 % ended 5 times less
-        accurate (2.1e-11 against 4.0e-12)."""
+        accurate (2.1e-11 against 4.0e-12).
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+            A real vector.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+        """
         return self._returned(self._fast_matvec(self._vector(x)), (self.n,), "_fast_matvec")
 
     def abs_matvec(self, x: Any) -> np.ndarray:
         """``|M| @ |x|`` (entrywise absolute values): the scale of the terms
         that make up each row of ``M x``, on which binlin measures residuals
         (componentwise, so rows in different units are each judged on their
-        own scale)."""
+        own scale).
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+            A real vector (its absolute values are taken).
+
+        Returns
+        -------
+        ndarray, shape (n,)
+        """
         return self._returned(self._abs_matvec(np.abs(self._vector(x))), (self.n,), "_abs_matvec")
 
     def _vector(self, x: Any) -> np.ndarray:
@@ -258,7 +332,18 @@ class AbstractOperator(ABC):
         under a unit load on each of them: the paper's first estimate), by
         :meth:`fast_matvec`. The last one asked for is kept (operators are
         not modified after construction), so repeated solves with one
-        operator and new ``q`` pay for it once."""
+        operator and new ``q`` pay for it once.
+
+        Parameters
+        ----------
+        cols : sequence of int or bool mask of length n
+            The columns summed (a repeated index counts once).
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            A copy: changing it does not change the kept sum.
+        """
         c = np.unique(_as_index(cols, self.n, "cols"))
         key = c.tobytes()
         kept = self.__dict__.get("_column_sum")
@@ -280,7 +365,17 @@ class AbstractOperator(ABC):
         ``|S|`` numbers, where the exact scales cost ``|S|`` entries per
         row (:func:`binlin.engine.driver.mis_specified`). Each column is
         read once per operator and kept (operators are not modified after
-        construction): a growing support pays only for its new columns."""
+        construction): a growing support pays only for its new columns.
+
+        Parameters
+        ----------
+        cols : sequence of int or bool mask of length n
+            Column indices.
+
+        Returns
+        -------
+        ndarray, shape (len(cols),)
+        """
         c = _as_index(cols, self.n, "cols")
         known = self.__dict__.get("_colmax")
         if known is None:
@@ -301,7 +396,17 @@ class AbstractOperator(ABC):
         its own component: rounding in a solve is carried along the graph,
         never across components, so a subsystem of size 1 beside a
         decoupled one of ``1e30`` keeps its own tolerances. Found by
-        :func:`weak_components` for the rows without a label yet."""
+        :func:`weak_components` for the rows without a label yet.
+
+        Parameters
+        ----------
+        rows : sequence of int or bool mask of length n
+            Row indices.
+
+        Returns
+        -------
+        ndarray of int64, shape (len(rows),)
+        """
         r = _as_index(rows, self.n, "rows")
         labels = self.__dict__.get("_components")
         if labels is None:
@@ -321,9 +426,20 @@ class AbstractOperator(ABC):
         return known
 
     def component_max(self, values: np.ndarray, rows: Any) -> np.ndarray:
-        """For each of ``rows``, the largest of ``values`` (an ``n``-vector,
-        or a ``(k, n)`` array: ``k`` of them at once) over the rows of its
-        connected component (:meth:`components`)."""
+        """For each of ``rows``, the largest of ``values`` over the rows of
+        its connected component (:meth:`components`).
+
+        Parameters
+        ----------
+        values : array_like, shape (n,) or (k, n)
+            One value per row (``k`` sets of them at once).
+        rows : sequence of int or bool mask of length n
+            Row indices.
+
+        Returns
+        -------
+        ndarray, shape (len(rows),) or (k, len(rows))
+        """
         own = self.components(rows)
         labels = self.__dict__["_components"]
         values = np.asarray(values, dtype=np.float64)
@@ -340,7 +456,17 @@ class AbstractOperator(ABC):
     def column_abs_max_cost(self, cols: Any) -> float:
         """Entries of ``M`` that :meth:`column_abs_max` would read for
         ``cols`` now (``n`` per column not yet known, unless an operator
-        knows better)."""
+        knows better).
+
+        Parameters
+        ----------
+        cols : sequence of int or bool mask of length n
+            Column indices.
+
+        Returns
+        -------
+        float
+        """
         known = self.__dict__.get("_colmax")
         c = _as_index(cols, self.n, "cols")
         todo = c.size if known is None else int(np.count_nonzero(np.isnan(known[c])))
@@ -920,7 +1046,7 @@ def as_operator(M: Any, symmetric: bool | None = None) -> AbstractOperator:
     symmetric : bool, optional
         None (default) detects symmetry; True is checked on every entry of
         a stored matrix; False is taken as given. An operator keeps its own
-        ``symmetric``.
+        ``symmetric``: with one, only None or the same value is accepted.
 
     Returns
     -------
@@ -933,7 +1059,8 @@ def as_operator(M: Any, symmetric: bool | None = None) -> AbstractOperator:
         is a scipy LinearOperator (products alone cannot give the blocks the
         engine factorises), is an operator without ``shape`` and
         ``symmetric``, or is declared symmetric and is not; or if
-        ``symmetric`` is not True, False or None.
+        ``symmetric`` is not True, False or None, or contradicts the
+        ``symmetric`` of an operator ``M``.
     """
     symmetric = check_flag(symmetric, "symmetric", "detect", ProblemError)
     if isinstance(M, AbstractOperator):
@@ -944,6 +1071,15 @@ def as_operator(M: Any, symmetric: bool | None = None) -> AbstractOperator:
                     f"M: {type(op).__name__} must set {attr!r} (a subclass of "
                     "AbstractOperator sets shape = (n, n) and symmetric)"
                 )
+        # an operator's symmetry is its own declaration (its entries are not
+        # all read here): a contradicting one would silently be dropped
+        if symmetric is not None and symmetric != bool(op.symmetric):
+            raise ProblemError(
+                f"symmetric: {symmetric} contradicts the operator, a {type(op).__name__} "
+                f"declaring symmetric={bool(op.symmetric)}; pass symmetric=None (or the "
+                "same value) with an operator, or build the operator with the symmetry "
+                "you mean"
+            )
     elif sp.issparse(M):
         op = SparseOperator(M, symmetric=symmetric)
     elif isinstance(M, spla.LinearOperator):

@@ -93,7 +93,9 @@ class LCP:
         zone); default ``0`` and ``+inf`` (the plain LCP). Rows in ``free``
         get ``-inf`` and ``+inf`` whatever is given.
     symmetric : bool, optional
-        Declare whether ``M`` is symmetric; detected when omitted.
+        Declare whether ``M`` is symmetric; detected when omitted. An
+        operator ``M`` declares its own: only None or the same value is
+        accepted with one.
     name : str, optional
         A label carried into reports.
 
@@ -130,7 +132,8 @@ class LCP:
         For a non-square or non-finite ``M``, a ``q`` of the wrong length or
         with NaN, free indices out of range or repeated, bounds with
         ``lower >= upper``, an empty problem, a ``symmetric`` that is not a
-        bool or None, or a ``name`` that is not a string.
+        bool or None or contradicts an operator ``M``'s own, or a ``name``
+        that is not a string.
 
     Notes
     -----
@@ -210,7 +213,23 @@ class LCP:
     def with_q(self, q: Any) -> LCP:
         """The same problem with a new right-hand side (for sweeps: the
         operator, equality rows and bounds are shared, not copied or checked
-        again; only ``q`` is checked)."""
+        again; only ``q`` is checked).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,)
+            The new right-hand side, checked as :class:`LCP` checks ``q``.
+
+        Returns
+        -------
+        LCP
+            A new problem; this one is unchanged.
+
+        Raises
+        ------
+        ProblemError
+            If ``q`` is not a finite vector of length ``n``.
+        """
         new = copy.copy(self)
         q = _checked_q(q, self.n)
         q.setflags(write=False)

@@ -539,14 +539,49 @@ class Solution:
         dependent: Any = (),
     ) -> Solution:
         """Build the frozen Solution of an iterate, certified from the original
-        data: ``w = M z + q`` is computed (or taken from ``w``, which must be
-        that product for this very ``z``, computed from the operator and
-        ``q``: a final re-solve's), ``status`` is demoted to
-        ``NOT_VERIFIED`` when the certificate fails (``NUMERICAL_ERROR`` for a
-        non-finite ``z``), and ``success`` is True only for a ``SOLVED``
-        status with a passing certificate. ``t_start`` is the
-        ``time.perf_counter()`` at which the solve began. Every solver in
-        binlin (and a domain's own inner loop) returns through here."""
+        data. Every solver in binlin (and a domain's own inner loop) returns
+        through here.
+
+        Parameters
+        ----------
+        problem : LCP
+            The original problem: the certificate is computed from its data.
+        status : Status
+            The solver's verdict; ``SOLVED`` is demoted to ``NOT_VERIFIED``
+            when the certificate fails (to ``NUMERICAL_ERROR`` for a
+            non-finite ``z``).
+        z : ndarray, shape (n,)
+            The iterate.
+        state : ndarray of int8, shape (n,)
+            Its branch choice (``ACTIVE``, ``LOWER``, ``UPPER``).
+        trace : sequence of IterationRecord
+            The iteration records, kept as a tuple.
+        iterations : int
+            Iterations done.
+        method : str
+            The method that produced ``z``.
+        tol : float
+            Tolerance of the certificate.
+        t_start : float
+            The ``time.perf_counter()`` at which the solve began.
+        w : ndarray, shape (n,), optional
+            Keyword-only: ``M z + q`` for this very ``z``, computed from the
+            operator and ``q`` (a final re-solve's); computed when omitted.
+        dependent : sequence of int
+            Keyword-only: equality rows dropped as dependent (see
+            :attr:`dependent`).
+
+        Returns
+        -------
+        Solution
+            ``success`` is True only for a ``SOLVED`` status with a passing
+            certificate.
+
+        Raises
+        ------
+        ProblemError
+            If ``w`` is not a vector of length ``n``.
+        """
         finite = bool(np.all(np.isfinite(z)))
         if not finite:
             w = np.full(problem.n, np.nan)
@@ -609,7 +644,18 @@ class Solution:
         )
 
     def residuals(self, tol: float | None = None) -> Certificate:
-        """Recompute the certificate from the original problem data."""
+        """Recompute the certificate from the original problem data.
+
+        Parameters
+        ----------
+        tol : float, optional
+            Tolerance of the certificate; default the one this solution was
+            certified with.
+
+        Returns
+        -------
+        Certificate
+        """
         return certify(self.problem, self.z, tol=self.certificate.tol if tol is None else tol)
 
     @property

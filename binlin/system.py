@@ -98,6 +98,16 @@ class BinarySystem(ABC):
     def interpret(self, solution: Any) -> Any:
         """Domain quantities from a :class:`~binlin.Solution` of this system's LCP.
 
+        Parameters
+        ----------
+        solution : Solution
+            A solution of the LCP that :meth:`to_lcp` gives.
+
+        Returns
+        -------
+        object
+            What the subclass's ``_interpret`` makes of it (a domain result).
+
         Raises
         ------
         ProblemError

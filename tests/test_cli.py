@@ -236,3 +236,28 @@ def test_paper_refuses_an_unusable_out_folder_before_the_run(tmp_path, capsys, m
         rc, _, err = _run(capsys, "paper", "--out", str(out))
         assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err
         assert f"--out: {out} {fragment}" in err
+
+
+@pytest.mark.parametrize("prog", ["binlin paper", "python -m binlin.contact.paper"])
+def test_paper_usage_and_errors_name_the_command_typed(capsys, tmp_path, prog):
+    # python -m binlin.contact.paper used to call itself "binlin paper", and
+    # its description was the docstring's first line with its markup
+    from binlin.contact import paper
+
+    def run(argv):
+        return cli.main(["paper", *argv]) if prog == "binlin paper" else paper.main(argv)
+
+    with pytest.raises(SystemExit) as info:
+        run(["--help"])
+    out = capsys.readouterr().out
+    assert info.value.code == 0 and out.startswith(f"usage: {prog} [-h]")
+    assert "\nThe paper's worked example (section 7, Table 2, Figure 3): binlin paper.\n" in out
+    with pytest.raises(SystemExit) as info:
+        run(["--repeat", "x"])
+    err = capsys.readouterr().err.splitlines()
+    assert info.value.code == 2 and err[0].startswith(f"usage: {prog}")
+    assert err[-1].startswith(f"{prog}: error: argument --repeat")
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    assert run(["--out", str(afile)]) == 2
+    assert capsys.readouterr().err == f"{prog}: error: --out: {afile} exists and is not a folder\n"

@@ -1,7 +1,8 @@
 """The user-facing API documents what it takes: every public function and
-class of the namespaces users import has a numpydoc ``Parameters`` section
-that names its parameters, in the order of its signature (records, whose
-fields are under ``Attributes``, and enums excepted)."""
+class of the namespaces users import, and every public method of the
+classes they export, has a numpydoc ``Parameters`` section that names its
+parameters, in the order of its signature (records, whose fields are under
+``Attributes``, and enums excepted)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import dataclasses
 import enum
 import importlib
 import inspect
+import types
 
 import pytest
 
@@ -80,4 +82,57 @@ def test_parameters_are_documented_in_signature_order(obj):
     assert documented is not None, f"{obj.__qualname__}: no Parameters section for {names}"
     assert [n for n in documented if n in names] == names, (
         f"{obj.__qualname__}: documents {documented}, takes {names}"
+    )
+
+
+#: the namespaces whose exported classes' methods are checked too
+METHOD_NAMESPACES = [
+    "binlin",
+    "binlin.circuits",
+    "binlin.contact",
+    "binlin.plasticity",
+    "binlin.io",
+    "binlin.testing",
+]
+
+
+def _public_methods():
+    """The public methods (plain, static and class methods; not properties)
+    of the exported classes and their binlin bases, each once, under the
+    class that defines it: those of numpy or stdlib bases (``Enum``,
+    ``Exception``, ``dict``) are documented there."""
+    seen = set()
+    for name in METHOD_NAMESPACES:
+        module = importlib.import_module(name)
+        for attr in module.__all__:
+            obj = getattr(module, attr)
+            if not inspect.isclass(obj):
+                continue
+            for cls in obj.__mro__:
+                if not cls.__module__.startswith("binlin"):
+                    continue
+                for method, raw in vars(cls).items():
+                    if method.startswith("_") or id(raw) in seen:
+                        continue
+                    if isinstance(raw, (staticmethod, classmethod, types.FunctionType)):
+                        seen.add(id(raw))
+                        yield pytest.param(cls, method, id=f"{cls.__qualname__}.{method}")
+
+
+@pytest.mark.parametrize("cls, method", list(_public_methods()))
+def test_method_parameters_are_documented_in_signature_order(cls, method):
+    raw = vars(cls)[method]
+    function = raw if isinstance(raw, types.FunctionType) else raw.__func__
+    plain = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
+    names = [p.name for p in inspect.signature(function).parameters.values() if p.kind not in plain]
+    if not isinstance(raw, staticmethod):
+        names = names[1:]  # self or cls
+    if not names:
+        return
+    # a method overriding a documented one without a docstring shows its doc
+    documented = _documented(inspect.getdoc(getattr(cls, method)) or "")
+    where = f"{cls.__qualname__}.{method}"
+    assert documented is not None, f"{where}: no Parameters section for {names}"
+    assert [n for n in documented if n in names] == names, (
+        f"{where}: documents {documented}, takes {names}"
     )

@@ -358,3 +358,30 @@ def test_rays_without_a_proof_are_no_conclusion():
     assert sol.status is binlin.Status.RAY_TERMINATION and sol.infeasibility is None
     assert "no conclusion" in sol.message
     assert binlin.solve(p).success
+
+
+@pytest.mark.parametrize("max_iter", [None, 8, 12, 10_000])
+def test_a_given_max_iter_bounds_the_crossover_too(monkeypatch, max_iter):
+    # the crossover used to run max(20, n) iterations whatever max_iter was
+    # given, against binlin.solve's rule that it bounds each stage on its own
+    from binlin.engine import driver
+
+    limits = []
+    real_solve = driver.solve
+
+    def spy(problem, **kwargs):
+        limits.append(kwargs["max_iter"])
+        return real_solve(problem, **kwargs)
+
+    # every complementary basis is handed to the crossover
+    monkeypatch.setattr(lemke_module, "_polish", lambda problem, z, state, tol: (z, False))
+    monkeypatch.setattr(driver, "solve", spy)
+    rng = np.random.default_rng(11)
+    n = 30
+    q = np.abs(rng.standard_normal(n))
+    q[[3, 17]] = -1.0  # Lemke needs 6 pivots: a complementary basis within every limit
+    status, *_ = lemke(binlin.LCP(T.spd_matrix(n, rng), q), 1e-9, max_iter=max_iter)
+    assert status is binlin.Status.SOLVED
+    default = max(20, n)
+    expected = default if max_iter is None else min(default, max_iter)
+    assert limits and all(limit == expected for limit in limits)

@@ -200,6 +200,20 @@ def test_as_operator_passes_operators_through():
     assert isinstance(as_operator([[1.0]]), DenseOperator)
 
 
+@pytest.mark.parametrize("kind", ["dense", "sparse", "bordered", "bordered_general"])
+def test_as_operator_refuses_a_symmetry_that_contradicts_the_operator(kind):
+    # a contradicting symmetric= used to be dropped without a word
+    op = operators(np.random.default_rng(3))[kind][0]
+    own = bool(op.symmetric)
+    assert as_operator(op, symmetric=None) is op
+    assert as_operator(op, symmetric=own) is op
+    with pytest.raises(binlin.ProblemError, match=f"symmetric: {not own} contradicts the operator"):
+        as_operator(op, symmetric=not own)
+    with pytest.raises(binlin.ProblemError, match=f"symmetric: {not own} contradicts"):
+        binlin.LCP(op, np.ones(op.n), symmetric=not own)
+    assert binlin.LCP(op, np.ones(op.n), symmetric=own).symmetric is own
+
+
 class ExponentialKernel(AbstractOperator):
     """A lazy operator: W_ij = exp(-|i - j| h / length), never stored.
     Materialising it is an error, so a test fails if the engine tries."""

@@ -535,6 +535,11 @@ def test_check_and_stiffness_solve_check_their_shapes():
     with pytest.raises(binlin.ProblemError, match=r"b: expected shape \(2,\) or \(2, k\)"):
         truss.stiffness_solve([1.0])
     assert truss.stiffness_solve(np.ones((2, 3))).shape == (2, 3)
+    # a NaN load was solved to NaN displacements without a word
+    with pytest.raises(binlin.ProblemError, match=r"b: not finite at free degree of freedom 1"):
+        truss.stiffness_solve(np.array([[1.0, 2.0], [np.inf, 0.0]]))
+    with pytest.raises(binlin.ProblemError, match=r"p: not finite at member 2; every entry"):
+        truss.check(ok3, [0.0, 0.0, np.nan], ok2, ok2)
 
 
 @pytest.mark.parametrize("where", ["supports", "loads"])

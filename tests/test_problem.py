@@ -4,6 +4,8 @@ names the argument and says what to change."""
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -279,3 +281,22 @@ def test_the_callers_dense_matrix_is_held_not_copied():
 def test_symmetric_must_be_a_bool_or_none(symmetric):
     with pytest.raises(binlin.ProblemError, match="symmetric: expected True or False, or None"):
         binlin.LCP(I3, Q3, symmetric=symmetric)
+
+
+def test_solve_lcp_takes_policy_and_max_stall_as_solve_does():
+    # they were hidden in **options: not in the signature, help() or an IDE
+    shortcut = inspect.signature(binlin.solve_lcp).parameters
+    full = inspect.signature(binlin.solve).parameters
+    for name in ("policy", "max_stall"):
+        assert shortcut[name].kind is inspect.Parameter.KEYWORD_ONLY
+        assert shortcut[name].default == full[name].default
+    fixed = ["M", "q", "free", "method", "init", "tol", "max_iter", "throw"]
+    assert [p.name for p in shortcut.values()][: len(fixed)] == fixed
+    rng = np.random.default_rng(7)
+    A = rng.standard_normal((6, 6))
+    M, q = A @ A.T + np.eye(6), rng.standard_normal(6)
+    for policy, max_stall in [("single", 3), ("safeguarded", 0), ("block", 3)]:
+        sol = binlin.solve_lcp(M, q, method="factor", policy=policy, max_stall=max_stall)
+        ref = binlin.solve(binlin.LCP(M, q), method="factor", policy=policy, max_stall=max_stall)
+        assert sol.success and np.array_equal(sol.z, ref.z)
+        assert [r.rule for r in sol.trace] == [r.rule for r in ref.trace]

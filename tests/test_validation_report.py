@@ -263,6 +263,20 @@ def test_an_unreadable_siconos_file_is_reported_with_its_reader(monkeypatch, tmp
         assert reasons[name].startswith(f"{reader}: ") and callable(getattr(io, reader))
 
 
+def test_an_mlcp_file_whose_whole_form_is_refused_is_read_in_its_block_form(monkeypatch, tmp_path):
+    # Siconos' Rectangular_mlcp holds a whole-matrix M of 3 x 2 for n = m = 1
+    # beside a square block form, which is solvable
+    source = problems.DATA_DIR / "siconos-mlcp" / "Rectangular_mlcp.dat"
+    if not source.is_file():
+        pytest.skip(f"no {source}")
+    (tmp_path / "siconos-mlcp").mkdir()
+    (tmp_path / "siconos-mlcp" / source.name).write_bytes(source.read_bytes())
+    monkeypatch.setattr(problems, "DATA_DIR", tmp_path)
+    (case,) = [c for c in problems._siconos_cases(quick=True) if c.name == source.stem]
+    assert isinstance(case, problems.Case) and case.note.startswith("block form: the whole")
+    assert case.problem.n == 2 and binlin.solve(case.problem).success
+
+
 def test_crosscheck_records_what_settles_a_failure():
     cases, _ = _tiny_collection()
     rec = suite.crosscheck(cases[0])

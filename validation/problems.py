@@ -321,13 +321,20 @@ def _siconos_cases(quick: bool) -> list[Case]:
             out.append(Unavailable(folder, family, f"no data folder {DATA_DIR / folder}"))
             continue
         for path in sorted((DATA_DIR / folder).glob("*.dat")):
+            note = ""
             try:
                 p = read(path)
             except binlin.BinlinError as exc:  # the reader's refusal is reported per file
-                out.append(Unavailable(path.stem, family, f"{read.__name__}: {exc}"))
-                continue
+                try:
+                    # an MLCP file may hold a block form beside a whole-matrix
+                    # form that cannot be read (Rectangular_mlcp's M is 3 x 2)
+                    p = io.read_siconos_mlcp(path, form="blocks")
+                    note = f"block form: the whole-matrix form is refused ({exc})"
+                except binlin.BinlinError:
+                    out.append(Unavailable(path.stem, family, f"{read.__name__}: {exc}"))
+                    continue
             cov, why = theorem_coverage(p)
-            out.append(Case(path.stem, family, p, covered=cov, coverage=why))
+            out.append(Case(path.stem, family, p, covered=cov, coverage=why, note=note))
     return out
 
 

@@ -81,6 +81,19 @@ class NameMap(dict):
         return dict.__contains__(self, self._fold(key))
 
     def get(self, key: Any, default: Any = None) -> Any:
+        """The value of ``key`` looked up case-insensitively, as ``[]`` does.
+
+        Parameters
+        ----------
+        key : str
+            An element or node name.
+        default : object, optional
+            Returned when no name matches (default None).
+
+        Returns
+        -------
+        object
+        """
         return dict.get(self, self._fold(key), default)
 
 
@@ -198,13 +211,43 @@ class Circuit(BinarySystem):
     # ------------------------------------------------------------------ building
     @classmethod
     def from_netlist(cls, text: str, title: bool | None = None) -> Circuit:
-        """Parse a SPICE-subset netlist (see :func:`binlin.circuits.netlist.parse_netlist`)."""
+        """Parse a SPICE-subset netlist (see :func:`binlin.circuits.netlist.parse_netlist`).
+
+        Parameters
+        ----------
+        text : str
+            The netlist.
+        title : bool, optional
+            Whether the first line is a title: True always (SPICE's rule),
+            False never, None (default) decided from the first non-blank
+            line, as :func:`~binlin.circuits.netlist.parse_netlist` documents.
+
+        Returns
+        -------
+        Circuit
+
+        Raises
+        ------
+        ParameterError, ProblemError
+            As :func:`~binlin.circuits.netlist.parse_netlist` raises them,
+            naming the netlist line.
+        """
         from .netlist import parse_netlist
 
         return parse_netlist(text, title=title)
 
     def add(self, element: Element | Diode) -> Element | Diode:
         """Add an element (names are unique, case-insensitively).
+
+        Parameters
+        ----------
+        element : Resistor, VoltageSource, CurrentSource or Diode
+            The element, already checked by its constructor.
+
+        Returns
+        -------
+        Element or Diode
+            ``element``.
 
         Raises
         ------
@@ -242,21 +285,77 @@ class Circuit(BinarySystem):
     # (their fields are typed as the floats they keep: hence the casts)
 
     def add_resistor(self, name: str, n1: str, n2: str, resistance: float | str) -> Resistor:
-        """``R n1 n2 resistance`` (ohms: a number or SPICE text, ``"1k"``)."""
+        """``R n1 n2 resistance``: a resistor.
+
+        Parameters
+        ----------
+        name : str
+            The resistor's name, unique in the circuit (case-insensitively).
+        n1, n2 : str
+            Its nodes (``"0"`` or ``"gnd"`` is ground).
+        resistance : float or str
+            Ohms: a number or SPICE text (``"1k"``).
+
+        Returns
+        -------
+        Resistor
+
+        Raises
+        ------
+        ProblemError
+            Naming the resistor: a taken or bad name, a bad node or value.
+        """
         return self.add(Resistor(name, n1, n2, cast(float, resistance)))  # type: ignore[return-value]
 
     def add_voltage_source(
         self, name: str, pos: str, neg: str, voltage: float | str
     ) -> VoltageSource:
-        """``V pos neg voltage``: ``v(pos) - v(neg) = voltage`` (volts: a number or
-        SPICE text, ``"5V"``)."""
+        """``V pos neg voltage``: a source holding ``v(pos) - v(neg) = voltage``.
+
+        Parameters
+        ----------
+        name : str
+            The source's name, unique in the circuit (case-insensitively).
+        pos, neg : str
+            Its positive and negative nodes (``"0"`` or ``"gnd"`` is ground).
+        voltage : float or str
+            Volts: a number or SPICE text (``"5V"``).
+
+        Returns
+        -------
+        VoltageSource
+
+        Raises
+        ------
+        ProblemError
+            Naming the source: a taken or bad name, a bad node or value.
+        """
         return self.add(VoltageSource(name, pos, neg, cast(float, voltage)))  # type: ignore[return-value]
 
     def add_current_source(
         self, name: str, pos: str, neg: str, current: float | str
     ) -> CurrentSource:
-        """``I pos neg current``: ``current`` flows from ``pos`` through the source
-        to ``neg`` (amperes: a number or SPICE text, ``"2mA"``)."""
+        """``I pos neg current``: ``current`` flows from ``pos`` through the
+        source to ``neg``.
+
+        Parameters
+        ----------
+        name : str
+            The source's name, unique in the circuit (case-insensitively).
+        pos, neg : str
+            Its nodes (``"0"`` or ``"gnd"`` is ground).
+        current : float or str
+            Amperes: a number or SPICE text (``"2mA"``).
+
+        Returns
+        -------
+        CurrentSource
+
+        Raises
+        ------
+        ProblemError
+            Naming the source: a taken or bad name, a bad node or value.
+        """
         return self.add(CurrentSource(name, pos, neg, cast(float, current)))  # type: ignore[return-value]
 
     def add_diode(
@@ -325,6 +424,13 @@ class Circuit(BinarySystem):
     def set_value(self, name: str, value: float | str) -> None:
         """Change a resistor's resistance or a source's value: a number, or a
         SPICE value read as a netlist's (``"1k"``, ``"2.2meg"``, ``"5V"``).
+
+        Parameters
+        ----------
+        name : str
+            The element's name (case-insensitively).
+        value : float or str
+            The new resistance (ohm), voltage (V) or current (A).
 
         Raises
         ------

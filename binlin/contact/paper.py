@@ -62,6 +62,9 @@ from ..engine.factor import solve_active_set
 from ..engine.kernel import ACTIVE, LOWER
 from .scene import ContactResult, line_contact
 
+#: the command's help description: the module docstring's first line, as text
+DESCRIPTION = "The paper's worked example (section 7, Table 2, Figure 3): binlin paper."
+
 __all__ = [
     "paper_scene",
     "run_example",
@@ -440,10 +443,26 @@ def _unusable_folder(out: Path) -> str:
     return ""
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, prog: str = "python -m binlin.contact.paper") -> int:
     """``binlin paper [--out DIR] [--no-plot] [--repeat N]``: reproduce the
-    paper's section 7; exit status 0 only if every check passes."""
-    parser = argparse.ArgumentParser(prog="binlin paper", description=__doc__.splitlines()[0])
+    paper's section 7.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command-line arguments (default ``sys.argv[1:]``).
+    prog : str, optional
+        The command's name in its usage and error lines: ``binlin paper``
+        gives its own.
+
+    Returns
+    -------
+    int
+        The exit code: 0 only if every check passes, 1 otherwise, 2 for an
+        unusable ``--out`` folder (2, through ``SystemExit``, for a bad
+        argument).
+    """
+    parser = argparse.ArgumentParser(prog=prog, description=DESCRIPTION)
     parser.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
     parser.add_argument("--no-plot", action="store_true", help="do not write figure3.png")
     parser.add_argument("--repeat", type=int, default=3, help="timed repeats per solve (default 3)")
@@ -453,7 +472,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     problem = _unusable_folder(out)
     if problem:  # found now, not after the minutes of the run
-        print(f"binlin paper: error: --out: {out} {problem}", file=sys.stderr)
+        print(f"{prog}: error: --out: {out} {problem}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
     limiter, threads_note = _one_blas_thread()

@@ -200,9 +200,24 @@ class ToeplitzOperator(AbstractOperator):
         return True
 
     def restrict(self, keep: Any) -> ToeplitzOperator | RestrictedToeplitzOperator:
-        """``W[K, K]`` for the zones ``K`` (increasing indices without
-        repeats, or a boolean mask): a Toeplitz operator again when ``K`` is
-        contiguous, else a :class:`RestrictedToeplitzOperator`."""
+        """``W[K, K]`` for the zones ``K``.
+
+        Parameters
+        ----------
+        keep : sequence of int or bool mask of length n
+            The zones ``K``: increasing indices without repeats, or a mask.
+
+        Returns
+        -------
+        ToeplitzOperator or RestrictedToeplitzOperator
+            A Toeplitz operator again when ``K`` is contiguous, else a
+            :class:`RestrictedToeplitzOperator`.
+
+        Raises
+        ------
+        ProblemError
+            If ``keep`` is empty, not increasing, or out of range.
+        """
         K = _zones(keep, self.n)
         if K[-1] - K[0] + 1 == K.size:
             return ToeplitzOperator(self.kernel[: K.size])

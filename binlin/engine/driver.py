@@ -943,7 +943,9 @@ def solve_lcp(
     *,
     lower: Any = None,
     upper: Any = None,
-    **options: Any,
+    policy: str | AbstractPolicy | None = None,
+    max_stall: int = 3,
+    **unknown: Any,
 ) -> Solution:
     """Shortcut for ``solve(LCP(M, q, free, lower=lower, upper=upper), ...)``.
 
@@ -967,9 +969,12 @@ def solve_lcp(
         As for :func:`solve`.
     lower, upper : float or array_like, shape (n,), optional
         Keyword-only; as for :class:`~binlin.LCP`.
-    **options
-        ``policy`` and ``max_stall``, as for :func:`solve`; any other name
-        is refused.
+    policy : {"damped", "safeguarded", "block", "single"} or AbstractPolicy, optional
+        Keyword-only; as for :func:`solve`.
+    max_stall : int
+        Keyword-only; as for :func:`solve` (default 3).
+    **unknown
+        Refused with a ParameterError naming them, as by :func:`solve`.
 
     Returns
     -------
@@ -994,5 +999,7 @@ def solve_lcp(
         tol=tol,
         max_iter=max_iter,
         throw=throw,
-        **options,
+        policy=policy,
+        max_stall=max_stall,
+        **unknown,
     )

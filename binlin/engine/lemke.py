@@ -591,7 +591,8 @@ def lemke(
         tolerances at the rounding level of the scaled problem).
     max_iter : int, optional
         Pivot limit over all starts; default ``50 N + 100`` for the reduced
-        size ``N`` (``n`` plus the number of box rows).
+        size ``N`` (``n`` plus the number of box rows). Given, it also bounds
+        the iterations of the crossover (at most ``max(20, n)`` without it).
     cover : array_like, optional
         A positive covering vector ``d`` for the classical start (plain
         LCPs only, where that start is ``z = 0``); when given, only that
@@ -691,7 +692,9 @@ def lemke(
             continue
         z, ok = _polish(problem, z, state, tol)
         if not ok:
-            z, state, ok, rec.pivots = _crossover(problem, z, state, tol, rec.trace, rec.pivots)
+            z, state, ok, rec.pivots = _crossover(
+                problem, z, state, tol, rec.trace, rec.pivots, max_iter
+            )
         if ok:
             return Status.SOLVED, z, state, rec.trace, rec.pivots
         # a complementary basis whose solution fails the certificate: rounding
@@ -740,6 +743,7 @@ def _crossover(
     tol: float,
     trace: list[IterationRecord],
     pivots: int,
+    max_iter: int | None,
 ) -> tuple[np.ndarray, np.ndarray, bool, int]:
     """Principal pivoting (the factor kernel) from Lemke's branch choice.
 
@@ -748,12 +752,15 @@ def _crossover(
     level of the scaled tableau gets the wrong sign in the original data.
     The branch choice is then an excellent first estimate for principal
     pivoting, which decides from the original data. Its iterations are
-    appended to the trace (numbered on from the pivots) and counted."""
+    appended to the trace (numbered on from the pivots) and counted.
+
+    From so close an estimate ``max(20, n)`` iterations suffice; a
+    ``max_iter`` given to :func:`lemke` bounds this stage as well, as
+    :func:`binlin.solve` documents for every stage."""
     from .driver import solve
 
-    sol = solve(
-        problem, method="factor", init=state == ACTIVE, tol=tol, max_iter=max(20, problem.n)
-    )
+    limit = max(20, problem.n) if max_iter is None else min(max(20, problem.n), int(max_iter))
+    sol = solve(problem, method="factor", init=state == ACTIVE, tol=tol, max_iter=limit)
     if not sol.success:
         return z, state, False, pivots
     for rec in sol.trace[1:]:

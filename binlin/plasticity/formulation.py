@@ -133,7 +133,19 @@ class BoxForm:
         return as_operator(self.M, symmetric=True)
 
     def problem(self, factor: float = 1.0, name: str = "") -> LCP:
-        """The scaled MLCP at load factor ``factor``."""
+        """The scaled MLCP at load factor ``factor``.
+
+        Parameters
+        ----------
+        factor : float
+            Load factor ``alpha`` (default 1).
+        name : str
+            The problem's label.
+
+        Returns
+        -------
+        LCP
+        """
         return LCP(
             self.operator,
             factor * self.q_load,
@@ -148,7 +160,20 @@ class BoxForm:
         self, truss, z: np.ndarray, w: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Member forces, plastic elongations, free displacements from the
-        MLCP pair (``p = -w_zeta``, ``Q = zeta + H p``), in the truss's units."""
+        MLCP pair (``p = -w_zeta``, ``Q = zeta + H p``), in the truss's units.
+
+        Parameters
+        ----------
+        truss : Truss
+            The truss this form was built from.
+        z, w : ndarray, shape (n,)
+            A solution pair of :meth:`problem`.
+
+        Returns
+        -------
+        Q, p, u : ndarray
+            Member forces, plastic elongations and free displacements.
+        """
         m, sQ, se = self.m, self.force_scale, self.length_scale
         p = -se * w[:m]
         return sQ * z[:m] + truss.hardening_stiffness * p, p, se * z[m:]
@@ -189,12 +214,41 @@ class MultiplierForm:
     u_E: np.ndarray
 
     def problem(self, factor: float = 1.0, name: str = "") -> LCP:
-        """The LCP at load factor ``factor``."""
+        """The LCP at load factor ``factor``.
+
+        Parameters
+        ----------
+        factor : float
+            Load factor ``alpha`` (default 1).
+        name : str
+            The problem's label.
+
+        Returns
+        -------
+        LCP
+        """
         return LCP(self.M, self.r - factor * self.NQ, symmetric=True, name=name)
 
     def recover(
         self, truss, z: np.ndarray, factor: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Member forces, plastic elongations, free displacements from the
+        plastic multipliers ``lambda`` (``p = N lambda``), in the truss's units.
+
+        Parameters
+        ----------
+        truss : Truss
+            The truss this form was built from.
+        z : ndarray, shape (k,)
+            The multipliers, a solution of :meth:`problem`.
+        factor : float
+            The load factor of that problem.
+
+        Returns
+        -------
+        Q, p, u : ndarray
+            Member forces, plastic elongations and free displacements.
+        """
         p = self.N @ z
         Q = factor * self.Q_E - self.Z @ p
         # u = K^{-1} (alpha P + C' F^{-1} p): the plastic elongation as an imposed strain
@@ -226,11 +280,7 @@ def checked_load(truss: Any, P: Any) -> np.ndarray:
         raise ProblemError(f"truss: must be a binlin.plasticity.Truss, got {type(truss).__name__}")
     if np.asarray(P).dtype == bool:
         raise ProblemError("P: must be loads (numbers, Truss.load_vector), not booleans")
-    arr = _rows(P, truss.free_dofs.size, "P", "free degree of freedom")
-    if not np.all(np.isfinite(arr)):
-        bad = int(np.flatnonzero(~np.isfinite(arr))[0])
-        raise ProblemError(f"P: entry {bad} is {float(arr[bad])}; every load must be finite")
-    return arr
+    return _rows(P, truss.free_dofs.size, "P", "free degree of freedom")
 
 
 def box_form(truss: Any, P: Any) -> BoxForm:

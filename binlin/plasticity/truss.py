@@ -121,7 +121,7 @@ def _flags(value: Any, shapes: tuple[tuple[int, ...], ...], name: str, what: str
 
 
 def _rows(x: Any, n: int, name: str, per: str, columns: bool = False) -> np.ndarray:
-    """``x`` as a float vector of ``n`` entries, one per ``per`` (with
+    """``x`` as a float vector of ``n`` finite entries, one per ``per`` (with
     ``columns``, a matrix of ``n`` rows is accepted too)."""
     arr = real_array(x, name, f"numbers, one per {per}")
     if not (arr.ndim == 1 or (columns and arr.ndim == 2)) or arr.shape[0] != n:
@@ -129,6 +129,9 @@ def _rows(x: Any, n: int, name: str, per: str, columns: bool = False) -> np.ndar
         raise ProblemError(
             f"{name}: expected shape {shape}, one row per {per}, got shape {arr.shape}"
         )
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.flatnonzero(~np.isfinite(arr.reshape(n, -1)).all(axis=1))[0])
+        raise ProblemError(f"{name}: not finite at {per} {bad}; every entry must be finite")
     return arr
 
 
@@ -288,8 +291,18 @@ class LoadPath:
         return np.array([p.load_factor for p in self.points])
 
     def displacement(self, node: int, direction: int) -> np.ndarray:
-        """The displacement of ``node`` in ``direction`` (``0, 1[, 2]`` for
-        x, y[, z]) at each point.
+        """The displacement of ``node`` in ``direction`` at each point.
+
+        Parameters
+        ----------
+        node : int
+            A node index of the truss.
+        direction : int
+            ``0, 1[, 2]`` for x, y[, z].
+
+        Returns
+        -------
+        ndarray, shape (len(points),)
 
         Raises
         ------
@@ -374,7 +387,17 @@ class TrussSystem(BinarySystem):
         return self.truss._result(self, solution)
 
     def member_state(self, solution: Solution) -> np.ndarray:
-        """``+1`` / ``-1`` / ``0`` per member from the LCP's branch choice."""
+        """``+1`` / ``-1`` / ``0`` per member from the LCP's branch choice.
+
+        Parameters
+        ----------
+        solution : Solution
+            A solution of this system's LCP.
+
+        Returns
+        -------
+        ndarray of int8, shape (n_members,)
+        """
         m = self.truss.n_members
         if self.formulation == "box":
             return np.where(solution.state[:m] == ACTIVE, 0, solution.state[:m]).astype(np.int8)
@@ -383,7 +406,21 @@ class TrussSystem(BinarySystem):
         return np.sign(N @ act).astype(np.int8)
 
     def initial_state(self, members: np.ndarray) -> np.ndarray:
-        """The LCP state for a given member state (for warm starts)."""
+        """The LCP state for a given member state (for warm starts).
+
+        Parameters
+        ----------
+        members : ndarray of int8, shape (n_members,)
+            ``+1`` (yielding in tension), ``-1`` (in compression) or ``0``
+            (elastic) per member, as :meth:`member_state` gives.
+
+        Returns
+        -------
+        ndarray of int8
+            One state (``ACTIVE``, ``LOWER``, ``UPPER``) per row of
+            :meth:`to_lcp`'s problem: a Solution's ``state``, from which
+            :func:`binlin.solve` warm-starts.
+        """
         if self.formulation == "box":
             return np.concatenate([members, np.zeros(self.truss.C.shape[1], dtype=np.int8)]).astype(
                 np.int8
@@ -565,15 +602,46 @@ class Truss:
             ) from None
 
     def stiffness_solve(self, b: np.ndarray) -> np.ndarray:
-        """``K^{-1} b`` with the elastic stiffness ``K = C' F^{-1} C``; ``b``
-        has one row per free degree of freedom (a vector, or a matrix of
-        columns)."""
+        """``K^{-1} b`` with the elastic stiffness ``K = C' F^{-1} C``.
+
+        Parameters
+        ----------
+        b : array_like, shape (d,) or (d, k)
+            One row per free degree of freedom (``d = len(free_dofs)``): a
+            vector, or a matrix of ``k`` columns.
+
+        Returns
+        -------
+        ndarray
+            Of the shape of ``b``.
+
+        Raises
+        ------
+        ProblemError
+            If ``b`` is not real numbers in ``d`` rows.
+        """
         dof = "free degree of freedom"
         return self._K.solve(_rows(b, self.free_dofs.size, "b", dof, columns=True))
 
     def load_vector(self, loads: Any) -> np.ndarray:
-        """The free-dof load vector ``P`` from ``{node: force vector}``
-        (components in supported directions go to the support)."""
+        """The free-dof load vector ``P`` (components in supported
+        directions go to the support).
+
+        Parameters
+        ----------
+        loads : dict
+            ``node index -> force vector`` (``dim`` finite components, N).
+
+        Returns
+        -------
+        ndarray, shape (len(free_dofs),)
+
+        Raises
+        ------
+        ProblemError
+            For a ``loads`` that is not a dict, a node out of range, or a
+            force that is not ``dim`` finite numbers.
+        """
         if not isinstance(loads, dict):
             raise ProblemError("loads: must be a dict node index -> force vector")
         full = np.zeros((self.n_nodes, self.dim))
@@ -601,7 +669,29 @@ class Truss:
     def system(
         self, loads: Any, factor: float = 1.0, formulation: str | None = None
     ) -> TrussSystem:
-        """The truss under ``factor * loads`` as a :class:`~binlin.BinarySystem`."""
+        """The truss under ``factor * loads`` as a :class:`~binlin.BinarySystem`.
+
+        Parameters
+        ----------
+        loads : dict
+            ``node index -> force vector`` (N), as for :meth:`load_vector`.
+        factor : float
+            Load factor ``alpha >= 0`` (default 1).
+        formulation : {"box", "multiplier"}, optional
+            The LCP form (default ``"box"``; see :class:`TrussSystem`).
+
+        Returns
+        -------
+        TrussSystem
+
+        Raises
+        ------
+        ProblemError
+            For bad ``loads``.
+        ParameterError
+            For a ``factor`` that is not a finite non-negative number, or an
+            unknown ``formulation``.
+        """
         return TrussSystem(
             self, self.load_vector(loads), self._factor(factor), self._formulation(formulation)
         )
@@ -876,8 +966,21 @@ class Truss:
           plastic elongation of the wrong sign counts in proportion to its
           size, so one of rounding size passes.
 
-        ``Q`` and ``p`` have one entry per member, ``u`` and ``P`` one per
-        free degree of freedom (``len(free_dofs)``).
+        Parameters
+        ----------
+        Q : array_like, shape (n_members,)
+            Member forces.
+        p : array_like, shape (n_members,)
+            Plastic elongations.
+        u : array_like, shape (len(free_dofs),)
+            Free displacements.
+        P : array_like, shape (len(free_dofs),)
+            Free-dof loads (:meth:`load_vector`).
+
+        Returns
+        -------
+        dict
+            ``{"equilibrium", "compatibility", "yield", "flow"}`` to floats.
 
         Raises
         ------
@@ -933,6 +1036,21 @@ class Truss:
         is singular): beyond it no state exists. Each point is then solved
         and certified by :func:`binlin.solve`, warm-started with the path's
         branch choice (0 iterations when the path is right).
+
+        Parameters
+        ----------
+        loads : dict
+            ``node index -> force vector`` (N), as for :meth:`load_vector`.
+        factor_max : float
+            Where to stop if collapse comes later (default ``inf``: at
+            collapse).
+        method : str
+            Keyword-only: the :func:`binlin.solve` method certifying each
+            point (default ``"auto"``).
+
+        Returns
+        -------
+        LoadPath
 
         Raises
         ------
