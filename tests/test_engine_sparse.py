@@ -224,3 +224,24 @@ def test_the_singularity_tests_hold_with_every_block_sparse(monkeypatch):
     for seed in range(6):
         M, q = _psd_without_solution(seed)
         assert not binlin.solve_lcp(sp.csc_matrix(M), q).success, seed
+
+
+@pytest.mark.parametrize("method", ["auto", "factor"])
+def test_a_sparse_kkt_system_starts_from_every_zone_active(monkeypatch, method):
+    # M(F, F) = 0 (multipliers of C z = d): the default start is singular, and
+    # making it regular on the equality rows works on dense blocks (an SVD of
+    # M(F, F) and a QR of 2k x |C|: 11.6 s at 4000 rows); every zone active
+    # is one sparse factorisation, and here the answer
+    from binlin.engine import driver
+
+    def dense(*args):
+        raise AssertionError("regular_state called for a sparse M")
+
+    monkeypatch.setattr(driver, "regular_state", dense)
+    m = 300
+    K = sp.diags([-np.ones(m - 1), 2.2 * np.ones(m), -np.ones(m - 1)], [-1, 0, 1])
+    M = sp.bmat([[K, sp.eye(m)], [sp.eye(m), None]], format="csr")
+    q = np.concatenate([-np.ones(m), -0.1 * np.ones(m)])
+    sol = binlin.solve(binlin.LCP(M, q, free=np.arange(m, 2 * m)), method=method)
+    assert sol.success and sol.iterations == 0 and sol.active.all()
+    assert np.allclose(sol.z[:m], 0.1)

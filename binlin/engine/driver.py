@@ -478,12 +478,18 @@ class _PivotRun:
 
 def _starts(problem: LCP, state: np.ndarray):
     """The given start, then, should its block be singular: the default
-    estimate (never singular for the bordered contact form), that estimate
-    made regular on the equality rows, and every zone at its bound (regular
-    whenever ``M(F, F)`` is). Computed only when needed."""
+    estimate (never singular for the bordered contact form), for a sparse
+    ``M`` every zone active (one sparse factorisation of ``M``, where
+    :func:`~binlin.engine.initial.regular_state` works on dense blocks: an
+    SVD of ``M(F, F)`` and a QR of ``2k x |C|``, 11.6 s for a KKT system of
+    4000 rows whose ``M(F, F)`` is zero), that estimate made regular on the
+    equality rows, and every zone at its bound (regular whenever ``M(F, F)``
+    is). Computed only when needed."""
     yield state
     first = default_state(problem)
     yield first
+    if problem.operator.sparse:
+        yield np.full(problem.n, ACTIVE, dtype=np.int8)
     yield regular_state(problem, first)
     yield bound_state(problem)
 
