@@ -179,6 +179,34 @@ def zone_scales(
     return np.maximum(sigma, _TINY)
 
 
+def _through_columns(op, cols: np.ndarray, row_scale) -> np.ndarray:
+    """For each column ``j`` of ``cols``, the largest ``t_k / |M_kj|`` over
+    the rows ``k`` it enters, with ``t = row_scale(rows)`` asked once for
+    the rows these columns enter (0 for an empty column): a sparse ``M``'s
+    columns read at once, a dense one's in pieces."""
+    out = np.zeros(cols.size)
+    if cols.size == 0:
+        return out
+    if op.sparse:
+        C = abs(op.sparse_block(np.arange(op.n), cols)).tocsc()
+        C.eliminate_zeros()
+        t = np.zeros(op.n)
+        enter = np.unique(C.indices)
+        t[enter] = row_scale(enter)
+        full = np.flatnonzero(np.diff(C.indptr))
+        if full.size:
+            out[full] = np.maximum.reduceat(t[C.indices] / C.data, C.indptr[full])
+        return out
+    step = max(1, GATHER_PIECE // op.n)
+    for i in range(0, cols.size, step):
+        col = np.abs(op.columns(cols[i : i + step]))
+        enter = np.flatnonzero(col.any(axis=1))
+        ratio = np.zeros((enter.size, col.shape[1]))
+        np.divide(row_scale(enter)[:, None], col[enter], out=ratio, where=col[enter] > 0)
+        out[i : i + step] = ratio.max(axis=0, initial=0.0)
+    return out
+
+
 def own_scales(
     problem, z: np.ndarray, rows: np.ndarray, s_rows: np.ndarray, row_scale=None
 ) -> np.ndarray:
@@ -196,11 +224,8 @@ def own_scales(
     d = np.abs(problem.operator.diagonal()[rows])
     own = np.divide(s_rows, d, out=np.abs(z[rows]), where=d > 0)
     if row_scale is not None:
-        for j in np.flatnonzero(d == 0):
-            col = np.abs(problem.operator.columns(rows[j : j + 1])[:, 0])
-            k = np.flatnonzero(col)
-            if k.size:
-                own[j] = max(own[j], float((row_scale(k) / col[k]).max()))
+        zero = np.flatnonzero(d == 0)
+        own[zero] = np.maximum(own[zero], _through_columns(problem.operator, rows[zero], row_scale))
     return own
 
 
@@ -240,20 +265,11 @@ def known_scales(problem, z: np.ndarray, own: np.ndarray) -> np.ndarray:
     d = np.abs(op.diagonal()[S])
     own_row = d > 0
     known[S] = np.minimum(own[S], top)
-    through = []  # rows and coefficients of the columns of S with M_jj = 0
-    for j in S[~own_row]:
-        col = np.abs(op.columns(np.array([j]))[:, 0])
-        k = np.flatnonzero(col)
-        through.append((j, k, col[k]))
     for _ in range(KNOWN_ROUNDS):
         t = op.abs_matvec(known) + aq
         new = known[S].copy()
         new[own_row] = np.maximum(new[own_row], t[S[own_row]] / d[own_row])
-        if through:
-            pos = np.flatnonzero(~own_row)
-            for p, (_, k, c) in zip(pos, through, strict=True):
-                if k.size:
-                    new[p] = max(new[p], float((t[k] / c).max()))
+        new[~own_row] = np.maximum(new[~own_row], _through_columns(op, S[~own_row], t.__getitem__))
         new = np.minimum(new, top)
         grew = bool(np.any(new > 2.0 * known[S]))
         known[S] = new
@@ -295,6 +311,10 @@ def carried_rounding(
     if S.size == 0:
         return out
     oS, op = own[S], problem.operator
+    if op.sparse:  # O(nnz) at once, where dense pieces of rows x S cost far more
+        A = abs(op.sparse_block(rows, S)).tocoo()
+        np.add.at(out, A.row, A.data * np.minimum(oS[A.col], zmax[A.row]))
+        return _EPS * out
     step = max(1, GATHER_PIECE // S.size)
     for i in range(0, rows.size, step):
         r = rows[i : i + step]
@@ -348,23 +368,44 @@ def dependence_scales(problem, z: np.ndarray, rows: np.ndarray) -> tuple[np.ndar
     # past a few passes over M(:, basic), the rest are judged on the weak
     # components of the basic variables (looser: rounding let both ways)
     B = np.flatnonzero(basic)
-    budget, spent, labels = 8 * n * max(B.size, 1), 0, None
-    if op.sparse:  # O(nnz) at once, where row-by-row gathers cost a call each
-        spent, labels = budget + 1, weak_components(op, basic)
-    for k, row in enumerate(rows):
-        if spent <= budget:
-            seen, read = _reached(op, basic, int(row))
-            spent += read
-        else:
-            if labels is None:
-                labels = weak_components(op, basic)
-            seen = np.zeros(n, dtype=bool)
-            seen[row] = True
-            near = B[op.block(np.array([row]), B)[0] != 0]
-            seen |= np.isin(labels, labels[near]) & basic
+    budget, spent, k = 8 * n * max(B.size, 1), 0, 0
+    # a sparse M is read at once (O(nnz)), where row-by-row gathers cost a call each
+    while k < rows.size and not op.sparse and spent <= budget:
+        seen, read = _reached(op, basic, int(rows[k]))
+        spent += read
         zmax[k] = float(az[seen].max())
         cap[k] = max(float(zones[seen].max()), _EPS * zmax[k])
+        k += 1
+    if k < rows.size:
+        cap[k:], zmax[k:] = _component_scales_read(op, basic, rows[k:], az, zones)
     return cap, zmax
+
+
+def _component_scales_read(
+    op, basic: np.ndarray, rows: np.ndarray, az: np.ndarray, zones: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`dependence_scales` on the weak components of the basic
+    variables (:func:`~binlin.operators.weak_components`): for each of
+    ``rows``, the largest ``|z_j|`` (``az``) and the largest zone
+    (``zones``) over the row itself and the components of the basic
+    variables it reads, for all the rows at once (their blocks of
+    ``M(rows, basic)`` in pieces)."""
+    B = np.flatnonzero(basic)
+    zmax, zone = az[rows].copy(), zones[rows].copy()
+    if B.size:
+        L = weak_components(op, basic)[B]
+        top, top_zone = np.zeros(int(L.max()) + 1), np.zeros(int(L.max()) + 1)
+        np.maximum.at(top, L, az[B])
+        np.maximum.at(top_zone, L, zones[B])
+        # a sparse M's rows at once, a dense one's in pieces
+        step = rows.size if op.sparse else max(1, GATHER_PIECE // B.size)
+        for i in range(0, rows.size, step):
+            r = rows[i : i + step]
+            block = op.sparse_block(r, B) if op.sparse else op.block(r, B)
+            read, var = block.nonzero()  # the basic variables each row reads
+            np.maximum.at(zmax[i : i + step], read, top[L[var]])
+            np.maximum.at(zone[i : i + step], read, top_zone[L[var]])
+    return np.maximum(zone, _EPS * zmax), zmax
 
 
 def _reached(op, basic: np.ndarray, row: int) -> tuple[np.ndarray, int]:

@@ -334,3 +334,33 @@ def test_a_variable_is_known_to_its_own_scale_not_to_the_largest_it_depends_on()
     assert not binlin.check_lcp(M, q, z, **args).ok
     z[3] = -q[0] / M[0, 3]
     assert binlin.check_lcp(M, q, z, **args).ok
+
+
+def test_the_second_judgement_of_a_sparse_mlcp_reads_m_at_once(monkeypatch):
+    # every row of a wrong answer fails; the multipliers (M_jj = 0) take
+    # their scales through their columns. Read column by column and row by
+    # row, a KKT system of 20,000 rows took 30 s to reject it
+    import scipy.sparse as sp
+
+    from binlin.operators import SparseOperator
+
+    m = 2000
+    K = sp.diags([-np.ones(m - 1), 2.2 * np.ones(m), -np.ones(m - 1)], [-1, 0, 1])
+    M = sp.bmat([[K, sp.eye(m)], [sp.eye(m), None]], format="csr")
+    p = binlin.LCP(M, np.concatenate([-np.ones(m), -0.1 * np.ones(m)]), free=np.arange(m, 2 * m))
+    reads = {"columns": 0, "blocks": 0}
+    columns, block = SparseOperator._columns, SparseOperator._sparse_block
+
+    def counted_columns(self, cols):
+        reads["columns"] += 1
+        return columns(self, cols)
+
+    def counted_block(self, rows, cols):
+        reads["blocks"] += 1
+        return block(self, rows, cols)
+
+    monkeypatch.setattr(SparseOperator, "_columns", counted_columns)
+    monkeypatch.setattr(SparseOperator, "_sparse_block", counted_block)
+    cert = binlin.check_lcp(p, None, np.full(2 * m, 0.3))
+    assert not cert.ok and cert.rel_min_w < -0.1
+    assert reads["columns"] == 0 and reads["blocks"] <= 24, reads
