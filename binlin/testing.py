@@ -47,6 +47,7 @@ import numpy as np
 
 from .arrays import generator
 from .errors import ParameterError
+from .flags import check_flag
 from .operators import BorderedOperator, DenseOperator, as_operator
 from .problem import LCP
 
@@ -305,8 +306,7 @@ def triangular_p_matrix(
         of range.
     """
     n, rng = _check_n(n), generator(rng)
-    if not isinstance(lower, (bool, np.bool_)):
-        raise ParameterError(f"lower: must be a bool, got {lower!r}")
+    check_flag(lower, "lower")
     _check_real("spread", spread, 0.0)
     T = rng.uniform(-spread, spread, (n, n)) / np.sqrt(n)
     T = np.tril(T, -1) if lower else np.triu(T, 1)

@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import dblquad
+from test_engine_threads import _blas_threads, _threads_seen_by, two_threads  # noqa: F401 (a fixture)
 
 import binlin
 from binlin.contact.block_toeplitz import BlockToeplitzOperator
@@ -448,61 +449,25 @@ def test_lower_level_helpers_read_numbers_given_as_strings():
 
 
 # -- BLAS threads: binlin's policy (binlin.engine.threads) ----------------------
-def _blas_threads() -> list[int]:
-    from threadpoolctl import threadpool_info
-
-    return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
-
-
-@pytest.fixture
-def two_blas_threads(monkeypatch):
-    """The thread policy active with two BLAS threads in force outside it."""
-    from threadpoolctl import threadpool_limits
-
-    from binlin.engine import threads
-
-    if threads._blas() is None or not _blas_threads():
-        pytest.skip("no BLAS library that threadpoolctl can control")
-    monkeypatch.setattr(threads, "_USER_CHOSE", False)
-    monkeypatch.setattr(threads, "ENABLED", True)
-    with threadpool_limits(limits=2, user_api="blas"):
-        before = _blas_threads()
-        if max(before) < 2:
-            pytest.skip("no BLAS library here runs threaded")
-        yield before
-
-
-def _threads_of_factor_calls(monkeypatch) -> list[list[int]]:
+def test_surface_factorises_on_one_blas_thread(two_threads, monkeypatch):  # noqa: F811 (the fixture)
     import binlin.contact.surface as surface
 
-    seen: list[list[int]] = []
-    for name in ("_POTRF", "_TRSM"):
-        inner = getattr(surface, name)
-
-        def spy(*args, _inner=inner, **kwargs):
-            seen.append(_blas_threads())
-            return _inner(*args, **kwargs)
-
-        monkeypatch.setattr(surface, name, spy)
-    return seen
-
-
-def test_surface_factorises_on_one_blas_thread(two_blas_threads, monkeypatch):
-    seen = _threads_of_factor_calls(monkeypatch)
+    seen = _threads_seen_by(monkeypatch, surface, "_POTRF", "_TRSM")
     x, y, gap = _rough(5, 24, 24)
     assert surface_contact(x, y, gap, 2e11, 3e-3).success
     assert seen and all(set(s) == {1} for s in seen)
-    assert _blas_threads() == two_blas_threads  # restored
+    assert _blas_threads() == two_threads  # restored
 
 
-def test_surface_gives_a_large_factorisation_the_threads_back(two_blas_threads, monkeypatch):
+def test_surface_gives_a_large_factorisation_the_threads_back(two_threads, monkeypatch):  # noqa: F811
+    import binlin.contact.surface as surface
     from binlin.engine import threads
 
     monkeypatch.setattr(threads, "PARALLEL_FROM", 0.0)  # every call counts as large
-    seen = _threads_of_factor_calls(monkeypatch)
+    seen = _threads_seen_by(monkeypatch, surface, "_POTRF", "_TRSM")
     x, y, gap = _rough(5, 24, 24)
     assert surface_contact(x, y, gap, 2e11, 3e-3).success
-    assert seen and all(s == two_blas_threads for s in seen)
+    assert seen and all(s == two_threads for s in seen)
 
 
 # -- the fall of the stored energy -----------------------------------------------
