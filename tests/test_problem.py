@@ -300,3 +300,17 @@ def test_solve_lcp_takes_policy_and_max_stall_as_solve_does():
         ref = binlin.solve(binlin.LCP(M, q), method="factor", policy=policy, max_stall=max_stall)
         assert sol.success and np.array_equal(sol.z, ref.z)
         assert [r.rule for r in sol.trace] == [r.rule for r in ref.trace]
+
+
+def test_a_flag_is_a_bool_and_nothing_else():
+    from binlin.flags import check_flag
+
+    assert check_flag(True, "x") is True and check_flag(np.False_, "x") is False
+    assert check_flag(None, "x", "decide") is None
+    for bad in ("no", "False", 1, 0.0):
+        with pytest.raises(ParameterError, match=r"x: expected True or False, got"):
+            check_flag(bad, "x")
+    with pytest.raises(ParameterError, match=r"x: expected True or False, got NoneType"):
+        check_flag(None, "x")  # None only where the option takes it
+    with pytest.raises(binlin.ProblemError, match=r"or None \(detect\), got str 'no'"):
+        check_flag("no", "x", "detect", binlin.ProblemError)
