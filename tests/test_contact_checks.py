@@ -222,3 +222,17 @@ def test_surface_names_the_input_whose_stored_energy_leaves_the_float_range():
         warnings.simplefilter("error")
         with pytest.raises(binlin.ParameterError, match="load: 1e[+]215 .* energy scale"):
             surface_contact(x, y, gap, 1e11, 1e215)
+
+
+@pytest.mark.parametrize("value", ["no", "False", 0, 1, None])
+def test_contact_flags_take_only_a_bool(value):
+    # a truthy string such as "no" must not be read as True
+    x, g, dx = _band(41)
+    with pytest.raises(binlin.ParameterError, match="reduce: expected True or False"):
+        line_contact(x, g, E, LOAD, reduce=value)
+    with pytest.raises(binlin.ParameterError, match="reduce: expected True or False"):
+        influence_contact(ToeplitzOperator(strip_kernel(41, dx, E)), g, LOAD, dx=dx, reduce=value)
+    y = np.linspace(-1e-3, 1e-3, 9)
+    gap = (x[:9, None] ** 2 + y[None, :] ** 2) / 0.02
+    with pytest.raises(binlin.ParameterError, match="dense: expected True or False"):
+        surface_contact(x[:9], y, gap, E, LOAD, dense=value)

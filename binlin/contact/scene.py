@@ -62,6 +62,7 @@ import numpy as np
 from ..arrays import real_array
 from ..engine.driver import checked_options, solve
 from ..errors import ProblemError
+from ..flags import check_flag
 from ..operators import AbstractOperator, BorderedOperator, DenseOperator, as_operator
 from ..problem import LCP
 from ..solution import IterationRecord, Solution, Status, certify
@@ -382,7 +383,8 @@ def influence_contact(
         non-positive load or ``dx``, or both or neither of ``load`` and
         ``approach``.
     ParameterError
-        For bad solver options, or when a scale of the scene or of what it
+        For bad solver options or a ``reduce`` that is not a bool, or when
+        a scale of the scene or of what it
         reports (zone force and length, displacement and approach, stored
         energy ``F x D``, pressure) leaves the floating-point range; it
         names the input contributing most to it: ``load`` or ``approach``,
@@ -536,7 +538,7 @@ def _scene(
     n = op.n
     # checked even when no zone can close and nothing is solved
     tol_eff, _ = checked_options(method, tol, max_iter, policy)
-    keep = _closable(op, v, F, Dp, reduce)
+    keep = _closable(op, v, F, Dp, bool(check_flag(reduce, "reduce")))
     m = keep.size
     init_rows = _init_rows(init, n, keep)  # checked even when no zone can close
 
@@ -740,7 +742,8 @@ def line_contact(
         under approach control, one for which ``W`` is not positive definite
         (a prescribed approach then has more than one answer).
     ParameterError
-        For bad solver options, or when a scale of the scene or of what it
+        For bad solver options or a ``reduce`` that is not a bool, or when
+        a scale of the scene or of what it
         reports (zone force and length, displacement and approach, stored
         energy, pressure) leaves the floating-point range; it names the
         input contributing most to it: ``load`` or ``approach``,

@@ -93,6 +93,7 @@ from ..arrays import real_array
 from ..engine.driver import checked_max_iter
 from ..engine.threads import parallel, serial
 from ..errors import ParameterError, ProblemError
+from ..flags import check_flag
 from ..operators import BorderedOperator, DenseOperator
 from ..problem import LCP
 from ..solution import IterationRecord, Solution, Status, checked_tol
@@ -692,7 +693,8 @@ def surface_contact(
         ``load`` and ``approach``. (An approach that closes no zone gives
         the contact-free answer.)
     ParameterError
-        For an unknown method, a bad tolerance or iteration limit, or a
+        For an unknown method, a bad tolerance or iteration limit, a
+        ``dense`` that is not a bool, or a
         load, approach or modulus so far from the scale of the gaps and the
         grid that the scaled problem under- or overflows (naming the load
         or approach when its own scale is out of range, else ``E_star``).
@@ -733,6 +735,7 @@ def surface_contact(
         D_pres = finite(approach, "approach", "the prescribed approach in m")
     tol = checked_tol(tol)
     limit = checked_max_iter(max_iter)
+    dense = bool(check_flag(dense, "dense"))
     max_iter = _MAX_ITER if limit is None else int(limit)
     if method not in ("fft", "engine"):
         raise ParameterError(f"method: unknown method {method!r}; choose 'fft' or 'engine'")
