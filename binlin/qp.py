@@ -112,6 +112,7 @@ from .errors import (
     ParameterError,
     ProblemError,
 )
+from .flags import check_flag
 from .problem import LCP
 from .solution import Certificate, certify
 
@@ -261,6 +262,8 @@ def to_qp(problem: LCP, check_convex: bool = True) -> QPForm:
     ------
     ProblemError
         If ``M`` is not symmetric, or the QP is not convex in either form.
+    ParameterError
+        For a ``check_convex`` that is not a bool.
     """
     if not isinstance(problem, LCP):
         raise ProblemError(f"problem: expected a binlin.LCP, got {type(problem).__name__}")
@@ -285,7 +288,7 @@ def to_qp(problem: LCP, check_convex: bool = True) -> QPForm:
         "direct",
     )
     c = problem.q[X].copy()
-    if check_convex and not _is_psd(P):
+    if check_flag(check_convex, "check_convex") and not _is_psd(P):
         if F1.size == 0:
             raise ProblemError(
                 "problem: M restricted to the zones is not positive semidefinite, so the energy QP "

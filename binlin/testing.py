@@ -546,10 +546,12 @@ def bordered_contact_planted(
     ------
     ParameterError
         For an ``n`` that is not an integer of at least 2, an ``rng`` that is
-        not a Generator, or a ``fraction`` or ``length`` out of range.
+        not a Generator, a ``fraction`` or ``length`` out of range, or a
+        ``dense`` that is not a bool.
     """
     n, rng = _check_n(n, 2), generator(rng)
     _check_real("fraction", fraction, 0.0, 1.0, open_low=True)
+    dense = bool(check_flag(dense, "dense"))
     W = contact_kernel(n, length)
     x = np.linspace(0.0, 1.0, n)
     k = max(1, int(round(fraction * n)))

@@ -373,6 +373,11 @@ def test_random_networks_against_enumeration(seed: int, ideal: bool) -> None:
     assert max(abs(x) for x in net.values()) <= 1e-9 * scale
 
 
+def test_random_network_ideal_takes_only_a_bool() -> None:
+    with pytest.raises(ParameterError, match="ideal: expected True or False"):
+        lib.random_network(0, ideal="no")
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_reduced_diode_matrix_is_psd(seed: int) -> None:
     # eliminating the free rows leaves R + A_D' Z A_D: symmetric positive semidefinite

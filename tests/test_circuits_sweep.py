@@ -144,6 +144,8 @@ def test_plot_sweep(tmp_path) -> None:
     plt.close(fig)
     with pytest.raises(ProblemError, match="signals"):
         sweep.plot(signals=["nowhere"])
+    with pytest.raises(ParameterError, match="states: expected True or False"):
+        sweep.plot(states="no")
     plt.close("all")
 
 

@@ -48,6 +48,11 @@ def test_plain_lcp_known_solution(solver):
     assert r.objective == pytest.approx(-0.5 * (5 * 4 / 3 + 6 * 7 / 3), rel=1e-7)
 
 
+def test_to_qp_check_convex_takes_only_a_bool():
+    with pytest.raises(binlin.ParameterError, match="check_convex: expected True or False"):
+        qp.to_qp(binlin.LCP(np.eye(2), [-1.0, 1.0]), check_convex="no")
+
+
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_contact_multiplier_is_minus_approach(solver):
     # W = I, v = (0, 2, 3), F = 1: all force on zone 0, f = (1, 0, 0), D = 1,

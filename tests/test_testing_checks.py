@@ -58,6 +58,10 @@ _BAD = [
     ("random_p_triangular(lower='no')", lambda: T.random_p_triangular(4, _rng(), "no"), "lower"),
     ("random_p_triangular(lower=1)", lambda: T.random_p_triangular(4, _rng(), 1), "lower"),
     *[
+        (f"{f}(dense='no')", lambda f=f: getattr(T, f)(5, _rng(), dense="no"), "dense")
+        for f in ("bordered_contact", "bordered_contact_planted")
+    ],
+    *[
         (
             f"planted(n_degenerate={k})",
             lambda k=k: T.planted(np.eye(4), _rng(), n_degenerate=k),

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ParameterError
+from ..flags import check_flag
 from .circuit import Circuit
 
 __all__ = [
@@ -160,6 +161,7 @@ def random_network(
     definite.
     """
     seed = _count(seed, "seed", 0)
+    ideal = bool(check_flag(ideal, "ideal"))
     n_nodes = _count(n_nodes, "n_nodes", 2)
     for name, value in (
         ("n_diodes", n_diodes),

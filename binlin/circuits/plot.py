@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import MissingDependencyError, ProblemError
+from ..flags import check_flag
 from .elements import fold
 
 if TYPE_CHECKING:
@@ -67,6 +68,7 @@ def plot_sweep(
         import matplotlib.pyplot as plt
     except ImportError:
         raise MissingDependencyError("matplotlib", "plot", "binlin.circuits.plot_sweep") from None
+    states = bool(check_flag(states, "states"))
     specs = list(sweep.voltages) if signals is None else list(signals)
     diodes = list(sweep.diode_states)
     panels = 2 if states and diodes else 1
