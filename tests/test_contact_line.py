@@ -128,9 +128,26 @@ def test_datum_changes_the_approach_not_the_forces():
     assert abs(a.approach - b.approach) > 1e-9
 
 
+@pytest.mark.parametrize("offset", [100.0, 1000.0])
+def test_an_offset_of_the_gaps_moves_the_approach_not_the_forces(offset):
+    # 10^7 to 10^8 times the deformation: the gaps are measured from the least
+    # one, so the offset no longer sets every row's tolerance
+    x = np.linspace(-1e-3, 1e-3, 101)
+    v = x**2 / 0.02
+    a = line_contact(x, v, 1e11, 1e5)
+    b = line_contact(x, v + offset, 1e11, 1e5)
+    assert b.success and (b.in_contact == a.in_contact).all()
+    # what the offset's rounding of the gaps leaves: eps * offset / deformation
+    np.testing.assert_allclose(b.force, a.force, rtol=0, atol=1e-5 * a.force.max())
+    assert abs(b.approach - offset - a.approach) <= 1e-12 * offset
+    np.testing.assert_allclose(b.energy_history[-1], 1e5 * b.approach, rtol=1e-12)
+
+
 def test_warm_start_from_previous_result():
     x, v = _wavy(5, 200)
     first = line_contact(x, v, 5e9, 6e4)
+    with pytest.raises(ProblemError, match="init: the previous ContactResult has 200 zones"):
+        line_contact(x[:100], v[:100], 5e9, 6e4, init=first)
     again = line_contact(x, v, 5e9, 6.1e4, init=first)
     cold = line_contact(x, v, 5e9, 6.1e4)
     assert again.success and again.iterations <= cold.iterations
@@ -179,6 +196,19 @@ def test_bad_input_raises_problem_error(kwargs, match):
     extra = {k: args.pop(k) for k in ("approach", "influence", "operator") if k in args}
     with pytest.raises(ProblemError, match=match):
         line_contact(args["x"], args["gap"], args["E_star"], args["load"], **extra)
+
+
+@pytest.mark.parametrize(
+    ("W", "match"),
+    [
+        (np.ones(3), "W: must be a square"),
+        (np.full((3, 3), np.nan), "W: contains NaN"),
+        (2.0, "W: must be a square"),
+    ],
+)
+def test_influence_contact_names_w_for_a_bad_matrix(W, match):
+    with pytest.raises(ProblemError, match=match):
+        influence_contact(W, np.zeros(3), 1.0)
 
 
 @pytest.mark.parametrize("dx", [0.0, -1.0, np.nan, "wide"])

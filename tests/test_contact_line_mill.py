@@ -88,6 +88,9 @@ def test_bad_stack_and_jack_force():
             RollStack(**kwargs)
     with pytest.raises(ProblemError, match="jack_force: must be a number"):
         RollStack().solve("strong")
+    # the flattening formula's line load is the stack's rolling_force per length
+    with pytest.raises(ProblemError, match="rolling_force: 1e[+]15 N over 1.6 m is the line load"):
+        RollStack(rolling_force=1e15).solve(0.0)
 
 
 def test_roll_stack_keeps_the_numbers_it_checked():

@@ -7,6 +7,8 @@ import json
 import numpy as np
 import pytest
 
+from binlin import ParameterError
+from binlin.contact import line_contact
 from binlin.contact.paper import PAPER_LOADS, iterates, main, paper_scene, run_example
 
 
@@ -52,6 +54,14 @@ def test_iterates_end_at_the_solution(report):
     np.testing.assert_allclose(
         steps[-1]["pressure"], r.pressure, rtol=1e-8, atol=1e-8 * r.pressure.max()
     )
+
+
+def test_iterates_refuse_lemke_pivots_and_other_objects():
+    x, v, E = paper_scene()
+    with pytest.raises(ParameterError, match="result: its trace holds .*'lemke'"):
+        iterates(line_contact(x, v, E, 1.5e5, method="lemke"))
+    with pytest.raises(ParameterError, match="result: expected a ContactResult"):
+        iterates(None)
 
 
 def test_main_writes_table_and_json(tmp_path, capsys):

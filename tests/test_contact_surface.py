@@ -138,6 +138,9 @@ def test_block_toeplitz_rejects_bad_kernels_and_zones():
         BlockToeplitzOperator(np.ones((3, 3)), zones=[0, 0])
     with pytest.raises(binlin.ProblemError, match="symmetric: expected True or False"):
         BlockToeplitzOperator(np.ones((3, 3)), symmetric="no")  # "no" was read as True
+    op = BlockToeplitzOperator(np.ones((3, 3)))
+    with pytest.raises(binlin.ProblemError, match=r"x: expected one value per zone, shape \(4,\)"):
+        op.scatter(np.ones(3))
 
 
 # -- surface_contact ----------------------------------------------------------
@@ -244,6 +247,9 @@ def test_warm_start_from_a_previous_result():
     np.testing.assert_allclose(
         again.pressure, cold.pressure, rtol=0, atol=1e-9 * cold.pressure.max()
     )
+    x2 = x[:-4]
+    with pytest.raises(binlin.ProblemError, match=r"init: the previous SurfaceContact's grid"):
+        surface_contact(x2, x2, gap[:-4, :-4], E, P, init=first)
 
 
 @settings(max_examples=15, deadline=None)

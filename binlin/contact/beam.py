@@ -184,7 +184,15 @@ class RollStack:
             self.E * second_moment(self.bur_diameter),
         )
         q0 = self.rolling_force / self.barrel_length
-        k_f = flattening_compliance(self.wr_diameter / 2, self.bur_diameter / 2, self.E_star, q0)
+        try:
+            k_f = flattening_compliance(
+                self.wr_diameter / 2, self.bur_diameter / 2, self.E_star, q0
+            )
+        except ProblemError as exc:  # q0 is this stack's rolling_force / barrel_length
+            raise ProblemError(
+                f"rolling_force: {self.rolling_force:.4g} N over {self.barrel_length:.4g} m "
+                f"is {str(exc).removeprefix('q0: ')}"
+            ) from None
         return {
             "flattening": np.eye(self.zones) * (k_f / self.dx),
             "bur": beam_matrix(self.x, self.bur_span, EI_b, offset=-self.bur_span / 2),

@@ -131,7 +131,18 @@ class BlockToeplitzOperator(AbstractOperator):
         return sfft.irfft2(f_hat * self._kernel_hat, s=self.fft_shape)[: self.nx, : self.ny]
 
     def scatter(self, x: np.ndarray) -> np.ndarray:
-        """A grid field that is ``x`` on ``zones`` and zero elsewhere."""
+        """A grid field that is ``x`` on ``zones`` and zero elsewhere.
+
+        Raises
+        ------
+        ProblemError
+            If ``x`` is not a real vector with one entry per zone.
+        """
+        x = real_array(x, "x", copy=False)
+        if x.shape != self.zones.shape:
+            raise ProblemError(
+                f"x: expected one value per zone, shape {self.zones.shape}, got {x.shape}"
+            )
         g = np.zeros(self.nx * self.ny)
         g[self.zones] = x
         return g.reshape(self.nx, self.ny)

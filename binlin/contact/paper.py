@@ -60,7 +60,8 @@ import numpy as np
 
 from ..engine.factor import solve_active_set
 from ..engine.kernel import ACTIVE, LOWER
-from .scene import ContactResult, line_contact
+from ..errors import ParameterError
+from .scene import ContactResult, line_contact, reversal_trace
 
 #: the command's help description: the module docstring's first line, as text
 DESCRIPTION = "The paper's worked example (section 7, Table 2, Figure 3): binlin paper."
@@ -128,7 +129,34 @@ def iterates(result: ContactResult) -> list[dict[str, np.ndarray]]:
     Iteration 0 of the returned list is the initial separation (the bodies
     at first contact, no force), as in the paper's Figure 3; entry ``k`` is
     the iterate after the ``k``-th solve.
+
+    Parameters
+    ----------
+    result : ContactResult
+        A load-controlled line contact solved by reversals of zones (any
+        method but ``"lemke"``, and no fallback to Lemke's pivots or the
+        exhaustive search, whose records are not branch choices).
+
+    Returns
+    -------
+    list of dict
+        ``"pressure"`` (Pa) and ``"gap"`` (m) over the zones, per iterate.
+
+    Raises
+    ------
+    ParameterError
+        For a ``result`` that is not a :class:`ContactResult` or whose
+        trace holds iterations that are not reversals of zones.
     """
+    if not isinstance(result, ContactResult):
+        raise ParameterError(f"result: expected a ContactResult, got {type(result).__name__}")
+    if not reversal_trace(result.solution.trace):
+        rules = sorted({r.rule for r in result.solution.trace})
+        raise ParameterError(
+            f"result: its trace holds {rules} records, not only reversals of zones "
+            "(the paper's iterations), so its iterates are not branch choices; solve "
+            "with method='resolve', 'storage', 'schur' or 'factor'"
+        )
     problem, n = result.problem, result.n_zones
     dx = float(result.x[1] - result.x[0])
     out = [{"pressure": np.zeros(n), "gap": problem.q[:n] * result.length_scale}]

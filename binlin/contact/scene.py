@@ -141,7 +141,9 @@ class ContactResult:
     status : Status
         The engine's status (``NOT_VERIFIED`` if the full check failed).
     solution : Solution
-        The binlin Solution of the full (scaled) problem: ``z = (f/F_s, -D/L_s)``.
+        The binlin Solution of the full (scaled) problem: ``z = (f/F_s, -D/L_s)``
+        (under load control ``D`` and the gaps measured from the least gap,
+        on which the answer does not depend).
     problem : LCP
         The full scaled problem the certificate was computed on.
     force_scale, length_scale : float
@@ -291,6 +293,12 @@ _REVERSAL_STARTS = frozenset({"init", "polish"})
 _REVERSAL_STEPS = frozenset({"block", "single"})
 
 
+def reversal_trace(trace: tuple[IterationRecord, ...]) -> bool:
+    """Whether every record of ``trace`` is a start or a reversal of zones
+    (the paper's iterations), not Lemke's pivots or an exhaustive search."""
+    return all(r.rule in _REVERSAL_STARTS | _REVERSAL_STEPS for r in trace)
+
+
 def reversal_energy_fell(trace: tuple[IterationRecord, ...]) -> bool | None:
     """Whether the stored energy ``U = F x D`` (eq. 26) fell strictly at
     every reversal step of ``trace`` (vacuously True when the first estimate
@@ -303,7 +311,7 @@ def reversal_energy_fell(trace: tuple[IterationRecord, ...]) -> bool | None:
     """
     if not trace or any(r.energy is None for r in trace):
         return None
-    if any(r.rule not in _REVERSAL_STARTS | _REVERSAL_STEPS for r in trace):
+    if not reversal_trace(trace):
         return None
     energy = np.array([r.energy for r in trace], dtype=float)
     return all(
@@ -318,7 +326,14 @@ def _init_rows(init: Any, n: int, keep: np.ndarray) -> Any:
     the reduced problem's row indices."""
     if init is None:
         return None
-    mask = init.in_contact if isinstance(init, ContactResult) else np.asarray(init)
+    if isinstance(init, ContactResult):
+        if init.n_zones != n:
+            raise ProblemError(
+                f"init: the previous ContactResult has {init.n_zones} zones, this scene {n}"
+            )
+        mask = init.in_contact
+    else:
+        mask = np.asarray(init)
     if mask.dtype != bool or mask.shape != (n,):
         raise ProblemError(
             f"init: give a boolean mask over the {n} zones or a previous ContactResult"
@@ -391,7 +406,10 @@ def influence_contact(
         ``W``, ``gap`` or ``dx``.
     """
     t0 = time.perf_counter()
-    op = as_operator(W)
+    try:
+        op = as_operator(W)
+    except ProblemError as exc:  # as_operator names its argument M; here it is W
+        raise ProblemError(f"W: {str(exc).removeprefix('M: ')}") from None
     n = op.n
     if n == 0:
         raise ProblemError("W: has no zones; a contact scene needs at least one zone")
@@ -556,8 +574,13 @@ def _scene(
         Fs = Ls / w_max
     _check_scales(F, Dp, m, w_max, g_max, g_all, modulus, width, Fs, Ls)
     D_given = 0.0 if Dp is None else Dp  # the approach, under approach control
+    # under load control the answer does not depend on the gaps' datum, so
+    # they are measured from the least: an offset far above the deformation
+    # would otherwise set the tolerance of every row and let a wrong contact
+    # pass (the approach is measured back on the given datum)
+    v0 = float(v.min()) if F is not None else 0.0
     Ws = _scaled(op, Fs / Ls)
-    vs = v / Ls
+    vs = (v - v0) / Ls
     if F is not None:
         full = LCP(
             BorderedOperator(Ws, np.ones((n, 1))),
@@ -630,13 +653,13 @@ def _scene(
         )
 
     f = sol.z[:n] * Fs
-    D = float(-sol.z[n] * Ls) if F is not None else D_given
+    D = float(-sol.z[n] * Ls + v0) if F is not None else D_given
     u = (Ws.matvec(sol.z[:n])) * Ls
     d = sol.w[:n] * Ls
     in_contact = sol.active[:n].copy()
     total = float(f.sum())
     balance = abs(total - F) / F if F is not None else 0.0
-    energy = sol.energy_history * Fs * Ls if F is not None else np.empty(0)
+    energy = (sol.energy_history * Fs * Ls + F * v0) if F is not None else np.empty(0)
     success = bool(sol.success and balance <= max(tol_eff, 1e-12) * 10)
     result = ContactResult(
         x=xs,

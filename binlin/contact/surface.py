@@ -824,6 +824,10 @@ def surface_contact(
             est, score, guess = _estimate(level, tol)
         else:
             est = init.in_contact if isinstance(init, SurfaceContact) else np.asarray(init)
+            if isinstance(init, SurfaceContact) and est.shape != g.shape:
+                raise ProblemError(
+                    f"init: the previous SurfaceContact's grid is {est.shape}, this one {g.shape}"
+                )
             if est.shape != g.shape or est.dtype != bool:
                 raise ProblemError(
                     f"init: expected a bool mask of shape {g.shape} or a SurfaceContact"
