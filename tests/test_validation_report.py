@@ -4,6 +4,7 @@ report builder on a tiny collection."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -52,16 +53,43 @@ def test_influence_decays_in_two_dimensions():
 
 
 def test_energy_analysis_detects_rises():
-    # a beam-bending case on which the block rule's energy rises (section 8)
-    sol = binlin.solve(problems.beam_contact(30, bending=30.0))
+    # a beam-bending case on which the energy rises (section 8), taken as covered:
+    # the default's rise comes at a step whose removal chain released zones of
+    # positive force, not a reversal of the paper's, so it is binlin's
+    beam = problems.beam_contact(30, bending=30.0)
+    sol = binlin.solve(beam)
     e = suite.energy_analysis(sol, covered=True)
     assert sol.success
-    assert e["rises"] > 0 and e["theorem_violated"]
+    assert e["rises"] > 0 and e["theorem_violated"] and not e["counterexample"]
+    # the paper's rule alone rises too: replayed, that is the paper's iteration's
+    sol = binlin.solve(beam, policy="block")
+    e = suite.energy_analysis(sol, covered=True)
+    assert e["rises"] > 0 and e["counterexample"] and not e["theorem_violated"]
+    # energies that are not those of the iterates are binlin's to answer for
+    trace = list(sol.trace)
+    k = e["rise_at"][0]
+    trace[k] = dataclasses.replace(trace[k], energy=trace[k].energy * (1 + 1e-6))
+    e = suite.energy_analysis(dataclasses.replace(sol, trace=tuple(trace)), covered=True)
+    assert e["rises"] > 0 and e["theorem_violated"] and not e["counterexample"]
     # and a decaying-kernel contact where the theorem holds
     sol = binlin.solve(testing.bordered_contact(60, np.random.default_rng(2), fraction=0.3))
     e = suite.energy_analysis(sol, covered=True)
     assert e["rises"] == 0 and not e["theorem_violated"]
     assert sum(v["falls"] + v["rises"] + v["flat"] for v in e["by_rule"].values()) == e["steps"]
+
+
+def test_the_gaussian_kernel_is_a_counterexample_to_section_5_not_a_wrong_answer():
+    # the paper's hypothesis holds (W SPD, columns decaying), yet its iteration
+    # raises U; the report says so and does not call binlin's answer wrong
+    case = next(c for c in problems.collection(quick=True)[0] if c.name == "gaussian kernel n=4")
+    assert case.covered
+    rec = suite.crosscheck(case)
+    assert rec["binlin"]["success"] and rec["energy"]["rises"] == 1
+    assert rec["energy"]["counterexample"] and not rec["energy"]["theorem_violated"]
+    assert rec["energy_by_policy"]["block"]["counterexample"]
+    assert report.assess({"suite": {"cases": [rec]}}) == {"wrong": [], "unsettled": []}
+    md = "\n".join(report._headline_md({"suite": {"cases": [rec], "unavailable": []}}))
+    assert "counterexamples to the paper's claim" in md and "violated in 0" in md
 
 
 def test_crosscheck_records():

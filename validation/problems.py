@@ -16,7 +16,12 @@ matrix ``W`` whose columns decay monotonically away from the diagonal
 ("the influence of a point force decays with distance", before eq. 33).
 :func:`theorem_coverage` checks exactly that, using the zones' coordinates
 where the problem has them (two-dimensional grids) and the index order
-otherwise.
+otherwise. The hypothesis as stated does not imply the fall: the proof's
+step before eq. 33 ("it is certain that") fails for some kernels that decay
+from the diagonal, such as a Gaussian (:func:`gaussian_contact`, on which
+the paper's own iteration raises ``U``). So a rise in a covered case is
+replayed before it is blamed on binlin
+(:func:`validation.suite.energy_analysis`).
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ __all__ = [
     "theorem_coverage",
     "influence_decays",
     "beam_contact",
+    "gaussian_contact",
     "hertz_line_problem",
     "DATA_DIR",
 ]
@@ -182,6 +188,27 @@ def beam_contact(n: int, bending: float = 3.0, length: float = 0.05) -> binlin.L
     return binlin.LCP(
         M, np.concatenate([v, [-1.0]]), free=[n], name=f"beam_contact(n={n}, bending={bending:g})"
     )
+
+
+def gaussian_contact() -> binlin.LCP:
+    r"""Four zones with a Gaussian influence kernel: a counterexample to the
+    section 5 claim as the paper states it.
+
+    ``W_ij = exp(-((i - j) / 2.110686)^2) + 0.01 delta_ij`` is symmetric
+    positive definite and its columns decay from the diagonal, so the
+    paper's hypothesis holds (:func:`theorem_coverage`); the gaps
+    ``v = (0.65, 0.62, 0.38, 1.0)`` under the load ``F = 4.91`` (found by a
+    search over random gaps and loads) make the paper's iteration from full
+    contact raise ``U = F x D``: 17.92, then 19.61 (zones 1 and 3 released),
+    then 18.02 (zone 3 back), the answer. ``W^{-1}`` has positive
+    off-diagonal entries here; for the exponential kernel (a tridiagonal
+    ``W^{-1}`` with negative off-diagonal entries) and the paper's strip
+    kernel no rise has been found.
+    """
+    i = np.arange(4.0)
+    W = np.exp(-(((i[:, None] - i[None, :]) / 2.110685919672802) ** 2)) + 0.01 * np.eye(4)
+    M = BorderedOperator(DenseOperator(W, symmetric=True), np.ones((4, 1)))
+    return binlin.LCP(M, [0.65, 0.62, 0.38, 1.0, -4.91], free=[4], name="gaussian_contact")
 
 
 def two_branch_box(n: int, rng: np.random.Generator) -> tuple[binlin.LCP, np.ndarray]:
@@ -439,6 +466,20 @@ def _built_in(quick: bool, seed: int) -> list[Case]:
                 "bending=0 is local flattening only",
             )
         )
+    p = gaussian_contact()
+    cov, why = theorem_coverage(p)
+    cases.append(
+        Case(
+            "gaussian kernel n=4",
+            "contact (Gaussian kernel)",
+            p,
+            None,
+            cov,
+            why,
+            note="covered by the paper's stated hypothesis, yet its iteration raises U: "
+            "a counterexample to section 5 (validation.problems.gaussian_contact)",
+        )
+    )
     for cond in (1e2, 1e6):
         pl = testing.planted(testing.spd_matrix(n, rng, cond), rng, name=f"spd cond={cond:g}")
         cases.append(

@@ -24,6 +24,7 @@ validation`` exits 1 when anything is wrong.
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
 from pathlib import Path
@@ -162,11 +163,18 @@ def _headline_md(results: dict[str, Any]) -> list[str]:
         solved = sum(1 for c in cases if c["binlin"].get("success"))
         covered = [c for c in cases if c.get("covered") and "energy" in c]
         viol = [c["name"] for c in covered if _violated(c)]
+        counter = [c["name"] for c in covered if _counterexample(c) and not _violated(c)]
         out.append(
             f"* cross-check suite: {solved}/{len(cases)} problems verified by binlin; energy "
             "theorem "
             f"covers {len(covered)}, violated in {len(viol)}"
             + (f" ({', '.join(viol)})" if viol else "")
+            + (
+                f"; counterexamples to the paper's claim (its own iteration, replayed) in "
+                f"{len(counter)} ({', '.join(counter)})"
+                if counter
+                else ""
+            )
             + (
                 f"; {len(suite['unavailable'])} "
                 f"source{'s' if len(suite['unavailable']) != 1 else ''} not available "
@@ -212,7 +220,10 @@ def assess(results: dict[str, Any]) -> dict[str, list[str]]:
     * a binlin failure on a problem with a solution: a known one, or a QP
       peer's answer that the peer claims and binlin's certificate passes;
     * a rise of the stored energy where the section 5 theorem covers the
-      case (default solve or either pure policy);
+      case (default solve or either pure policy) that the paper's own
+      iteration, replayed from the original data, does not make (a rise it
+      makes too is a counterexample to the paper's claim: reported, not
+      counted);
     * a speed-part run of binlin that raised or timed out, did not claim
       success, or is off the reference by more than ``ACCURACY``; a speed
       problem whose reference could not be computed (it is binlin's
@@ -274,9 +285,17 @@ def _policy_cell(rec: dict[str, Any] | None, notes: _Notes) -> str:
 
 
 def _violated(case: dict[str, Any]) -> bool:
-    """A covered case whose energy rose under the default or either pure policy."""
+    """A covered case whose energy rose, under the default or either pure
+    policy, where the paper's own iteration does not (binlin's doing)."""
     runs = [case["energy"], *case.get("energy_by_policy", {}).values()]
     return any(r.get("theorem_violated") for r in runs)
+
+
+def _counterexample(case: dict[str, Any]) -> bool:
+    """A covered case whose energy rose where the paper's own iteration,
+    replayed, rises too (:func:`validation.suite.energy_analysis`)."""
+    runs = [case["energy"], *case.get("energy_by_policy", {}).values()]
+    return any(r.get("counterexample") for r in runs)
 
 
 def _suite_md(suite: dict[str, Any]) -> list[str]:
@@ -407,7 +426,13 @@ def _suite_md(suite: dict[str, Any]) -> list[str]:
                 by or "-",
                 _policy_cell(c.get("energy_by_policy", {}).get("block"), notes),
                 _policy_cell(c.get("energy_by_policy", {}).get("single"), notes),
-                "**VIOLATED**" if _violated(c) else ("holds" if c["covered"] else "n/a"),
+                "**VIOLATED**"
+                if _violated(c)
+                else "counterexample (the paper's iteration rises)"
+                if _counterexample(c)
+                else "holds"
+                if c["covered"]
+                else "n/a",
             ]
         )
     out.append(
@@ -531,7 +556,7 @@ def _hard_md(hard: list[dict[str, Any]]) -> list[str]:
         out += [
             f"### {h['title']}",
             "",
-            (h.get("description") or "").strip(),
+            inspect.cleandoc(h.get("description") or ""),
             "",
             f"**Result: {'correct' if h['ok'] else 'NOT correct'}.** {h['verdict']}",
             "",

@@ -37,6 +37,8 @@ import numpy as np
 
 import binlin
 from binlin.engine.driver import KERNELS
+from binlin.engine.factor import solve_active_set
+from binlin.engine.kernel import ACTIVE, LOWER
 
 from .problems import Case, Unavailable
 
@@ -112,12 +114,56 @@ def _steps(values: list[float | None], rules: list[str]) -> dict[str, Any]:
     }
 
 
+def _replayed_rises(solution: binlin.Solution, rise_at: list[int]) -> list[int]:
+    """The rises of the stored energy (iterate indices) that the paper's
+    iteration itself makes: replayed from the trace's toggles, each iterate
+    solved afresh from the original data (the section 2 method), the rising
+    step reverses only zones mis-specified at the iterate before it, and the
+    fresh energies rise as the recorded ones do.
+
+    A covered case whose every rise passes this is a counterexample to the
+    section 5 claim as the paper states it, not an error of binlin's; a rise
+    that does not pass is binlin's (its iterates are not the paper's, or its
+    energies are not those of its iterates).
+    """
+    problem, trace = solution.problem, solution.trace
+    free = problem.free
+    state = np.full(problem.n, LOWER, dtype=np.int8)
+    state[free] = ACTIVE
+    state[trace[0].toggled] = ACTIVE
+    energies = []
+    wrong_sign = []
+    for k, record in enumerate(trace):
+        if k:
+            t = record.toggled
+            z, w = solve_active_set(problem, state)
+            leaving = state[t] == ACTIVE
+            # a zone reversed at a tie (zero z or w to rounding) is not a wrong step
+            tie = 1e-12 * max(float(np.abs(z).max()), float(np.abs(w).max()), np.finfo(float).tiny)
+            wrong_sign.append(bool(np.all(np.where(leaving, z[t], w[t]) < tie)))
+            state[t] = np.where(leaving, LOWER, ACTIVE)
+        z, _ = solve_active_set(problem, state)
+        energies.append(float(problem.q[free] @ z[free]))
+    U = np.array(energies)
+    recorded = np.array([r.energy for r in trace], float)
+    scale = float(np.abs(U).max())
+    if np.abs(U - recorded).max() > 1e-9 * scale:
+        return []
+    return [k for k in rise_at if wrong_sign[k - 1] and U[k] - U[k - 1] > 1e-12 * scale]
+
+
 def energy_analysis(solution: binlin.Solution, covered: bool) -> dict[str, Any]:
     """The stored energy (eq. 26) per iterate and its verdict.
 
     ``verdict`` is ``"falls at every step"``, ``"rises at iterations ..."``,
-    or ``"undefined (no equality row)"``; ``theorem_violated`` is True when
-    the case is covered by the section 5 theorem and the energy rose anyway.
+    or ``"undefined (no equality row)"``. Where the case is covered by the
+    section 5 theorem and the energy rose anyway, each rise is replayed
+    (:func:`_replayed_rises`): ``counterexample`` is True when every rise is
+    one the paper's own iteration makes (the paper's stated hypothesis, a
+    symmetric positive definite ``W`` with influence decaying from the
+    diagonal, does not imply the fall in general: a Gaussian kernel can
+    raise ``U``), and ``theorem_violated`` is True when some rise is not
+    (binlin's iterates or energies are not the paper's).
     """
     U = [r.energy for r in solution.trace]
     rules = [r.rule for r in solution.trace]
@@ -127,6 +173,7 @@ def energy_analysis(solution: binlin.Solution, covered: bool) -> dict[str, Any]:
             "rules": rules,
             "verdict": "undefined (no equality row)",
             "theorem_violated": False,
+            "counterexample": False,
         }
     st = _steps(U, rules)
     if st["steps"] == 0:
@@ -137,12 +184,18 @@ def energy_analysis(solution: binlin.Solution, covered: bool) -> dict[str, Any]:
         verdict = f"never rises ({st['flat']} flat steps)"
     else:
         verdict = f"rises at iterations {st['rise_at'][:10]}"
+    counterexample = bool(
+        covered and st["rises"] and _replayed_rises(solution, st["rise_at"]) == st["rise_at"]
+    )
+    if counterexample:
+        verdict += " (the paper's own iteration, replayed: a counterexample to section 5)"
     return {
         "history": U,
         "rules": rules,
         **st,
         "verdict": verdict,
-        "theorem_violated": bool(covered and st["rises"]),
+        "theorem_violated": bool(covered and st["rises"] and not counterexample),
+        "counterexample": counterexample,
     }
 
 
@@ -256,6 +309,7 @@ def _energy_by_policy(problem: binlin.LCP, covered: bool) -> dict[str, Any]:
             "rises": e.get("rises", 0),
             "verdict": e["verdict"],
             "theorem_violated": e["theorem_violated"],
+            "counterexample": e["counterexample"],
         }
     return out
 
