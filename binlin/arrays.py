@@ -1,5 +1,5 @@
-"""User data to real float arrays (and a random generator), with binlin's
-own errors.
+"""User data to real float arrays, counts and numbers (and a random
+generator), with binlin's own errors.
 
 Every model binlin solves is real. ``np.array(x, dtype=float)`` would drop
 the imaginary part of complex data with only a warning and solve another
@@ -10,13 +10,51 @@ the argument.
 
 from __future__ import annotations
 
+from numbers import Real
 from typing import Any
 
 import numpy as np
 
 from .errors import ParameterError, ProblemError
 
-__all__ = ["frozen", "real_array", "generator", "row_indices"]
+__all__ = ["frozen", "real_array", "generator", "row_indices", "checked_count", "checked_real"]
+
+
+def checked_count(value: Any, minimum: int = 1, name: str = "n") -> int:
+    """``value`` as an int, if it is an integer of at least ``minimum``.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``; for a bool too (``True`` as a size is a mistake,
+        not 1).
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ParameterError(f"{name}: must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def checked_real(
+    name: str, value: Any, low: float = -np.inf, high: float = np.inf, open_low: bool = False
+) -> None:
+    """Refuse a ``value`` that is not a finite real in ``[low, high]``
+    (``(low, high]`` with ``open_low``).
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name`` and the range.
+    """
+    if np.isfinite(high):
+        what = f"a number in {'(' if open_low else '['}{low:g}, {high:g}]"
+    elif np.isfinite(low):
+        what = f"a finite number {'>' if open_low else '>='} {low:g}"
+    else:
+        what = "a finite number"
+    x = float(value) if isinstance(value, Real) and not isinstance(value, bool) else np.nan
+    ok = bool(np.isfinite(x)) and (low < x if open_low else low <= x) and x <= high
+    if not ok:
+        raise ParameterError(f"{name}: must be {what}, got {value!r}")
 
 
 def frozen(arr: np.ndarray) -> np.ndarray:

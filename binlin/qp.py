@@ -88,6 +88,11 @@ DAQP, quadprog and ProxQP (the package ``proxsuite``) backends with
 quadprog needs a positive definite Hessian; a QP whose ``P`` is singular
 (a positive semidefinite ``M``) is refused for it with a
 :class:`~binlin.ProblemError`.
+
+A QP with no variables (``k = 0``: every row is free, and each is a
+multiplier row or eliminated) has nothing for a backend to solve, and
+several backends fail on an empty Hessian with internal messages;
+:func:`solve_qp` settles it itself: its equalities read ``q(F0) = 0``.
 """
 
 from __future__ import annotations
@@ -105,6 +110,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from .arrays import checked_count, checked_real
 from .errors import (
     BinlinError,
     MissingDependencyError,
@@ -342,22 +348,46 @@ class QPResult:
     ----------
     z, w : ndarray
         The LCP pair; ``w = M z + q`` recomputed from the original data.
+        NaN where the backend returns no point: OSQP reporting
+        infeasibility, non-convexity or no solve (its ``x`` is then a
+        placeholder, which OSQP 1.x stores as the finite ``2143289344.0``),
+        cvxpy without a solution, a qpsolvers backend that finds none
+        (qpsolvers' ``x`` is then no solution), a QP with no variables
+        whose equalities contradict. OSQP and cvxpy keep the last iterate
+        at an iteration or time limit.
     objective : float
         ``1/2 z'Mz + q'z`` at the returned ``z`` (computed here from the
         original data, not the solver's claim); the QP objective
         ``1/2 x'Px + c'x`` when the equalities hold (up to a constant for the
-        eliminated form).
+        eliminated form). NaN with ``z``.
     status : str
-        The solver's own status string.
+        The backend's own status: OSQP's (``"solved"``, ``"primal
+        infeasible"``, ...); cvxpy's for ``"cvxpy-*"`` (``"optimal"``,
+        ``"infeasible"``, ..., ``"solver_error"`` where cvxpy reports the
+        backend failing); for ``"qpsolvers-*"`` the solver's own status as
+        qpsolvers passes it on (Clarabel ``"Solved"``, OSQP ``"solved"``,
+        ProxQP ``"PROXQP_SOLVED"``, ...), or qpsolvers' ``"found"`` /
+        ``"not found"`` where it passes none on (DAQP, whose exit flag it
+        drops, and quadprog). ``"no QP variables: solved"`` or ``"no QP
+        variables: infeasible"`` when binlin settles a QP with no variables
+        itself (no backend is called).
     solved : bool
-        Whether the solver claims an optimal solution.
+        The backend's claim of an optimal solution (OSQP ``"solved"``,
+        cvxpy ``"optimal"``, qpsolvers' ``found``), with a finite ``z``.
+        binlin does not check the claim here: :attr:`certificate` judges
+        the point against the original LCP, equality rows included, and a
+        backend may claim a point that fails it (DAQP claims one on
+        contradictory equality rows), so ``solved and certificate.ok`` is
+        a verified answer. The claim is kept apart from the check so that a
+        peer's false claim stays visible.
     solver : str
         The backend name, as passed to :func:`solve_qp`.
     settings : dict
         The settings passed to the backend.
     seconds : float
         Wall time of the backend call (set-up and solve, with cvxpy's
-        compilation), excluding binlin's conversion.
+        compilation), excluding binlin's conversion; 0 when no backend is
+        called.
     solver_seconds : float or None
         The solve time the solver reports, where it reports one.
     certificate : Certificate
@@ -427,6 +457,75 @@ _QPSOLVERS_OK = {
 }
 
 
+#: the tolerance settings of the backends solve_qp offers (OSQP, Clarabel, DAQP,
+#: ProxQP, PIQP, QPALM, CVXOPT; one name means the same kind of quantity in each):
+#: a backend given a negative or NaN one refuses it, ignores it, or iterates to
+#: its limit (ProxQP spends a minute on a 2x2 at ``eps_abs=-1``)
+_TOLERANCES = frozenset(
+    {
+        "eps_abs",
+        "eps_prim_inf",
+        "eps_primal_inf",
+        "eps_dual_inf",
+        "eps_duality_gap_abs",
+        "eps_abs_in",
+        "tol_gap_abs",
+        "tol_feas",
+        "tol_infeas_abs",
+        "tol_ktratio",
+        "reduced_tol_gap_abs",
+        "reduced_tol_feas",
+        "reduced_tol_infeas_abs",
+        "reduced_tol_ktratio",
+        "primal_tol",
+        "dual_tol",
+        "zero_tol",
+        "pivot_tol",
+        "progress_tol",
+        "abstol",
+        "feastol",
+    }
+)
+#: relative tolerances, which may be 0: the absolute one then decides alone
+#: (ProxQP's default ``eps_rel`` is 0)
+_RELATIVE_TOLERANCES = frozenset(
+    {
+        "eps_rel",
+        "eps_duality_gap_rel",
+        "eps_rel_in",
+        "tol_gap_rel",
+        "tol_infeas_rel",
+        "reduced_tol_gap_rel",
+        "reduced_tol_infeas_rel",
+        "reltol",
+    }
+)
+#: iteration limits of the same backends
+_ITERATION_LIMITS = frozenset(
+    {"max_iter", "max_iter_in", "inner_max_iter", "iter_limit", "maxiters"}
+)
+
+
+def _check_settings(settings: dict) -> None:
+    """Refuse a tolerance or iteration limit no backend can honour, before the
+    call, with the same error whichever backend is named.
+
+    Raises
+    ------
+    ParameterError
+        Naming the setting: a tolerance that is not a finite number > 0
+        (>= 0 for a relative one), an iteration limit that is not an
+        integer >= 1.
+    """
+    for name, value in settings.items():
+        if name in _TOLERANCES:
+            checked_real(name, value, 0.0, open_low=True)
+        elif name in _RELATIVE_TOLERANCES:
+            checked_real(name, value, 0.0)
+        elif name in _ITERATION_LIMITS:
+            checked_count(value, 1, name)
+
+
 def _stack_box(form: QPForm) -> tuple[Any, np.ndarray, np.ndarray]:
     """OSQP's single constraint block ``l <= [A; I] x <= u``."""
     k = form.k
@@ -434,6 +533,21 @@ def _stack_box(form: QPForm) -> tuple[Any, np.ndarray, np.ndarray]:
     lo = np.concatenate([form.b, form.lb])
     up = np.concatenate([form.b, form.ub])
     return A, lo, up
+
+
+#: OSQP statuses (0.6 and 1.x) after which its x and y are an iterate; after the
+#: others (infeasible, non-convex, unsolved) they hold OSQP_NAN, which OSQP 1.x
+#: stores as the finite 2143289344.0 (the integer 0x7fc00000 converted, not
+#: reinterpreted), so they must not be read as a point
+_OSQP_POINT = frozenset(
+    {
+        "solved",
+        "solved inaccurate",
+        "maximum iterations reached",
+        "run time limit reached",
+        "interrupted",
+    }
+)
 
 
 def _solve_osqp(
@@ -446,15 +560,11 @@ def _solve_osqp(
     s.setup(P=sp.triu(form.P, format="csc"), q=form.c, A=A, l=lo, u=up, **opts)
     r = s.solve(raise_error=False)  # a failed solve is a status, not an exception
     status = str(r.info.status)
-    solved = status == "solved"
+    seconds = float(r.info.setup_time + r.info.solve_time)
+    if status not in _OSQP_POINT or r.x is None:
+        return np.full(form.k, np.nan), None, status, False, seconds
     y = None if r.y is None else np.asarray(r.y)[: form.A.shape[0]]
-    return (
-        np.asarray(r.x, dtype=float),
-        y,
-        status,
-        solved,
-        float(r.info.setup_time + r.info.solve_time),
-    )
+    return np.asarray(r.x, dtype=float), y, status, status == "solved", seconds
 
 
 def _solve_cvxpy(form: QPForm, backend: str, settings: dict):
@@ -480,20 +590,23 @@ def _solve_cvxpy(form: QPForm, backend: str, settings: dict):
         try:
             prob.solve(solver=backend.upper(), **settings)
         except cp.error.SolverError as exc:
-            if "setting" in str(exc).lower():
-                raise  # refused settings: solve_qp reports them
-            # cvxpy raises where the backend gives up: a status, as for the others
+            if exc.args and isinstance(exc.args[0], Exception):
+                # cvxpy wraps an exception the backend raised at set-up (it refused
+                # a setting or the data): solve_qp tells which by a retry
+                raise
+            # cvxpy raises over the backend's error status: a status, as for the others
             return np.full(form.k, np.nan), None, "solver_error", False, None
     status = str(prob.status)
-    solved = status == "optimal"
-    xv = np.full(form.k, np.nan) if x.value is None else np.asarray(x.value, dtype=float)
+    st = prob.solver_stats.solve_time
+    seconds = None if st is None else float(st)
+    if x.value is None:  # no solution: the duals are then an infeasibility certificate
+        return np.full(form.k, np.nan), None, status, False, seconds
     y = (
         None
         if eq is None or eq.dual_value is None
         else np.asarray(eq.dual_value, dtype=float).ravel()
     )
-    st = prob.solver_stats.solve_time
-    return xv, y, status, solved, None if st is None else float(st)
+    return np.asarray(x.value, dtype=float), y, status, status == "optimal", seconds
 
 
 def _solve_qpsolvers(form: QPForm, name: str, settings: dict):
@@ -536,10 +649,21 @@ def _solve_qpsolvers(form: QPForm, name: str, settings: dict):
         warnings.simplefilter("ignore")
         sol = qps.solve_problem(qp, solver=name, **settings)
     found = sol.x is not None and bool(sol.found)
-    xv = np.full(form.k, np.nan) if sol.x is None else np.asarray(sol.x, dtype=float)
+    if not found:  # qpsolvers' x is then no solution (its solve_qp returns None)
+        return np.full(form.k, np.nan), None, _own_status(sol, found), False, None
     y = None if not has_eq or sol.y is None else np.asarray(sol.y, dtype=float)
-    status = "found" if found else "not found"
-    return xv, y, status, found, None
+    return np.asarray(sol.x, dtype=float), y, _own_status(sol, found), True, None
+
+
+def _own_status(sol: Any, found: bool) -> str:
+    """The solver's own status from a qpsolvers solution's extras (``status``:
+    Clarabel, CVXOPT, Gurobi; ``info.status``: OSQP, ProxQP, PIQP, QPALM), or
+    qpsolvers' verdict where it passes none on (DAQP, quadprog)."""
+    extras = sol.extras if isinstance(sol.extras, dict) else {}
+    own = extras.get("status", getattr(extras.get("info"), "status", None))
+    if own is None:
+        return "found" if found else "not found"
+    return str(getattr(own, "name", own))  # an enum's bare name: PROXQP_SOLVED
 
 
 def _runs(run: Any) -> bool:
@@ -565,13 +689,31 @@ def solve_qp(problem: LCP | QPForm, solver: str = "osqp", **settings: Any) -> QP
     **settings
         Passed to the backend unchanged (for OSQP ``eps_abs``, ``eps_rel``,
         ``max_iter``, ``polishing``; for Clarabel ``tol_gap_abs``,
-        ``tol_gap_rel``, ``tol_feas``; ...).
+        ``tol_gap_rel``, ``tol_feas``; ...). The tolerances and iteration
+        limits of the backends offered here (OSQP, Clarabel, DAQP, ProxQP,
+        PIQP, QPALM, CVXOPT) are checked first, whichever backend is named:
+        ``eps_abs``, ``eps_prim_inf``, ``eps_primal_inf``,
+        ``eps_dual_inf``, ``eps_duality_gap_abs``, ``eps_abs_in``,
+        ``tol_gap_abs``, ``tol_feas``, ``tol_infeas_abs``, ``tol_ktratio``
+        (and their ``reduced_`` forms), ``primal_tol``, ``dual_tol``,
+        ``zero_tol``, ``pivot_tol``, ``progress_tol``, ``abstol`` and
+        ``feastol`` must be finite and > 0; the relative ones
+        (``eps_rel``, ``eps_duality_gap_rel``, ``eps_rel_in``,
+        ``tol_gap_rel``, ``tol_infeas_rel`` and their ``reduced_`` forms,
+        ``reltol``) finite and >= 0; ``max_iter``, ``max_iter_in``,
+        ``inner_max_iter``, ``iter_limit`` and ``maxiters`` integers >= 1.
 
     Returns
     -------
     QPResult
         Frozen: ``z``, ``w = M z + q``, the objective, the solver's status
-        and timings, and binlin's certificate of ``z``.
+        and timings, and binlin's certificate of ``z``. A QP with no
+        variables (every row free, each a multiplier row or eliminated) is
+        settled here without calling the backend, which need not be
+        installed: its equalities read ``q(F0) = 0``, so it is solved when
+        they hold (the multipliers ``z_F0`` are then arbitrary and set to
+        0, the least-norm choice; eliminated rows are recovered), else
+        infeasible with ``z`` NaN.
 
     Raises
     ------
@@ -586,7 +728,8 @@ def solve_qp(problem: LCP | QPForm, solver: str = "osqp", **settings: Any) -> QP
         For a solver that is not a name above (``"qpsolvers-<name>"``
         takes ``clarabel``, ``daqp``, ``osqp``, ``proxqp``, ``quadprog``,
         ``piqp``, ``qpalm``, ``cvxopt``, ``gurobi`` and ``mosek``), or
-        settings the backend refuses (it fails with them and succeeds
+        a tolerance or iteration limit out of the range above (naming it),
+        or settings the backend refuses (it fails with them and succeeds
         without them).
     NumericalError
         If the backend fails, also without the settings.
@@ -618,6 +761,9 @@ def solve_qp(problem: LCP | QPForm, solver: str = "osqp", **settings: Any) -> QP
             f"solver: unknown QP solver {solver!r}; choose one of {', '.join(QP_BACKENDS)} "
             f"(qpsolvers-<name> with a name among {peers})"
         )
+    _check_settings(settings)
+    if form.k == 0:
+        return _without_variables(form, solver, settings)
     with _quiet_stdout():
         t0 = time.perf_counter()
         try:
@@ -636,8 +782,34 @@ def solve_qp(problem: LCP | QPForm, solver: str = "osqp", **settings: Any) -> QP
                 ) from exc
             raise NumericalError(f"solver: the QP solver {solver!r} failed ({what})") from exc
         seconds = time.perf_counter() - t0
+    return _result(form, form.lift(x, y), status, solved, solver, settings, seconds, solver_seconds)
+
+
+def _without_variables(form: QPForm, solver: str, settings: dict) -> QPResult:
+    """The result of a QP with no variables: its equalities ``A x = b`` read
+    ``b = 0`` (``q = 0`` on the multiplier rows); any multipliers satisfy
+    them then, none otherwise. Eliminated free rows are recovered as usual."""
+    feasible = not np.any(form.b)
+    if feasible:
+        z = form.lift(np.zeros(0), np.zeros(form.multipliers.size))
+    else:
+        z = np.full(form.problem.n, np.nan)
+    status = f"no QP variables: {'solved' if feasible else 'infeasible'}"
+    return _result(form, z, status, feasible, solver, settings, 0.0, None)
+
+
+def _result(
+    form: QPForm,
+    z: np.ndarray,
+    status: str,
+    solved: bool,
+    solver: str,
+    settings: dict,
+    seconds: float,
+    solver_seconds: float | None,
+) -> QPResult:
+    """The :class:`QPResult` of the LCP point ``z`` (NaN where there is none)."""
     p = form.problem
-    z = form.lift(x, y)
     finite = bool(np.all(np.isfinite(z)))
     w = p.operator.matvec(z) + p.q if finite else np.full(p.n, np.nan)
     objective = float(0.5 * z @ (w + p.q)) if finite else float("nan")

@@ -40,12 +40,11 @@ Programming 10, 263-270.
 from __future__ import annotations
 
 from collections.abc import Callable
-from numbers import Real
 from typing import NamedTuple
 
 import numpy as np
 
-from .arrays import generator
+from .arrays import checked_count, checked_real, generator
 from .errors import ParameterError
 from .flags import check_flag
 from .operators import BorderedOperator, DenseOperator, as_operator
@@ -72,35 +71,6 @@ __all__ = [
     "block_cycling",
     "FAMILIES",
 ]
-
-
-def _check_n(n: int, minimum: int = 1, name: str = "n") -> int:
-    # a bool is an int to Python, but True as a size is a mistake, not 1
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < minimum:
-        raise ParameterError(f"{name}: must be an integer >= {minimum}, got {n!r}")
-    return int(n)
-
-
-def _check_real(
-    name: str, value: float, low: float = -np.inf, high: float = np.inf, open_low: bool = False
-) -> None:
-    """Refuse a ``value`` that is not a finite real in ``[low, high]``
-    (``(low, high]`` with ``open_low``)."""
-    if np.isfinite(high):
-        what = f"a number in {'(' if open_low else '['}{low:g}, {high:g}]"
-    elif np.isfinite(low):
-        what = f"a finite number {'>' if open_low else '>='} {low:g}"
-    else:
-        what = "a finite number"
-    ok = (
-        isinstance(value, Real)
-        and not isinstance(value, bool)
-        and bool(np.isfinite(value))
-        and (low < value if open_low else low <= value)
-        and value <= high
-    )
-    if not ok:
-        raise ParameterError(f"{name}: must be {what}, got {value!r}")
 
 
 class Planted(NamedTuple):
@@ -176,8 +146,8 @@ def planted(
         length.
     """
     generator(rng)
-    _check_real("fraction", fraction, 0.0, 1.0)
-    n_degenerate = _check_n(n_degenerate, 0, "n_degenerate")
+    checked_real("fraction", fraction, 0.0, 1.0)
+    n_degenerate = checked_count(n_degenerate, 0, "n_degenerate")
     op = as_operator(M)
     probe = LCP(op, np.zeros(op.n), free=free)
     n = probe.n
@@ -230,8 +200,8 @@ def spd_matrix(n: int, rng: np.random.Generator, cond: float = 1e3) -> np.ndarra
         For an ``n`` that is not an integer of at least 1, an ``rng`` that is
         not a Generator, or a ``cond`` out of range.
     """
-    n, rng = _check_n(n), generator(rng)
-    _check_real("cond", cond, 1.0)
+    n, rng = checked_count(n), generator(rng)
+    checked_real("cond", cond, 1.0)
     Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
     lam = np.logspace(0.0, np.log10(cond), n) if n > 1 else np.ones(1)
     M = (Q * lam) @ Q.T
@@ -263,8 +233,8 @@ def pd_nonsym_matrix(n: int, rng: np.random.Generator, skew: float = 2.0) -> np.
         For an ``n`` that is not an integer of at least 1, an ``rng`` that is
         not a Generator, or a non-finite ``skew``.
     """
-    n, rng = _check_n(n), generator(rng)
-    _check_real("skew", skew)
+    n, rng = checked_count(n), generator(rng)
+    checked_real("skew", skew)
     B = rng.standard_normal((n, n))
     K = rng.standard_normal((n, n))
     return B @ B.T / n + np.eye(n) + skew * (K - K.T) / np.sqrt(n)
@@ -305,9 +275,9 @@ def triangular_p_matrix(
         not a Generator, a ``lower`` that is not a bool, or a ``spread`` out
         of range.
     """
-    n, rng = _check_n(n), generator(rng)
+    n, rng = checked_count(n), generator(rng)
     check_flag(lower, "lower")
-    _check_real("spread", spread, 0.0)
+    checked_real("spread", spread, 0.0)
     T = rng.uniform(-spread, spread, (n, n)) / np.sqrt(n)
     T = np.tril(T, -1) if lower else np.triu(T, 1)
     return T + np.diag(rng.uniform(1.0, 2.0, n))
@@ -352,8 +322,8 @@ def hidden_minkowski_matrix(n: int, rng: np.random.Generator, density: float = 0
         For an ``n`` that is not an integer of at least 1, an ``rng`` that is
         not a Generator, or a ``density`` out of range.
     """
-    n, rng = _check_n(n), generator(rng)
-    _check_real("density", density, 0.0, 1.0)
+    n, rng = checked_count(n), generator(rng)
+    checked_real("density", density, 0.0, 1.0)
     X = _dominant_z_matrix(n, rng, density)
     Y = _dominant_z_matrix(n, rng, density)
     return np.linalg.solve(X.T, Y.T).T
@@ -386,9 +356,9 @@ def contact_kernel(n: int, length: float = 0.1, stiffness: float = 1.0) -> np.nd
         For an ``n`` that is not an integer of at least 1, or a ``length``
         or ``stiffness`` out of range.
     """
-    n = _check_n(n)
-    _check_real("length", length, 0.0, open_low=True)
-    _check_real("stiffness", stiffness, 0.0, open_low=True)
+    n = checked_count(n)
+    checked_real("length", length, 0.0, open_low=True)
+    checked_real("stiffness", stiffness, 0.0, open_low=True)
     x = np.linspace(0.0, 1.0, n)
     return np.exp(-np.abs(x[:, None] - x[None, :]) / length) / stiffness
 
@@ -549,8 +519,8 @@ def bordered_contact_planted(
         not a Generator, a ``fraction`` or ``length`` out of range, or a
         ``dense`` that is not a bool.
     """
-    n, rng = _check_n(n, 2), generator(rng)
-    _check_real("fraction", fraction, 0.0, 1.0, open_low=True)
+    n, rng = checked_count(n, 2), generator(rng)
+    checked_real("fraction", fraction, 0.0, 1.0, open_low=True)
     dense = bool(check_flag(dense, "dense"))
     W = contact_kernel(n, length)
     x = np.linspace(0.0, 1.0, n)
@@ -657,7 +627,7 @@ def murty(n: int, orientation: str = "lower") -> LCP:
         For an ``n`` that is not an integer of at least 1, or another
         ``orientation``.
     """
-    n = _check_n(n)
+    n = checked_count(n)
     M = _unit_triangular(n, _lower(orientation))
     return LCP(M, -np.ones(n), name=f"murty(n={n}, {orientation})")
 
@@ -691,7 +661,7 @@ def fathi(n: int, orientation: str = "lower") -> LCP:
         For an ``n`` that is not an integer of at least 1, or another
         ``orientation``.
     """
-    n = _check_n(n)
+    n = checked_count(n)
     L = _unit_triangular(n, lower=True)
     M = L @ L.T if _lower(orientation) else L.T @ L
     return LCP(M, -np.ones(n), name=f"fathi(n={n}, {orientation})")
@@ -724,7 +694,7 @@ def exponential_solution(n: int, orientation: str = "lower") -> np.ndarray:
         For an ``n`` that is not an integer of at least 1, or another
         ``orientation``.
     """
-    z = np.zeros(_check_n(n))
+    z = np.zeros(checked_count(n))
     z[0 if _lower(orientation) else -1] = 1.0
     return z
 
@@ -755,7 +725,7 @@ def degenerate(n: int, rng: np.random.Generator, n_degenerate: int | None = None
         For an ``n`` that is not an integer of at least 2, an ``rng`` that is
         not a Generator, or an ``n_degenerate`` out of range.
     """
-    n, rng = _check_n(n, 2), generator(rng)
+    n, rng = checked_count(n, 2), generator(rng)
     M = spd_matrix(n, rng, 1e2)
     act = np.zeros(n, dtype=bool)
     act[rng.permutation(n)[: n // 2]] = True

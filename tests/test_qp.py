@@ -276,3 +276,163 @@ def test_a_backend_failing_only_with_the_settings_blames_them(monkeypatch):
     monkeypatch.setattr(qp, "_solve_osqp", picky)
     with pytest.raises(binlin.ParameterError, match=r"refused \['eps_abs'\] .*bad value"):
         qp.solve_qp(binlin.LCP([[2.0]], [-1.0]), "osqp", eps_abs=1e-8)
+
+
+#: problems whose QP has no solution (binlin proves each LCP infeasible)
+_NO_SOLUTION = {
+    "unbounded, M = 0": binlin.LCP([[0.0]], [-1.0]),
+    "unbounded, M singular": binlin.LCP([[1.0, -1.0], [-1.0, 1.0]], [-1.0, -1.0]),
+    "contact pulled apart": binlin.LCP(
+        np.block([[np.eye(2), np.ones((2, 1))], [np.ones((1, 2)), np.zeros((1, 1))]]),
+        [0.0, 0.0, 1.0],
+        free=[2],
+    ),
+    "contradictory equalities": binlin.LCP(
+        [[1.0, 1.0, 1.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]], [0.0, -1.0, -2.0], free=[1, 2]
+    ),
+}
+
+
+@pytest.mark.parametrize("solver", [s for s in SOLVERS if s != "qpsolvers-quadprog"])
+@pytest.mark.parametrize("name", list(_NO_SOLUTION))
+def test_no_solution_gives_no_point(solver, name):
+    # OSQP fills x with its placeholder NaN, which OSQP 1.x stores as the finite
+    # 2143289344.0: it was passed on as z, with a finite objective and, on the
+    # singular M, certificate.ok = True; cvxpy's duals on an infeasible QP are its
+    # certificate, and were passed on as the multipliers
+    r = qp.solve_qp(_NO_SOLUTION[name], solver)
+    assert not (r.solved and r.certificate.ok)
+    if not r.solved:  # DAQP claims a point on contradictory equalities
+        assert np.all(np.isnan(r.z)) and np.all(np.isnan(r.w)) and np.isnan(r.objective)
+        assert not r.certificate.ok and "certificate_ok=False" in repr(r)
+
+
+@pytest.mark.skipif("osqp" not in SOLVERS, reason="osqp not installed")
+def test_osqp_keeps_its_iterate_at_the_iteration_limit():
+    r = qp.solve_qp(binlin.LCP([[2.0, 1.0], [1.0, 2.0]], [-5.0, -6.0]), "osqp", max_iter=1)
+    assert r.status == "maximum iterations reached" and not r.solved
+    assert np.all(np.isfinite(r.z)) and np.isfinite(r.objective)
+
+
+#: every backend name solve_qp takes, installed or not (the check runs first)
+_ALL_BACKENDS = ["osqp", "cvxpy-osqp", "cvxpy-clarabel"] + [
+    f"qpsolvers-{name}" for name in qp._QPSOLVERS_OK
+]
+
+
+@pytest.mark.parametrize("solver", _ALL_BACKENDS)
+@pytest.mark.parametrize(
+    ("name", "value", "message"),
+    [
+        ("eps_abs", -1.0, "a finite number > 0"),
+        ("eps_abs", float("nan"), "a finite number > 0"),
+        ("eps_abs", 0.0, "a finite number > 0"),
+        ("tol_gap_abs", -1.0, "a finite number > 0"),
+        ("tol_feas", np.inf, "a finite number > 0"),
+        ("primal_tol", -1e-9, "a finite number > 0"),
+        ("eps_rel", -1.0, "a finite number >= 0"),
+        ("tol_gap_rel", float("nan"), "a finite number >= 0"),
+        ("eps_abs", True, "a finite number > 0"),
+        ("eps_abs", "1e-8", "a finite number > 0"),
+        ("max_iter", 0, "an integer >= 1"),
+        ("max_iter", 1e5, "an integer >= 1"),
+        ("iter_limit", True, "an integer >= 1"),
+    ],
+)
+def test_bad_tolerances_and_limits_are_refused_before_the_call(
+    monkeypatch, solver, name, value, message
+):
+    # the backends answered these each their own way: a ParameterError, a status
+    # 'solver_error', 'optimal' with a failing certificate, accepted, or (ProxQP at
+    # eps_abs = -1) 50 s of iterations on a 2x2
+    def called(*args):
+        raise AssertionError("the backend was called")
+
+    for backend in ("_solve_osqp", "_solve_cvxpy", "_solve_qpsolvers"):
+        monkeypatch.setattr(qp, backend, called)
+    with pytest.raises(binlin.ParameterError, match=f"^{name}: must be {message}, got"):
+        qp.solve_qp(binlin.LCP([[2.0, 1.0], [1.0, 2.0]], [-5.0, -6.0]), solver, **{name: value})
+
+
+@pytest.mark.skipif("osqp" not in SOLVERS, reason="osqp not installed")
+def test_a_zero_relative_tolerance_is_accepted():
+    p = binlin.LCP([[2.0, 1.0], [1.0, 2.0]], [-5.0, -6.0])
+    r = qp.solve_qp(p, "osqp", eps_abs=1e-11, eps_rel=0.0, max_iter=np.int64(100000))
+    assert r.solved and r.certificate.ok
+
+
+@pytest.mark.skipif("cvxpy-osqp" not in SOLVERS, reason="cvxpy with OSQP not installed")
+def test_cvxpy_passes_a_refused_setting_on_as_a_parameter_error():
+    # cvxpy wraps OSQP's refusal (alpha must be in (0, 2)) in a SolverError, which
+    # was returned as the status 'solver_error'
+    with pytest.raises(binlin.ParameterError, match=r"'cvxpy-osqp' refused \['alpha'\]"):
+        qp.solve_qp(binlin.LCP([[2.0]], [-1.0]), "cvxpy-osqp", alpha=5.0)
+
+
+def _saddle_only(q):
+    # every row free, M(F, F) indefinite and non-singular: eliminated, k = 0
+    return binlin.LCP([[0.0, 1.0], [1.0, 0.0]], q, free=[0, 1])
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize(
+    ("problem", "z"),
+    [
+        (binlin.LCP([[0.0]], [0.0], free=[0]), [0.0]),
+        (binlin.LCP(np.zeros((2, 2)), [0.0, 0.0], free=[0, 1]), [0.0, 0.0]),
+        (_saddle_only([1.0, 2.0]), [-2.0, -1.0]),
+        (
+            binlin.LCP(
+                [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]], [1.0, 2.0, 0.0], free=[0, 1, 2]
+            ),
+            [-2.0, -1.0, 0.0],
+        ),
+    ],
+)
+def test_a_qp_with_no_variables_is_solved_by_binlin(solver, problem, z):
+    # six of the eight backends failed on the empty Hessian with internal messages
+    form = qp.to_qp(problem)
+    assert form.k == 0
+    r = qp.solve_qp(form, solver)
+    assert r.status == "no QP variables: solved" and r.solved and r.certificate.ok
+    np.testing.assert_allclose(r.z, z, atol=1e-14)
+    np.testing.assert_allclose(r.w, 0.0, atol=1e-14)
+    assert binlin.solve(problem).success
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize(
+    "problem",
+    [
+        binlin.LCP([[0.0]], [1.0], free=[0]),
+        binlin.LCP(
+            [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]], [1.0, 2.0, 3.0], free=[0, 1, 2]
+        ),
+    ],
+)
+def test_a_qp_with_no_variables_and_contradictory_equalities_is_infeasible(solver, problem):
+    assert qp.to_qp(problem).k == 0
+    r = qp.solve_qp(problem, solver)
+    assert r.status == "no QP variables: infeasible" and not r.solved
+    assert np.all(np.isnan(r.z)) and np.isnan(r.objective) and not r.certificate.ok
+    assert binlin.solve(problem).status == binlin.Status.INFEASIBLE
+
+
+#: each qpsolvers backend's own status on a solved problem (DAQP's exit flag and
+#: quadprog's are not passed on by qpsolvers: its verdict stands in)
+_OWN_STATUS = {
+    "qpsolvers-clarabel": ("Solved", "PrimalInfeasible"),
+    "qpsolvers-osqp": ("solved", "primal infeasible"),
+    "qpsolvers-proxqp": ("PROXQP_SOLVED", "PROXQP_PRIMAL_INFEASIBLE"),
+    "qpsolvers-daqp": ("found", "not found"),
+    "qpsolvers-quadprog": ("found", "not found"),
+}
+
+
+@pytest.mark.parametrize("solver", [s for s in SOLVERS if s in _OWN_STATUS])
+def test_qpsolvers_status_is_the_solvers_own(solver):
+    solved, infeasible = _OWN_STATUS[solver]
+    r = qp.solve_qp(binlin.LCP([[2.0, 1.0], [1.0, 2.0]], [-5.0, -6.0]), solver)
+    assert r.status == solved and r.solved
+    r = qp.solve_qp(_NO_SOLUTION["contact pulled apart"], solver)
+    assert r.status == infeasible and not r.solved

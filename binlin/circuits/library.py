@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..arrays import checked_count
 from ..errors import ParameterError
 from ..flags import check_flag
 from .circuit import Circuit
@@ -22,12 +23,6 @@ __all__ = [
     "diode_ladder",
     "random_network",
 ]
-
-
-def _count(value: object, name: str, minimum: int) -> int:
-    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < minimum:
-        raise ParameterError(f"{name}: must be an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 def half_wave_rectifier(
@@ -123,7 +118,7 @@ def diode_ladder(
 
     Every stage drops at least ``vf``, so the first stages conduct and the
     rest are off with their nodes at 0 V."""
-    stages = _count(stages, "stages", 1)
+    stages = checked_count(stages, 1, "stages")
     lines = ["Diode ladder", f"V1 n0 0 {vin!r}"]
     for k in range(1, stages + 1):
         lines += [
@@ -160,16 +155,16 @@ def random_network(
     outside the range of the sources and ``A_D' Z A_D`` is again positive
     definite.
     """
-    seed = _count(seed, "seed", 0)
+    seed = checked_count(seed, 0, "seed")
     ideal = bool(check_flag(ideal, "ideal"))
-    n_nodes = _count(n_nodes, "n_nodes", 2)
+    n_nodes = checked_count(n_nodes, 2, "n_nodes")
     for name, value in (
         ("n_diodes", n_diodes),
         ("n_isources", n_isources),
         ("extra_resistors", extra_resistors),
     ):
-        _count(value, name, 0)
-    if _count(n_vsources, "n_vsources", 0) > n_nodes:
+        checked_count(value, 0, name)
+    if checked_count(n_vsources, 0, "n_vsources") > n_nodes:
         raise ParameterError(
             f"n_vsources: at most one source per node ({n_nodes}), got {n_vsources}"
         )
