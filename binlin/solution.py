@@ -174,7 +174,9 @@ class Certificate:
         ``max |w_i|`` over the equality rows.
     rel_complementarity, rel_min_z, rel_min_w, rel_equality : float
         The same measures, each row on its own scale (see Notes):
-        ``max_i products_i / (s_i s_{z,i})``,
+        ``max_i min(dist_i / s_{z,i}, w_i^pm / s_i)`` over the products
+        (the nearer branch: a zone must be on one of them to ``tol``; a
+        product of the two would pass a zone off both by ``sqrt(tol)``),
         ``min_i min(z_i - l_i, u_i - z_i, 0) / sigma_i``,
         ``min_i (signed w_i / s_i)`` and ``max_i |w_i| / s_i``.
     scale_z : float
@@ -195,7 +197,7 @@ class Certificate:
     on its own scale ``sigma_i`` (:func:`binlin.scale.zone_scales`:
     ``s_i / |M_ii|``, at most the largest zone of what it depends on, and at
     least the rounding its row carries in). In ``rel_complementarity``,
-    ``s_{z,i} = max(sigma_i, |b_i|)`` for the product's bound ``b_i``: the
+    ``s_{z,i} = max(sigma_i, |b_i|)`` for the distance's bound ``b_i``: the
     distance ``z_i - l_i`` is of the size of the bound when the solution is
     small beside it (a box ``[-1, 2]`` around a zone at ``1e-17``). A row
     that fails on its own terms is judged again with the rounding it takes
@@ -292,8 +294,11 @@ def _measures(
         (problem.upper, problem.upper - z, np.maximum(-w, 0.0)),
     ):
         m = c & np.isfinite(bound)
-        # divided in turn: the product of two tiny scales underflows
-        val = np.abs(dist[m] * part[m]) / s[m] / np.maximum(sigma[m], np.abs(bound[m]))
+        # the nearer of the two branches, each on its own scale: a product of
+        # the two would pass a zone off both by sqrt(tol)
+        val = np.minimum(
+            np.abs(dist[m]) / np.maximum(sigma[m], np.abs(bound[m])), part[m] / s[m]
+        )
         beyond = np.minimum(dist[m], 0.0) / sigma[m]
         rows[m] = np.maximum(rows[m], np.maximum(val, -beyond))
         comp = max(comp, float(val.max(initial=0.0)))

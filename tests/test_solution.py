@@ -37,6 +37,20 @@ def test_certificate_fields_on_a_known_violation():
     assert "FAILED" in str(c)
 
 
+@pytest.mark.parametrize("e", [1e-5, 3e-5])
+def test_a_zone_off_both_branches_by_sqrt_tol_fails(e):
+    # the answer is z = (1, 0), w = (0, 0) (zone 1 degenerate); the candidate
+    # has z_1 = e and w_1 = 1.5 e, both wrong, their product below tol
+    M, q = [[2.0, 1.0], [1.0, 2.0]], [-2.0, -1.0]
+    c = binlin.check_lcp(M, q, [1.0 - e / 2, e])
+    assert not c.ok and c.rel_complementarity > 1e3 * c.tol
+    # a box zone short of its upper bound by e of it, with w < 0 there
+    c = binlin.check_lcp([[1.0]], [-2.0], [2.0 - 2 * e], lower=[0.0], upper=[2.0])
+    assert not c.ok
+    assert binlin.check_lcp([[1.0]], [-2.0], [2.0], lower=[0.0], upper=[2.0]).ok
+    assert binlin.check_lcp(M, q, [1.0, 0.0]).ok
+
+
 def test_equality_rows_enter_the_certificate():
     M = np.array([[1.0, 1.0], [1.0, 0.0]])
     q = np.array([-1.0, -2.0])
