@@ -14,14 +14,35 @@ gets the same checks. See ``docs/new_system.md`` for a worked example.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
+from .engine.kernel import ACTIVE, LOWER
 from .errors import ProblemError
 from .problem import LCP
 
-__all__ = ["BinarySystem"]
+__all__ = ["BinarySystem", "Branch"]
+
+
+class Branch(NamedTuple):
+    """One branch of a zone's law, as :meth:`BinarySystem.branches` lists it.
+
+    Attributes
+    ----------
+    name : str
+        The branch's name ("in contact", "yielding in tension").
+    state : int
+        The :attr:`Solution.state <binlin.Solution.state>` of a zone on this
+        branch: ``0`` (``z`` basic, ``w = 0``), ``-1`` (``z`` at its lower
+        bound) or ``+1`` (``z`` at its upper bound).
+    law : str
+        The branch's law in words, on the paired variables.
+    """
+
+    name: str
+    state: int
+    law: str
 
 
 class BinarySystem(ABC):
@@ -37,7 +58,8 @@ class BinarySystem(ABC):
         (current, reverse voltage), (plastic multiplier, yield margin).
 
     Subclasses implement :attr:`n_zones`, :meth:`_build_lcp` and
-    :meth:`_interpret`.
+    :meth:`_interpret`; one whose zones have other branches than these two
+    (a box zone has three) overrides :meth:`branches`.
     """
 
     branch_names: ClassVar[tuple[str, str]] = ("active", "inactive")
@@ -169,16 +191,25 @@ class BinarySystem(ABC):
 
         return self.interpret(solve(self.to_lcp(), **options))
 
-    def describe_branches(self) -> str:
-        """One line naming the two branches and the paired variables, for
-        instance ``"7 zones; branch 'in contact': gap = 0, reaction >= 0;
-        branch 'lifted off': reaction = 0, gap >= 0"``.
+    def branches(self) -> tuple[Branch, ...]:
+        """The branches of a zone, each with the ``Solution.state`` of a
+        zone on it and its law.
+
+        The default reads :attr:`branch_names` and :attr:`variable_names`:
+        the first branch is state ``0`` (``w = 0``, ``z >= 0``), the second
+        state ``-1`` (``z = 0``, ``w >= 0``). A system whose zones are
+        bounded on both sides, or whose laws are better said in its own
+        words, overrides it.
+
+        Returns
+        -------
+        tuple of Branch
 
         Raises
         ------
         ProblemError
             If ``branch_names`` or ``variable_names`` is not a tuple of two
-            non-empty strings, or ``n_zones`` not a non-negative integer.
+            non-empty strings.
         """
         for attr in ("branch_names", "variable_names"):
             pair = getattr(self, attr)
@@ -192,7 +223,18 @@ class BinarySystem(ABC):
                     f"non-empty strings), got {pair!r}"
                 )
         (a, b), (z, w) = self.branch_names, self.variable_names
-        return (
-            f"{self._zone_count()} zones; branch '{a}': {w} = 0, {z} >= 0; "
-            f"branch '{b}': {z} = 0, {w} >= 0"
-        )
+        return (Branch(a, ACTIVE, f"{w} = 0, {z} >= 0"), Branch(b, LOWER, f"{z} = 0, {w} >= 0"))
+
+    def describe_branches(self) -> str:
+        """One line naming the branches of :meth:`branches` and their laws,
+        for instance ``"7 zones; branch 'in contact': gap = 0, reaction >=
+        0; branch 'lifted off': reaction = 0, gap >= 0"``.
+
+        Raises
+        ------
+        ProblemError
+            If :meth:`branches` raises, or ``n_zones`` is not a
+            non-negative integer.
+        """
+        laws = "; ".join(f"branch '{b.name}': {b.law}" for b in self.branches())
+        return f"{self._zone_count()} zones; {laws}"

@@ -17,6 +17,7 @@ from binlin.plasticity import (
     three_bar_elastic_forces,
     three_bar_first_yield_load,
     three_bar_truss,
+    wire_net,
 )
 from binlin.plasticity.closed_forms import (
     three_bar_collapse_deflection,
@@ -222,3 +223,40 @@ def test_throw_raises_when_no_verified_state_is_found():
     with pytest.raises(binlin.SolveError, match="^Truss.solve failed: singular") as err:
         t.solve(LOAD, 1.0, throw=True, **kw)
     assert err.value.solution.status is binlin.Status.SINGULAR
+
+
+def _truss_with(**props):
+    args = {"area": A, "E": E, "yield_stress": SY, "supports": {1: PIN, 2: PIN, 3: PIN}}
+    return Truss(NODES, MEMBERS, **(args | props))
+
+
+@pytest.mark.parametrize(
+    "call, shown",
+    [
+        (lambda: _truss_with(area=[A, A, np.float64(0.0)]), "area: member 2 has value 0.0;"),
+        (lambda: _truss_with(E=np.array([E, -1.0, E])), "E: member 1 has value -1.0;"),
+        (lambda: _truss_with(hardening=[0.0, 0.0, -np.float32(2.0)]), "member 2 has value -2.0;"),
+        (lambda: _truss_with().solve(LOAD, np.float64(-1.0)), "got -1.0"),
+        (lambda: _truss_with().solve({np.int64(7): (0.0, 1.0)}), "loads: node 7 is not"),
+        (lambda: _truss_with().solve({0: [np.float64(1.0)]}), "got [1.0]"),
+        (lambda: _truss_with().solve(LOAD, formulation=np.str_("dual")), "got 'dual'"),
+        (lambda: _truss_with().collapse_factor(LOAD, method=np.str_("x")), "got 'x'"),
+        (lambda: _truss_with().load_path(LOAD, np.float64(-2.0)), "got -2.0"),
+        (lambda: _truss_with(two_sided=[np.int64(2), 1, 1]), "got [2, 1, 1]"),
+        (lambda: three_bar_truss(np.float64(2.0)), "got 2.0"),
+        (lambda: three_bar_truss(np.bool_(True)), "got the boolean True"),
+        (lambda: three_bar_truss(TH, length=np.float64(-1.0)), "got -1.0"),
+        (lambda: three_bar_elastic_forces(np.float64(np.inf), TH), "got inf"),
+        (lambda: wire_net(nx=np.int64(1)), "got 1"),
+        (lambda: wire_net(span=(np.float64(-4.0), 3.0)), "got (-4.0, 3.0)"),
+        (lambda: wire_net(sag=np.float64(0.0)), "got 0.0"),
+        (lambda: wire_net(area_spread=np.float64(1.5)), "got 1.5"),
+    ],
+)
+def test_messages_show_numbers_as_written(call, shown):
+    """numpy 2 writes np.float64(0.0) where the user wrote, and the docs
+    quote, 0.0: the messages show plain numbers."""
+    with pytest.raises(binlin.BinlinError) as info:
+        call()
+    message = str(info.value)
+    assert shown in message and "np." not in message

@@ -703,3 +703,149 @@ def test_result_arrays_are_read_only(formulation):
     forces = np.array(res.member_forces)
     forces[:] = 0.0
     assert np.all(res.member_forces != 0.0)
+
+
+# -- the branches each formulation names ----------------------------------------------
+
+
+def _fan() -> Truss:
+    """Five members from a loaded node to supports above and below it, one of
+    them a wire and one hardening: under MIXED_LOAD members yield in tension
+    and in compression while others, the wire in compression among them,
+    stay elastic."""
+    return Truss(
+        [(0, 0), (-1, 1), (0, 1), (1, 1), (-1, -1), (1, -1)],
+        [(0, 1), (0, 2), (0, 3), (0, 4), (0, 5)],
+        [1e-4, 1.2e-4, 0.9e-4, 1.1e-4, 1e-4],
+        E,
+        SY,
+        {k: PIN for k in range(1, 6)},
+        two_sided=[True, True, True, True, False],
+        hardening=[0.0, 1e9, 0.0, 0.0, 0.0],
+    )
+
+
+MIXED_LOAD = {0: (1.0, -0.3)}
+
+
+def _member_status(truss: Truss, res) -> np.ndarray:
+    """+1 / -1 / 0 per member from its force and plastic elongation alone:
+    yielding in tension, in compression, elastic."""
+    Q, p = res.member_forces, res.plastic_elongation
+    limit = truss.yield_force + truss.hardening_stiffness * np.abs(p)
+    s_p = float((truss.flexibility * truss.yield_force).max())
+    status = np.zeros(truss.n_members, dtype=int)
+    for i in range(truss.n_members):
+        if abs(p[i]) <= 1e-9 * s_p:
+            limit_i = limit[i] if truss.two_sided[i] else np.inf
+            assert -limit_i < Q[i] < limit[i], f"member {i}: elastic beyond its yield force"
+        else:
+            status[i] = int(np.sign(p[i]))
+            np.testing.assert_allclose(Q[i], status[i] * limit[i], rtol=1e-9)
+    return status
+
+
+@pytest.mark.parametrize("formulation", ["box", "multiplier"])
+@pytest.mark.parametrize("factor", [1.2e5, 1.6e5])
+def test_each_zone_is_on_the_branch_describe_branches_names_for_it(formulation, factor):
+    """The multiplier form once called its yielding rows 'elastic', and the
+    box form said a yielding member had zero force, with two branches for a
+    bar's three: the branch named for each zone's solution state is now what
+    the member does, and its stated law holds for the zone's z and w."""
+    truss = _fan()
+    system = truss.system(MIXED_LOAD, factor, formulation)
+    res = system.solve()
+    assert res.verified
+    branches = {b.state: b for b in system.branches()}
+    assert len(branches) == len(system.branches())
+    text = system.describe_branches()
+    assert text.startswith(f"{system.n_zones} zones; ")
+    for b in branches.values():
+        assert f"branch '{b.name}': {b.law}" in text
+    status = _member_status(truss, res)
+    np.testing.assert_array_equal(res.yield_state, status)
+    sol = res.solution
+    z, w, lower, upper = sol.z, sol.w, system.to_lcp().lower, system.to_lcp().upper
+    seen = set()
+    for k in range(system.n_zones):
+        name = branches[int(sol.state[k])].name
+        seen.add(name)
+        if formulation == "box":
+            member, sign = k, status[k]
+            expected = {0: "elastic", 1: "yielding in tension", -1: "yielding in compression"}
+            assert name == expected[sign], f"member {k}"
+            # "w = -p": the plastic elongation in the form's length unit
+            assert w[k] * system.form.length_scale == pytest.approx(-res.plastic_elongation[k])
+            if sign == 0:
+                assert abs(w[k]) <= 1e-12 and lower[k] < z[k] < upper[k]
+            else:
+                assert z[k] == (upper[k] if sign > 0 else lower[k]) and sign * w[k] < 0
+        else:
+            N = system.form.N
+            member = int(np.abs(N[:, k]).argmax())
+            yielding = status[member] == N[member, k]
+            assert name == ("yielding" if yielding else "elastic"), f"mode {k}"
+            scale = float(np.abs(system.to_lcp().q).max())
+            if yielding:
+                assert abs(w[k]) <= 1e-9 * scale and z[k] > 0
+            else:
+                assert z[k] == 0 and w[k] > 0
+    # every branch is exercised: tension and compression yield, elastic
+    assert seen == {b.name for b in system.branches()}
+
+
+def test_describe_branches_of_each_formulation():
+    truss = _fan()
+    multiplier = truss.system(MIXED_LOAD, 1e5, "multiplier").describe_branches()
+    assert multiplier == (
+        "9 zones; branch 'yielding': yield margin = 0, plastic multiplier >= 0; "
+        "branch 'elastic': plastic multiplier = 0, yield margin >= 0"
+    )
+    box = truss.system(MIXED_LOAD, 1e5).describe_branches()
+    assert box.startswith("5 zones; branch 'elastic': w = -p = 0")
+    assert "branch 'yielding in tension': z = r, w = -p <= 0" in box
+    assert "branch 'yielding in compression': z = -r (bars only), w = -p >= 0" in box
+
+
+# -- coinciding nodes ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "origin, size", [(0.0, 1e-6), (1e7, 1e-6), (1e7, 1.0), (-3e11, 1.0), (-3e11, 1e4), (0.0, 1e4)]
+)
+def test_a_truss_far_from_the_origin_is_the_truss_at_it(origin, size):
+    """Nodes 1e-6 apart near 1e7 were refused as coinciding (the test was
+    relative to the largest coordinate): wherever it lies, a truss of distinct
+    nodes is accepted and collapses at the load its shape gives."""
+    nodes = np.array([(0, 0), (-1, 1), (0, 1), (1, 1)]) * size
+    supports = {1: PIN, 2: PIN, 3: PIN}
+    here = Truss(nodes, [(0, 1), (0, 2), (0, 3)], A, E, SY, supports)
+    there = Truss(nodes + origin, [(0, 1), (0, 2), (0, 3)], A, E, SY, supports)
+    res = there.solve(LOAD, 0.5 * here.collapse_factor(LOAD))
+    assert res.verified
+    # the coordinates' rounding changes the shape by ulp(origin) / size
+    rtol = 1e-12 + 10 * np.spacing(abs(origin)) / size
+    assert there.collapse_factor(LOAD) == pytest.approx(here.collapse_factor(LOAD), rel=rtol)
+
+
+@pytest.mark.parametrize("origin", [0.0, 1.0, 1e7, -3e11])
+@pytest.mark.parametrize("ulps", [0, 1, 8])
+def test_nodes_within_rounding_of_each_other_coincide(origin, ulps):
+    # node 3 lies ulps units in the last place from node 0, whose rounding
+    # alone then sets the member's direction
+    x = origin + ulps * np.spacing(max(abs(origin), 1.0))
+    nodes = [(origin, origin), (origin - 1, origin + 1), (origin + 1, origin + 1), (x, origin)]
+    with pytest.raises(binlin.ProblemError, match=r"members\[2\]: joins nodes 0 and 3.*coincide"):
+        Truss(nodes, [(0, 1), (0, 2), (0, 3)], A, E, SY, {1: PIN, 2: PIN, 3: PIN})
+
+
+def test_a_member_nothing_beside_the_longest_has_zero_length():
+    nodes = [(0, 0), (-1, 1), (1, 1), (1e-13, 0)]
+    with pytest.raises(binlin.ProblemError, match=r"members\[2\].*coincide \(zero length"):
+        Truss(nodes, [(0, 1), (0, 2), (0, 3)], A, E, SY, {1: PIN, 2: PIN, 3: PIN})
+
+
+def test_lengths_that_overflow_are_named():
+    nodes = np.array([(0, 0), (-1, 1), (0, 1), (1, 1)]) * 1e160
+    with pytest.raises(binlin.ProblemError, match=r"members\[0\].*overflows.*larger unit"):
+        Truss(nodes, [(0, 1), (0, 2), (0, 3)], A, E, SY, {1: PIN, 2: PIN, 3: PIN})

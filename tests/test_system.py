@@ -80,6 +80,22 @@ def test_describe_branches():
     assert text.startswith("2 zones; branch 'conducting': reverse voltage = 0, current >= 0")
 
 
+@pytest.mark.parametrize("source", [3.0, -1.0])
+def test_the_default_branches_are_the_states_of_a_solution(source):
+    system = TwoDiodes(source)
+    branches = system.branches()
+    assert [(b.name, b.state) for b in branches] == [("conducting", 0), ("blocking", -1)]
+    assert system.describe_branches() == "2 zones; " + "; ".join(
+        f"branch '{b.name}': {b.law}" for b in branches
+    )
+    sol = binlin.solve(system)
+    by_state = {b.state: b.name for b in branches}
+    for k in range(2):
+        name = by_state[int(sol.state[k])]
+        # conducting: no reverse voltage; blocking: no current
+        assert (sol.w[k] if name == "conducting" else sol.z[k]) == pytest.approx(0.0, abs=1e-12)
+
+
 def test_abstract_methods_are_required():
     with pytest.raises(TypeError):
         binlin.BinarySystem()

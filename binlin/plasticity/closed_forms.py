@@ -27,7 +27,7 @@ import numpy as np
 
 from ..arrays import real_array
 from ..errors import ParameterError
-from .truss import Truss, _positive_number
+from .truss import Truss, _positive_number, _shown
 
 __all__ = [
     "three_bar_truss",
@@ -47,12 +47,12 @@ def _angle(theta: Any) -> np.ndarray:
     formulas describe another truss."""
     what = "an angle in rad, strictly between 0 and pi/2"
     if isinstance(theta, (bool, np.bool_)):
-        raise ParameterError(f"theta: must be {what}, got the boolean {theta!r}")
+        raise ParameterError(f"theta: must be {what}, got the boolean {_shown(theta)}")
     th = real_array(theta, "theta", what, error=ParameterError)
     if not np.all((th > 0.0) & (th < np.pi / 2)):
         raise ParameterError(
             "theta: the angle of the inclined members to the vertical must lie strictly "
-            f"between 0 and pi/2 rad, got {theta!r}"
+            f"between 0 and pi/2 rad, got {_shown(theta)}"
         )
     return th
 
@@ -132,7 +132,7 @@ def _load(P: Any) -> float:
     boolean is refused."""
     number = isinstance(P, (int, float, np.integer, np.floating))
     if isinstance(P, (bool, np.bool_)) or not (number and np.isfinite(P)):
-        raise ParameterError(f"P: must be a finite number of newtons, got {P!r}")
+        raise ParameterError(f"P: must be a finite number of newtons, got {_shown(P)}")
     return float(P)
 
 

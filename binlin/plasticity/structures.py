@@ -19,7 +19,7 @@ import numpy as np
 
 from ..arrays import generator
 from ..errors import ParameterError
-from .truss import Truss, _positive_number
+from .truss import Truss, _positive_number, _shown
 
 __all__ = ["wire_net"]
 
@@ -72,15 +72,15 @@ def wire_net(
     """
     for name, k in (("nx", nx), ("ny", ny)):
         if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 2:
-            raise ParameterError(f"{name}: need an integer of at least 2 panels, got {k!r}")
+            raise ParameterError(f"{name}: need an integer of at least 2 panels, got {_shown(k)}")
     try:
         if any(isinstance(v, (bool, np.bool_)) for v in span):
             raise TypeError("a boolean is not a dimension")
         Lx, Ly = (float(v) for v in span)
     except (TypeError, ValueError):
-        raise ParameterError(f"span: give two plan dimensions in m, got {span!r}") from None
+        raise ParameterError(f"span: give two plan dimensions in m, got {_shown(span)}") from None
     if not (np.isfinite(Lx) and np.isfinite(Ly) and Lx > 0 and Ly > 0):
-        raise ParameterError(f"span: both plan dimensions must be positive, got {span!r}")
+        raise ParameterError(f"span: both plan dimensions must be positive, got {_shown(span)}")
     # a flat net is a mechanism, and an anchor at or below its node leaves
     # the hanger of zero length or in compression under the downward loads
     sag = _positive_number(sag, "sag", "metres")
@@ -88,7 +88,7 @@ def wire_net(
     if not isinstance(area_spread, (int, float, np.integer, np.floating)) or not (
         0.0 <= area_spread < 1.0
     ):
-        raise ParameterError(f"area_spread: must lie in [0, 1), got {area_spread!r}")
+        raise ParameterError(f"area_spread: must lie in [0, 1), got {_shown(area_spread)}")
     rng = np.random.default_rng(0) if rng is None else generator(rng)
     xs, ys = np.linspace(0.0, 1.0, nx + 1), np.linspace(0.0, 1.0, ny + 1)
 

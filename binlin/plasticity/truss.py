@@ -38,7 +38,7 @@ from ..engine.sparse import SparseFactor
 from ..errors import NumericalError, ParameterError, ProblemError, SolveError
 from ..problem import LCP
 from ..solution import DEFAULT_TOL, Solution, Status
-from ..system import BinarySystem
+from ..system import BinarySystem, Branch
 from .formulation import (
     FORMULATIONS,
     BoxForm,
@@ -53,6 +53,20 @@ __all__ = ["Truss", "TrussResult", "TrussSystem", "LoadPath", "PathEvent", "DOMA
 #: relative tolerance of the domain check (equilibrium, compatibility, yield, flow rule)
 DOMAIN_TOL = 1e-8
 _AXES = "xyz"
+
+
+def _shown(value: Any) -> str:
+    """``value`` for a message: its repr, with numpy scalars (also inside
+    lists and tuples) as the Python values they hold, since numpy 2 writes
+    ``np.float64(0.0)`` where the user wrote ``0.0``."""
+    if isinstance(value, np.generic):
+        return repr(value.item())
+    if isinstance(value, (list, tuple)):
+        items = ", ".join(_shown(v) for v in value)
+        if isinstance(value, list):
+            return f"[{items}]"
+        return f"({items},)" if len(value) == 1 else f"({items})"
+    return repr(value)
 
 
 def _per_member(value: Any, m: int, name: str, *, allow_zero: bool = False) -> np.ndarray:
@@ -73,7 +87,8 @@ def _per_member(value: Any, m: int, name: str, *, allow_zero: bool = False) -> n
         i = int(bad[0])
         need = "non-negative" if allow_zero else "positive"
         raise ProblemError(
-            f"{name}: member {i} has value {arr[i]!r}; every member needs a finite {need} value"
+            f"{name}: member {i} has value {_shown(arr[i])}; "
+            f"every member needs a finite {need} value"
         )
     return arr
 
@@ -83,7 +98,9 @@ def _positive_number(value: Any, name: str, unit: str) -> float:
     parameter of the ready-made structures); a boolean is refused."""
     number = isinstance(value, (int, float, np.integer, np.floating))
     if isinstance(value, (bool, np.bool_)) or not (number and 0.0 < value < np.inf):
-        raise ParameterError(f"{name}: must be a positive finite number of {unit}, got {value!r}")
+        raise ParameterError(
+            f"{name}: must be a positive finite number of {unit}, got {_shown(value)}"
+        )
     return float(value)
 
 
@@ -94,7 +111,8 @@ def _index(value: Any, count: int, name: str, what: str) -> int:
     integer = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
     if not (integer and 0 <= value < count):
         raise ProblemError(
-            f"{name}: {what} {value!r} is not a {what} index (the truss has {what}s 0..{count - 1})"
+            f"{name}: {what} {_shown(value)} is not a {what} index "
+            f"(the truss has {what}s 0..{count - 1})"
         )
     return int(value)
 
@@ -116,7 +134,7 @@ def _flags(value: Any, shapes: tuple[tuple[int, ...], ...], name: str, what: str
         flags.dtype.kind in "iu" and bool(np.all((flags == 0) | (flags == 1)))
     )
     if flags.shape not in shapes or not binary:
-        raise ProblemError(f"{name}: expected {what}, each True/False or 1/0, got {value!r}")
+        raise ProblemError(f"{name}: expected {what}, each True/False or 1/0, got {_shown(value)}")
     return flags.astype(bool)
 
 
@@ -331,7 +349,9 @@ class TrussSystem(BinarySystem):
         The load factor ``alpha``, finite and non-negative.
     formulation : {"box", "multiplier"}
         The box MLCP in member forces (three-branch zones), or Maier's LCP
-        in plastic multipliers (see :mod:`binlin.plasticity.formulation`).
+        in plastic multipliers (see :mod:`binlin.plasticity.formulation`);
+        :meth:`branches` and :meth:`describe_branches` name the zones'
+        branches of each.
 
     Attributes
     ----------
@@ -355,8 +375,10 @@ class TrussSystem(BinarySystem):
         ``formulation``.
     """
 
-    branch_names = ("elastic", "yielding")
-    variable_names = ("member force / plastic multiplier", "plastic elongation / yield margin")
+    # the multiplier form's zones (yield modes); the box form's three
+    # branches per member are in branches()
+    branch_names = ("yielding", "elastic")
+    variable_names = ("plastic multiplier", "yield margin")
 
     def __init__(self, truss: Truss, P: np.ndarray, factor: float, formulation: str) -> None:
         P = checked_load(truss, P)
@@ -372,6 +394,40 @@ class TrussSystem(BinarySystem):
     def n_zones(self) -> int:
         return (
             self.truss.n_members if self.formulation == "box" else self.truss.yield_normals.shape[1]
+        )
+
+    def branches(self) -> tuple[Branch, ...]:
+        """The branches of a zone of this system's formulation, with the
+        ``Solution.state`` of a zone on each.
+
+        Box form (a zone per member, ``z = zeta = Q - H p`` and
+        ``w = -p`` in :class:`BoxForm`'s scaled units): ``"elastic"``
+        (state ``0``: ``p = 0``, ``zeta`` within its bounds),
+        ``"yielding in tension"`` (``+1``: ``zeta = r``, ``p >= 0``) and,
+        for a bar only, ``"yielding in compression"`` (``-1``:
+        ``zeta = -r``, ``p <= 0``); the state is the member's
+        ``yield_state`` in the result (:meth:`member_state`).
+
+        Multiplier form (a zone per yield mode): ``"yielding"`` (state
+        ``0``: yield margin ``0``, multiplier ``>= 0``) and ``"elastic"``
+        (``-1``: multiplier ``0``, margin ``>= 0``), from
+        :attr:`branch_names` and :attr:`variable_names`.
+
+        Returns
+        -------
+        tuple of Branch
+        """
+        if self.formulation == "multiplier":
+            return super().branches()
+        return (
+            Branch(
+                "elastic",
+                ACTIVE,
+                "w = -p = 0 (no plastic elongation), -r <= z <= r (a wire: z <= r), with "
+                "z = Q - H p and r the yield force in units of the largest yield force",
+            ),
+            Branch("yielding in tension", UPPER, "z = r, w = -p <= 0"),
+            Branch("yielding in compression", LOWER, "z = -r (bars only), w = -p >= 0"),
         )
 
     def _build_lcp(self) -> LCP:
@@ -473,6 +529,13 @@ class Truss:
     60355
     """
 
+    #: a member shorter than this fraction of the longest one has zero length
+    ZERO_LENGTH = 1e-12
+    #: a member no longer than this many units in the last place of its
+    #: nodes' largest coordinate joins coinciding nodes: rounding of the
+    #: coordinates decides its direction
+    COINCIDENT_ULPS = 16
+
     def __init__(
         self,
         nodes: Any,
@@ -504,14 +567,31 @@ class Truss:
 
         a, b = self.members[:, 0], self.members[:, 1]
         d = X[b] - X[a]
-        self.lengths = np.linalg.norm(d, axis=1)
-        scale = float(np.abs(X).max()) or 1.0
-        short = np.flatnonzero(self.lengths <= 1e-12 * scale)
+        with np.errstate(over="ignore"):  # reported just below
+            self.lengths = np.linalg.norm(d, axis=1)
+        huge = np.flatnonzero(~np.isfinite(self.lengths))
+        if huge.size:
+            i = int(huge[0])
+            raise ProblemError(
+                f"members[{i}]: the length from node {int(a[i])} to node {int(b[i])} overflows; "
+                "give the node coordinates in a larger unit"
+            )
+        # the nodes of a member coincide when its length is nothing beside
+        # the structure (the longest member) or beside the rounding of their
+        # own coordinates, which then sets its direction; where the truss
+        # lies (its distance from the origin) does not enter otherwise
+        reach = np.maximum(np.abs(X[a]).max(axis=1), np.abs(X[b]).max(axis=1))
+        limit = np.maximum(
+            self.ZERO_LENGTH * self.lengths.max(), self.COINCIDENT_ULPS * np.spacing(reach)
+        )
+        short = np.flatnonzero(self.lengths <= limit)
         if short.size:
             i = int(short[0])
             raise ProblemError(
                 f"members[{i}]: joins nodes {int(a[i])} and {int(b[i])}, "
-                "which coincide (zero length); "
+                f"which coincide (zero length: {float(self.lengths[i]):.3g}, not above "
+                f"{float(limit[i]):.3g}, the larger of {self.ZERO_LENGTH:g} of the longest "
+                f"member and {self.COINCIDENT_ULPS} ulps of their coordinates); "
                 "remove the member or move a node"
             )
         self.directions = d / self.lengths[:, None]
@@ -650,7 +730,7 @@ class Truss:
             f = real_array(force, f"loads[{node}]", f"a vector of {self.dim} numbers").ravel()
             if f.shape != (self.dim,) or not np.all(np.isfinite(f)):
                 raise ProblemError(
-                    f"loads[{node}]: expected {self.dim} finite components, got {force!r}"
+                    f"loads[{node}]: expected {self.dim} finite components, got {_shown(force)}"
                 )
             full[node] += f
         return full.ravel()[self.free_dofs]
@@ -662,7 +742,7 @@ class Truss:
             return "box"
         if not isinstance(formulation, str) or formulation not in FORMULATIONS:
             raise ParameterError(
-                f"formulation: choose one of {', '.join(FORMULATIONS)}, got {formulation!r}"
+                f"formulation: choose one of {', '.join(FORMULATIONS)}, got {_shown(formulation)}"
             )
         return formulation
 
@@ -711,7 +791,7 @@ class Truss:
                 if allow_inf
                 else ("a finite non-negative number")
             )
-            raise ParameterError(f"{name}: must be {what}, got {factor!r}")
+            raise ParameterError(f"{name}: must be {what}, got {_shown(factor)}")
         return float(factor)
 
     def solve(
@@ -1266,7 +1346,7 @@ class Truss:
             return float(self._continuation(P, stop=np.inf).collapse_factor)
         if method == "lp":
             return self._limit_lp(P)
-        raise ParameterError(f"method: 'events' or 'lp', got {method!r}")
+        raise ParameterError(f"method: 'events' or 'lp', got {_shown(method)}")
 
     def _limit_lp(self, P: np.ndarray) -> float:
         from scipy.optimize import linprog
