@@ -296,9 +296,7 @@ def _measures(
         m = c & np.isfinite(bound)
         # the nearer of the two branches, each on its own scale: a product of
         # the two would pass a zone off both by sqrt(tol)
-        val = np.minimum(
-            np.abs(dist[m]) / np.maximum(sigma[m], np.abs(bound[m])), part[m] / s[m]
-        )
+        val = np.minimum(np.abs(dist[m]) / np.maximum(sigma[m], np.abs(bound[m])), part[m] / s[m])
         beyond = np.minimum(dist[m], 0.0) / sigma[m]
         rows[m] = np.maximum(rows[m], np.maximum(val, -beyond))
         comp = max(comp, float(val.max(initial=0.0)))
