@@ -15,7 +15,8 @@ Subcommands
     The paper's contact study (:func:`binlin.contact.paper.main`).
 ``binlin validate [args...]``
     The validation suite of the repository (``python -m validation``); it
-    lives in a clone, not in the installed package.
+    lives in a clone, not in the installed package, and is found from any
+    folder of the clone.
 """
 
 from __future__ import annotations
@@ -198,17 +199,30 @@ def _solve(args: argparse.Namespace) -> int:
     return EXIT_OK if sol.success else EXIT_FAILED
 
 
+def _clone_root(top: str) -> Path | None:
+    """The clone of the repository that holds the current folder: the
+    nearest of it and its parents with both the package ``top`` and
+    ``binlin`` in it (a folder ``top`` alone may be another project's)."""
+    here = Path.cwd()
+    for folder in (here, *here.parents):
+        if (folder / top).is_dir() and (folder / "binlin").is_dir():
+            return folder
+    return None
+
+
 def _delegate(
-    module: str, argv: list[str], hint: str, from_cwd: bool = False, prog: str | None = None
+    module: str, argv: list[str], hint: str, in_clone: bool = False, prog: str | None = None
 ) -> int:
     """Run ``module.main(argv)``, imported only now (it may be absent).
-    ``from_cwd``: the module belongs to a clone of the repository, so the
-    current directory is searched too (a console script does not put it on
-    ``sys.path``). ``prog``: the command as typed, passed on to a ``main``
-    that takes a ``prog`` so that its usage and error lines name it."""
+    ``in_clone``: the module belongs to a clone of the repository, so the
+    root of the clone that holds the current folder is searched too (a
+    console script does not put it on ``sys.path``). ``prog``: the command
+    as typed, passed on to a ``main`` that takes a ``prog`` so that its
+    usage and error lines name it."""
     top = module.split(".")[0]
-    if from_cwd and (Path.cwd() / top).is_dir() and str(Path.cwd()) not in sys.path:
-        sys.path.insert(0, str(Path.cwd()))
+    root = _clone_root(top) if in_clone else None
+    if root is not None and str(root) not in sys.path:
+        sys.path.insert(0, str(root))
     try:
         mod = importlib.import_module(module)
     except ModuleNotFoundError as exc:
@@ -237,8 +251,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _delegate(
             "validation.__main__",
             args_list[1:],
-            "run from a clone of the repository: python -m validation",
-            from_cwd=True,
+            "run it in a clone of the repository, at its root or below "
+            "(or python -m validation at the root)",
+            in_clone=True,
             prog="binlin validate",
         )
     parser = _parser()

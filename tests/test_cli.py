@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -155,6 +156,54 @@ def test_delegation_missing(monkeypatch, capsys, command, module, fragment):
     monkeypatch.setitem(sys.modules, module, None)  # makes the import fail
     rc, _, err = _run(capsys, command)
     assert rc == 2 and fragment in err
+
+
+def test_validate_missing_says_to_run_it_in_a_clone(monkeypatch, capsys, tmp_path):
+    monkeypatch.chdir(tmp_path)  # no clone here nor above
+    monkeypatch.setitem(sys.modules, "validation.__main__", None)
+    rc, _, err = _run(capsys, "validate")
+    assert rc == 2
+    assert err == (
+        "binlin: validation.__main__ is not available: run it in a clone of the repository, "
+        "at its root or below (or python -m validation at the root)\n"
+    )
+
+
+def test_clone_root_is_the_nearest_folder_with_the_package_and_binlin(monkeypatch, tmp_path):
+    clone = tmp_path / "clone"
+    for folder in ("binlin", "validation", "tests/deeper"):
+        (clone / folder).mkdir(parents=True)
+    (tmp_path / "other" / "validation").mkdir(parents=True)  # another project's package
+    for here, root in (
+        (clone, clone),
+        (clone / "tests" / "deeper", clone),
+        (clone / "validation", clone),
+        (tmp_path / "other", None),
+        (tmp_path, None),
+    ):
+        monkeypatch.chdir(here)
+        assert cli._clone_root("validation") == root, here
+
+
+@pytest.mark.skipif(
+    not (Path(__file__).resolve().parents[1] / "validation" / "__main__.py").is_file(),
+    reason="not run from a clone of the repository",
+)
+def test_validate_runs_from_a_subfolder_of_the_clone():
+    # no PYTHONPATH: only the search from the current folder finds the clone's validation
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    out = subprocess.run(
+        [sys.executable, "-m", "binlin.cli", "validate", "--sizes", "1"],
+        capture_output=True,
+        text=True,
+        cwd=Path(__file__).resolve().parent,
+        env=env,
+        check=False,
+    )
+    assert out.returncode == 2
+    assert out.stderr.splitlines()[-1].startswith(
+        "binlin validate: error: argument --sizes: '1': give sizes of at least 2"
+    )
 
 
 def test_validate_usage_and_errors_name_binlin_validate(tmp_path, capsys):

@@ -35,7 +35,7 @@ def no_runs(monkeypatch):
     monkeypatch.setattr(validation.bench_surface, "run", ran)
     for mod in (validation.hertz_line, validation.hertz_sphere, validation.trusses):
         monkeypatch.setattr(mod, "validate", ran)
-    for module, names in _RUNS.items():
+    for module, names in {**_RUNS, **_PARTS}.items():
         mod = importlib.import_module(module)
         for name in names:
             monkeypatch.setattr(mod, name, ran)
@@ -50,6 +50,12 @@ _RUNS = {
     "validation.bench_nonp": ("run", "small"),
     "validation.ngspice_check": ("circuits", "find_ngspice"),
 }
+#: what each part of ``python -m validation`` runs
+_PARTS = {
+    "validation.suite": ("run_suite",),
+    "validation.speed_error": ("run_speed_error",),
+    "validation.hard_cases": ("run_hard_cases",),
+}
 
 
 @pytest.mark.parametrize(
@@ -58,6 +64,9 @@ _RUNS = {
         (["--parts", "speed", "--sizes", "abc"], "argument --sizes: 'abc'"),
         (["--sizes", "-5"], "argument --sizes: '-5'"),
         (["--sizes", "300,,1000"], "argument --sizes: '300,,1000'"),
+        # the contact families have two zones or more
+        (["--parts", "speed", "--sizes", "1,2"], "'1,2': give sizes of at least 2"),
+        (["--sizes", "300,1"], "(1 must be at least 2)"),
         (["--repeats", "0"], "argument --repeats: 0 must be at least 1"),
         (["--repeats", "x"], "argument --repeats: 'x' is not an integer"),
         (["--bogus"], "unrecognized arguments: --bogus"),
@@ -99,11 +108,34 @@ def test_an_unusable_out_is_refused_before_the_run(tmp_path, capsys, no_runs, mo
     _refused(capsys, module, ["--out", ""], "argument --out: the folder name is empty")
 
 
-def test_out_folder_is_created_at_parse_time(tmp_path):
+def test_validation_main_checks_its_out_folder_at_parse_time_but_leaves_it_as_it_was(tmp_path):
     import validation.__main__ as vmain
 
     out = tmp_path / "new" / "report"
-    assert vmain._parser().parse_args(["--out", str(out)]).out == out and out.is_dir()
+    assert vmain._parser().parse_args(["--out", str(out)]).out == out
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "later", [["--budget", "0"], ["--repeats", "0"], ["--sizes", "1"], ["--bogus"]]
+)
+def test_a_refused_later_argument_leaves_no_out_folder_behind(tmp_path, capsys, no_runs, later):
+    (tmp_path / "kept").mkdir()
+    out = tmp_path / "kept" / "new" / "report"
+    _refused(capsys, "validation.__main__", ["--out", str(out), *later], later[0])
+    assert list(tmp_path.iterdir()) == [tmp_path / "kept"]
+    assert list((tmp_path / "kept").iterdir()) == []
+
+
+def test_out_folder_is_created_at_parse_time_and_writable_folder_is_not(tmp_path):
+    # the benchmarks write into their --out without creating it
+    from validation.arguments import out_folder, writable_folder
+
+    out = tmp_path / "new" / "report"
+    assert writable_folder(str(out)) == out and not (tmp_path / "new").exists()
+    assert out_folder(str(out)) == out and out.is_dir()
+    (out / "a report").write_text("")
+    assert writable_folder(str(out)) == out and (out / "a report").is_file()
 
 
 @pytest.mark.parametrize(

@@ -136,3 +136,16 @@ def test_each_kind_of_wrong_answer_fails_the_exit_code(kind):
     (finding,) = assess(results)["wrong"]
     assert kind.strip() in finding
     assert f"  * {finding}" in _headline_md(results)  # the headline says what is wrong
+
+
+def test_main_creates_its_out_folder_when_it_writes_the_report(monkeypatch, tmp_path, capsys):
+    import validation.__main__ as vmain
+    import validation.hard_cases
+
+    hard = [{"key": "k", "title": "a hard case", "ok": True, "rows": [], "verdict": "v"}]
+    monkeypatch.setattr(vmain, "_LATE", False)
+    monkeypatch.setattr(validation.hard_cases, "run_hard_cases", lambda **kw: hard)
+    out = tmp_path / "new" / "report"
+    assert vmain.main(["--parts", "hard", "--quiet", "--out", str(out)]) == 0
+    assert (out / "report.md").is_file() and (out / "report.json").is_file()
+    assert f"report written to {out / 'report.md'}" in capsys.readouterr().out

@@ -28,19 +28,30 @@ import subprocess  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from .arguments import description, out_folder, positive_float, positive_int  # noqa: E402
+from .arguments import (  # noqa: E402
+    at_least,
+    description,
+    positive_float,
+    positive_int,
+    writable_folder,
+)
 
 PROG = "python -m validation"
 DEFAULT_OUT = Path(__file__).resolve().parent / "out" / "report"
 PARTS = ("suite", "speed", "hard")
+#: the least size every family of the speed part builds: its contact
+#: problems (testing.bordered_contact, the Hertz line contact) need two zones
+SMALLEST_SIZE = 2
+_size = at_least(SMALLEST_SIZE)
 
 
 def _sizes(text: str) -> tuple[int, ...]:
     try:
-        return tuple(positive_int(x) for x in text.split(","))
+        return tuple(_size(x) for x in text.split(","))
     except argparse.ArgumentTypeError as exc:
         raise argparse.ArgumentTypeError(
-            f"{text!r}: give sizes >= 1 separated by commas ({exc})"
+            f"{text!r}: give sizes of at least {SMALLEST_SIZE} (the contact families have "
+            f"two zones or more) separated by commas ({exc})"
         ) from None
 
 
@@ -62,9 +73,9 @@ def _parser(prog: str = PROG) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--out",
-        type=out_folder,
+        type=writable_folder,
         default=str(DEFAULT_OUT),
-        help=f"output folder (default {DEFAULT_OUT})",
+        help=f"output folder, created when the report is written (default {DEFAULT_OUT})",
     )
     p.add_argument(
         "--parts",
@@ -88,7 +99,8 @@ def _parser(prog: str = PROG) -> argparse.ArgumentParser:
         "--sizes",
         type=_sizes,
         default=None,
-        help="speed part: comma-separated sizes (default 300,1000,3000)",
+        help=f"speed part: comma-separated sizes of at least {SMALLEST_SIZE} "
+        "(default 300,1000,3000)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     return p

@@ -10,13 +10,24 @@ thread variables after parsing, and those are read when numpy loads.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import inspect
 import math
+import os
 import re
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["positive_int", "positive_float", "fraction", "out_folder", "description"]
+__all__ = [
+    "at_least",
+    "positive_int",
+    "positive_float",
+    "fraction",
+    "out_folder",
+    "writable_folder",
+    "description",
+]
 
 
 def _integer(text: str, least: int) -> int:
@@ -27,6 +38,15 @@ def _integer(text: str, least: int) -> int:
     if value < least:
         raise argparse.ArgumentTypeError(f"{value} must be at least {least}")
     return value
+
+
+def at_least(least: int) -> Callable[[str], int]:
+    """An argparse type: ``text`` as an integer of at least ``least``."""
+
+    def integer(text: str) -> int:
+        return _integer(text, least)
+
+    return integer
 
 
 def positive_int(text: str) -> int:
@@ -63,13 +83,12 @@ def fraction(text: str) -> float:
     return value
 
 
-def out_folder(text: str) -> Path:
-    """An argparse type: the output folder ``text``, created now.
+def _usable_folder(text: str) -> Path:
+    """The folder ``text``, created with its parents and written into; an
+    ``ArgumentTypeError`` saying what is wrong if it cannot be.
 
-    The reports are written at the end of a run: a folder that cannot be
-    created or written into (a path under a regular file, ``/proc``) is
-    found before it starts. A file is actually written, because the
-    permission bits do not tell (root, ``/proc``).
+    A file is actually written, because the permission bits do not tell
+    (root, ``/proc``).
     """
     if not text:  # Path("") is the current folder
         raise argparse.ArgumentTypeError("the folder name is empty")
@@ -90,6 +109,41 @@ def out_folder(text: str) -> Path:
             f"{out} cannot be written into ({exc.strerror or exc})"
         ) from None
     return out
+
+
+def out_folder(text: str) -> Path:
+    """An argparse type: the output folder ``text``, created now.
+
+    For a command that writes into the folder without creating it. The
+    reports are written at the end of a run: a folder that cannot be
+    created or written into (a path under a regular file, ``/proc``) is
+    found before it starts. The folder stays when a later argument is
+    refused; :func:`writable_folder` leaves none behind.
+    """
+    return _usable_folder(text)
+
+
+def writable_folder(text: str) -> Path:
+    """An argparse type: the output folder ``text``, checked now as
+    :func:`out_folder` does but left as it was.
+
+    The folders the check creates are removed again, so that a command
+    whose later argument is refused leaves no empty folder behind; the
+    command creates the folder when it writes its reports
+    (``mkdir(parents=True, exist_ok=True)``).
+    """
+    out = Path(text)
+    # deepest first; os.path.exists, unlike Path.exists, answers False on
+    # any error, and the check below then says what the error is
+    made = [f for f in (out, *out.parents) if not os.path.exists(f)] if text else []
+    try:
+        return _usable_folder(text)
+    finally:
+        for folder in made:
+            # a folder the mkdir did not get to, or one another process
+            # has written into since: nothing of this check's to remove
+            with contextlib.suppress(OSError):
+                folder.rmdir()
 
 
 #: a Sphinx role, ``:func:`target```, ``:class:`~a.b.C``` or

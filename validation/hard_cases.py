@@ -212,6 +212,7 @@ def ill_conditioned(n: int = 200, seed: int = 1) -> dict[str, Any]:
         row = {
             **label,
             "cond_W": cond,
+            "other_branch": int(np.count_nonzero(sol.state != ref.state)),
             "err_tol_1e-12": tight["err_z"],
             "binlin": b,
             "binlin_tol_1e-12": tight,
@@ -224,7 +225,8 @@ def ill_conditioned(n: int = 200, seed: int = 1) -> dict[str, Any]:
     certified_tight = sum(r["binlin_tol_1e-12"]["success"] for r in rows)
     beyond = sum(r["err_tol_1e-12"] > r["error_bound"] for r in rows)
     ok = certified == certified_tight == len(rows) and not beyond
-    worst = max(r["binlin"]["err_z"] for r in rows)
+    worst_row = max(rows, key=lambda r: r["binlin"]["err_z"])
+    worst, other = worst_row["binlin"]["err_z"], worst_row["other_branch"]
     worst_tight = max(r["err_tol_1e-12"] for r in rows)
     return {
         "key": "ill_conditioned",
@@ -234,8 +236,14 @@ def ill_conditioned(n: int = 200, seed: int = 1) -> dict[str, Any]:
         "ok": bool(ok),
         "verdict": f"up to cond(W) = {max(r['cond_W'] for r in rows):.1e}: at the default "
         f"tolerance (1e-9) {_certified(certified, len(rows))}, with a worst forward error of "
-        f"{worst:.1e} (near-degenerate zones may take either branch within the tolerance, and "
-        f"cond(W) amplifies that); at tol=1e-12 {_certified(certified_tight, len(rows))}, the "
+        f"{worst:.1e} ("
+        + (
+            f"{other} zone(s) of that instance on the other branch than the reference's, which "
+            "the tolerance allows where a zone is nearly degenerate, and cond(W) amplifies"
+            if other
+            else "every zone of that instance on the reference's branch"
+        )
+        + f"); at tol=1e-12 {_certified(certified_tight, len(rows))}, the "
         f"worst error is {worst_tight:.1e}, "
         + (
             "within 10 cond(W) eps in every instance"
@@ -271,12 +279,10 @@ def mixed_units(n: int = 150, seed: int = 2) -> dict[str, Any]:
     raw = _contact_lcp(W * L0 / P0, v * L0, F * P0, "contact in SI units")
     z_true = np.concatenate([pl.z[:n] * P0, [pl.z[n] * L0]])
     rows = []
-    ok = True
     for label, problem in (("consistent units", pl.problem), ("SI (Pa, m)", raw)):
         zt = pl.z if problem is pl.problem else z_true
         b, sol = _binlin(problem, zt)
         rows.append({"units": label, "scaling": "none", "binlin": b, "peers": _peers(problem, zt)})
-        ok &= b["success"] and b["err_z"] < 1e-8
         scaled, s = symmetric_scaling(problem)
         sol_s = binlin.solve(scaled)
         z_back = s * sol_s.z
@@ -290,23 +296,26 @@ def mixed_units(n: int = 150, seed: int = 2) -> dict[str, Any]:
         }
         peers_s = _peers(scaled, zt / s)
         rows.append({"units": label, "scaling": "rescaled units", "binlin": bs, "peers": peers_s})
-        ok &= bs["success"] and bs["err_z"] < 1e-8
+    wrong = [r for r in rows if not (r["binlin"]["success"] and r["binlin"]["err_z"] < 1e-8)]
     return {
         "key": "mixed_units",
         "title": "Badly mixed units (Pa against micrometres)",
         "description": mixed_units.__doc__,
         "rows": rows,
-        "ok": bool(ok),
+        "ok": not wrong,
         "verdict": "; ".join(
             f"{r['units']}, {r['scaling']}: binlin {r['binlin']['status']}, "
             f"error {r['binlin']['err_z']:.1e}, certificate {r['binlin']['certificate']:.1e}"
             for r in rows
         )
-        + (
-            ""
-            if ok
-            else " - a certificate that passes with a wrong answer: one scale for all of w "
-            "lets micrometre penetrations pass next to forces of 1e9 (section 8's warning)"
+        + "".join(
+            f" - NOT correct in {r['units']}, {r['scaling']}: "
+            + (
+                "certified, but the error is above 1e-8 (a certificate that passes a wrong answer)"
+                if r["binlin"]["success"]
+                else "not certified"
+            )
+            for r in wrong
         ),
     }
 
@@ -339,9 +348,10 @@ def long_pivot_sequences(n: int = 120, updates: int = 2000, seed: int = 3) -> di
     Gauss-Jordan step on the same active set, and its iterate with the
     refined solution of that active set, as is the driver's final re-solve
     of that active set from the original data (what it recovers). Then
-    binlin solves the problem with the storage kernel and single pivots
-    from every zone out of contact (a long sequence of one-zone updates),
-    and its answer is compared with the reference.
+    binlin solves the problem with the storage kernel and single pivots,
+    starting from one zone in contact (the one of the least gap), so that
+    the others come into contact one at a time (a long sequence of one-zone
+    updates), and its answer is compared with the reference.
     """
     rows = []
     ok = True
@@ -384,13 +394,61 @@ def long_pivot_sequences(n: int = 120, updates: int = 2000, seed: int = 3) -> di
         "rows": rows,
         "ok": bool(ok),
         "verdict": "after {} updates: storage-matrix error {}, iterate error {}, "
-        "after the final re-solve {}".format(
+        "after the final re-solve {}; single pivots from one zone in contact: {}".format(
             updates,
             ", ".join(f"{r['history'][-1]['storage_error']:.1e} (L={r['length']:g})" for r in rows),
             ", ".join(f"{r['history'][-1]['iterate_error']:.1e}" for r in rows),
             ", ".join(f"{r['history'][-1]['resolved_error']:.1e}" for r in rows),
+            ", ".join(
+                f"{b['status']} in {b['iterations']} pivots, error {b['err_z']:.1e}"
+                for b in (r["binlin_single_pivots"] for r in rows)
+            ),
         ),
     }
+
+
+#: trace records of a start rather than of a reversal: their ``toggled``
+#: are the zones assumed active
+_STARTS = ("init", "lemke-start")
+
+
+def _degenerate_counts(sol: binlin.Solution, zones: np.ndarray) -> dict[str, int]:
+    """How the solve treated the degenerate ``zones`` (either branch is
+    correct there): how many it reversed after its first estimate, in how
+    many reversals in all, and how many end active."""
+    hit = np.concatenate(
+        [np.empty(0, np.int64), *(r.toggled for r in sol.trace if r.rule not in _STARTS)]
+    )
+    hit = hit[np.isin(hit, zones)]
+    return {
+        "degenerate": int(zones.size),
+        "reversed": int(np.unique(hit).size),
+        "reversals": int(hit.size),
+        "end_active": int(np.count_nonzero(sol.active[zones])),
+    }
+
+
+def _degenerate_text(row: dict[str, Any]) -> str:
+    return (
+        f"{row['case']}: {row['reversed']} of {row['degenerate']} zones of zero force and "
+        f"zero gap reversed after the first estimate ({row['reversals']} reversals), "
+        f"{row['end_active']} end active, error {row['binlin']['err_z']:.1e}"
+    )
+
+
+def _closing_load(W: np.ndarray, punch: np.ndarray, step: float) -> float:
+    """The load at which a rigid flat punch first closes the step around it.
+
+    With only the zones of ``punch`` (zero gap) in contact, the pressure is
+    the load times ``u / s`` (``u = W_PP^-1 1`` on the punch's zones ``P``,
+    ``s = sum(u)``) and the approach is the load over ``s``, so each gap
+    ``step`` at a zone ``O`` outside shrinks by ``(1 - W_OP u) / s`` per
+    unit load.
+    """
+    inside, outside = np.flatnonzero(punch), np.flatnonzero(~punch)
+    u = np.linalg.solve(W[np.ix_(inside, inside)], np.ones(inside.size))
+    closing = (1.0 - W[np.ix_(outside, inside)] @ u) / u.sum()
+    return float(step / closing.max())
 
 
 def degenerate_contact(n: int = 160, seed: int = 4) -> dict[str, Any]:
@@ -400,23 +458,34 @@ def degenerate_contact(n: int = 160, seed: int = 4) -> dict[str, Any]:
     * a random SPD LCP with planted degenerate zones (built as
       :func:`binlin.testing.degenerate` does), against its planted solution;
     * contact with the zones next to the contact band brought to zero gap
-      without load (touching, unloaded): either branch is right there;
-    * a rigid flat punch (``v = 0`` over a band, a step of ``0.01`` outside):
-      the force concentrates at the sharp edges.
+      without load (touching, unloaded);
+    * a rigid flat punch (``v = 0`` over a band, a step of ``0.01``
+      outside) at half the load that first closes the step, so that only
+      the punch is in contact: the force concentrates at its sharp edges.
+      The case checks both: no zone outside the punch in contact, the
+      largest force at an edge of the punch.
+
+    Either branch is correct at a degenerate or touching zone; the rows
+    count how many of them the solve reversed after its first estimate and
+    how many end active.
     """
     rng = np.random.default_rng(seed)
     rows = []
-    ok = True
     # as testing.degenerate builds it, keeping the planted solution: on an
     # SPD matrix it is the only one, and it does not come from binlin
     deg = testing.planted(
         testing.spd_matrix(n, rng, 1e2), rng, n_degenerate=max(1, n // 4), name="degenerate"
     )
     b, sol = _binlin(deg.problem, deg.z)
+    zones = np.flatnonzero((deg.z == 0) & (deg.w == 0))
     rows.append(
-        {"case": "SPD with degenerate zones", "binlin": b, "peers": _peers(deg.problem, deg.z)}
+        {
+            "case": "SPD with degenerate zones",
+            **_degenerate_counts(sol, zones),
+            "binlin": b,
+            "peers": _peers(deg.problem, deg.z),
+        }
     )
-    ok &= b["success"] and b["err_z"] < 1e-9
 
     pl = testing.bordered_contact_planted(n, rng, fraction=0.4, length=0.05)
     band = np.flatnonzero(pl.active[:n])
@@ -425,35 +494,57 @@ def degenerate_contact(n: int = 160, seed: int = 4) -> dict[str, Any]:
     q = pl.problem.q.copy()
     q[touching] -= pl.w[touching]  # zero gap, zero force: touching but unloaded
     p_touch = binlin.LCP(pl.problem.operator, q, free=pl.problem.free, name="touching")
-    z_planted = pl.z
-    b, sol = _binlin(p_touch, z_planted)
+    b, sol = _binlin(p_touch, pl.z)
     b["degenerate_zones"] = touching.tolist()
-    rows.append({"case": "touching but unloaded", "binlin": b, "peers": _peers(p_touch, z_planted)})
-    ok &= b["success"] and b["err_z"] < 1e-9
+    rows.append(
+        {
+            "case": "touching but unloaded",
+            **_degenerate_counts(sol, touching),
+            "binlin": b,
+            "peers": _peers(p_touch, pl.z),
+        }
+    )
+    ok = all(r["binlin"]["success"] and r["binlin"]["err_z"] < 1e-9 for r in rows)
 
     x = np.linspace(0, 1, n)
     W = testing.contact_kernel(n, 0.05)
     punch = np.abs(x - 0.5) <= 0.2
-    v = np.where(punch, 0.0, 0.01)
-    p_punch = _contact_lcp(W, v, 1.0, "flat punch")
+    edges = np.flatnonzero(punch)[[0, -1]]
+    step = 0.01
+    load = 0.5 * _closing_load(W, punch, step)
+    p_punch = _contact_lcp(W, np.where(punch, 0.0, step), load, "flat punch")
     ref = reference(p_punch)
     b, sol = _binlin(p_punch, ref.z)
     f = sol.z[:n]
-    edge = float(f[punch].max())
     centre = float(f[np.argmin(np.abs(x - 0.5))])
-    b["edge_over_centre"] = edge / centre if centre > 0 else float("inf")
-    rows.append({"case": "flat punch, sharp edges", "binlin": b, "peers": _peers(p_punch, ref.z)})
-    ok &= b["success"] and b["err_z"] < 1e-9 and edge > centre
+    b["edge_over_centre"] = float(f[edges].max()) / centre if centre > 0 else float("inf")
+    largest = int(np.argmax(f))
+    outside = int(np.count_nonzero(f[~punch] > 0))
+    at_edge = largest in edges
+    rows.append(
+        {
+            "case": "flat punch, sharp edges",
+            "load": load,
+            "outside_in_contact": outside,
+            "largest_force_zone": largest,
+            "punch_edges": edges.tolist(),
+            "binlin": b,
+            "peers": _peers(p_punch, ref.z),
+        }
+    )
+    ok &= b["success"] and b["err_z"] < 1e-9 and outside == 0 and at_edge
     return {
         "key": "degenerate",
         "title": "Degenerate zones, flat punch, touching but unloaded points",
         "description": degenerate_contact.__doc__,
         "rows": rows,
         "ok": bool(ok),
-        "verdict": "binlin's tolerance treats zero-force zero-gap zones as correctly specified on "
-        "either "
-        "branch, so degenerate zones do not toggle; the punch's edge force is "
-        f"{rows[-1]['binlin']['edge_over_centre']:.1f} times its centre force",
+        "verdict": "; ".join(_degenerate_text(r) for r in rows[:2])
+        + f"; flat punch at half the load that closes its step (F = {load:.3g}): {outside} "
+        f"zone(s) outside the punch in contact, the largest force at zone {largest}, "
+        + ("" if at_edge else "NOT ")
+        + f"an edge of the punch (zones {edges[0]} and {edges[1]}), "
+        f"{b['edge_over_centre']:.1f} times the centre force, error {b['err_z']:.1e}",
     }
 
 
@@ -510,7 +601,8 @@ def cycling_and_exponential(sizes: tuple[int, ...] = (8, 12, 16)) -> dict[str, A
         "rows": rows,
         "ok": bool(ok),
         "verdict": f"the safeguarded default {'solves' if ok else 'does NOT solve'} every "
-        "instance; see the iteration counts per policy",
+        f"instance; the block rule alone on block_cycling: {rows[0]['binlin']['status']} after "
+        f"{rows[0]['binlin']['iterations']} iterations; see the iteration counts per policy",
     }
 
 
@@ -543,7 +635,8 @@ def near_singular_psd(n: int = 60, seed: int = 5) -> dict[str, Any]:
         "rows": rows,
         "ok": bool(ok),
         "verdict": "; ".join(
-            f"delta={r['delta']:g}: {r['binlin']['status']} via {r['binlin']['method']}"
+            f"delta={r['delta']:g}: {r['binlin']['status']} via {r['binlin']['method']}, "
+            f"w error {r['binlin']['err_w']:.1e}"
             for r in rows
         ),
     }
