@@ -127,15 +127,35 @@ def test_a_refused_later_argument_leaves_no_out_folder_behind(tmp_path, capsys, 
     assert list((tmp_path / "kept").iterdir()) == []
 
 
-def test_out_folder_is_created_at_parse_time_and_writable_folder_is_not(tmp_path):
-    # the benchmarks write into their --out without creating it
-    from validation.arguments import out_folder, writable_folder
+def test_writable_folder_is_checked_but_not_left_behind(tmp_path):
+    from validation.arguments import writable_folder
 
     out = tmp_path / "new" / "report"
     assert writable_folder(str(out)) == out and not (tmp_path / "new").exists()
-    assert out_folder(str(out)) == out and out.is_dir()
+    out.mkdir(parents=True)
     (out / "a report").write_text("")
     assert writable_folder(str(out)) == out and (out / "a report").is_file()
+
+
+@pytest.mark.parametrize(
+    "module, later",
+    [
+        ("validation.bench_kernels", ["--sizes", "0"]),
+        ("validation.bench_nonp", ["--repeats", "0"]),
+        ("validation.bench_oracle", ["--repeats", "0"]),
+        ("validation.bench_sparse", ["--repeats", "0"]),
+        ("validation.bench_threads", ["--repeats", "0"]),
+        ("validation.ngspice_check", ["--no-such-option"]),
+    ],
+)
+def test_a_benchmark_whose_argument_is_refused_leaves_no_out_folder(
+    tmp_path, capsys, module, later
+):
+    out = tmp_path / "new" / "report"
+    with pytest.raises(SystemExit) as exc:
+        importlib.import_module(module).main(["--out", str(out), *later])
+    assert exc.value.code == 2
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize(

@@ -24,7 +24,6 @@ __all__ = [
     "positive_int",
     "positive_float",
     "fraction",
-    "out_folder",
     "writable_folder",
     "description",
 ]
@@ -111,26 +110,16 @@ def _usable_folder(text: str) -> Path:
     return out
 
 
-def out_folder(text: str) -> Path:
-    """An argparse type: the output folder ``text``, created now.
-
-    For a command that writes into the folder without creating it. The
-    reports are written at the end of a run: a folder that cannot be
-    created or written into (a path under a regular file, ``/proc``) is
-    found before it starts. The folder stays when a later argument is
-    refused; :func:`writable_folder` leaves none behind.
-    """
-    return _usable_folder(text)
-
-
 def writable_folder(text: str) -> Path:
-    """An argparse type: the output folder ``text``, checked now as
-    :func:`out_folder` does but left as it was.
+    """An argparse type: the output folder ``text``, checked now but left
+    as it was.
 
-    The folders the check creates are removed again, so that a command
-    whose later argument is refused leaves no empty folder behind; the
-    command creates the folder when it writes its reports
-    (``mkdir(parents=True, exist_ok=True)``).
+    The reports are written at the end of a run: a folder that cannot be
+    created or written into (a path under a regular file, ``/proc``) is
+    found before it starts. The folders the check creates are removed
+    again, so that a command whose later argument is refused leaves no
+    empty folder behind; the command creates the folder once its arguments
+    are accepted (``mkdir(parents=True, exist_ok=True)``).
     """
     out = Path(text)
     # deepest first; os.path.exists, unlike Path.exists, answers False on

@@ -101,11 +101,12 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     )
     ap.add_argument(
         "--out",
-        type=arguments.out_folder,
+        type=arguments.writable_folder,
         default=str(Path(__file__).resolve().parent / "out" / "bench_kernels"),
         help="output folder, created at the start (default: %(default)s)",
     )
     args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)  # every argument is accepted now
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = str(args.threads)
     if "numpy" in sys.modules:

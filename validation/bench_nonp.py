@@ -45,7 +45,7 @@ import numpy as np  # noqa: E402
 import binlin  # noqa: E402
 from binlin.engine.driver import _default_max_iter  # noqa: E402
 
-from .arguments import description, out_folder, positive_int  # noqa: E402
+from .arguments import description, positive_int, writable_folder  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "out" / "bench_nonp"
 FAMILIES = ("indefinite", "gaussian", "psd_lowrank")
@@ -171,11 +171,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="n = 60, one seed")
     ap.add_argument(
         "--out",
-        type=out_folder,
+        type=writable_folder,
         default=str(OUT),
         help="output folder, created at the start (default: %(default)s)",
     )
     args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)  # every argument is accepted now
     sizes, seeds = ([60], 1) if args.quick else (args.sizes, args.seeds)
     rows = run(sizes, seeds, args.repeats)
     few = small(20 if args.quick else SMALL_PROBLEMS)

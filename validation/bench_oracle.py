@@ -98,7 +98,7 @@ from binlin.engine.kernel import ACTIVE  # noqa: E402
 from binlin.engine.sequence import Sweep  # noqa: E402
 from binlin.operators import BorderedOperator, DenseOperator  # noqa: E402
 
-from .arguments import count, description, fraction, out_folder, positive_int  # noqa: E402
+from .arguments import count, description, fraction, positive_int, writable_folder  # noqa: E402
 
 OUT = Path(__file__).parent / "out" / "bench_oracle"
 TARGET_MEDIAN, TARGET_WORST, TARGET_SWEEP = 2.5, 5.0, 1.5
@@ -812,7 +812,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
     ap.add_argument(
         "--out",
-        type=out_folder,
+        type=writable_folder,
         default=str(OUT),
         help="output folder, created at the start (default: %(default)s)",
     )
@@ -825,6 +825,7 @@ def main(argv: list[str] | None = None) -> int:
         "--out instead of running; a later folder's case replaces an earlier one's",
     )
     args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)  # every argument is accepted now
     if args.merge:
         return merge(args.merge, args.out)
     if args.quick:

@@ -45,7 +45,7 @@ import numpy as np  # noqa: E402
 
 import binlin  # noqa: E402
 
-from .arguments import count, description, out_folder, positive_int  # noqa: E402
+from .arguments import count, description, positive_int, writable_folder  # noqa: E402
 from .problems import obstacle, tridiagonal  # noqa: E402
 
 FAMILIES = {"tridiagonal": tridiagonal, "obstacle": obstacle}
@@ -145,11 +145,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dense-max", type=count, default=10000, help="largest n also stored dense")
     ap.add_argument(
         "--out",
-        type=out_folder,
+        type=writable_folder,
         default=str(Path(__file__).resolve().parent / "out" / "bench_sparse"),
         help="output folder, created at the start (default: %(default)s)",
     )
     args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)  # every argument is accepted now
     rows = run(args.sizes, args.families, args.repeats, args.dense_max)
     meta = {"machine": platform.platform(), "repeats": args.repeats}
     (args.out / "bench_sparse.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))

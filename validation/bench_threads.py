@@ -37,7 +37,7 @@ import sys
 import time
 from pathlib import Path
 
-from .arguments import description, fraction, out_folder, positive_int
+from .arguments import description, fraction, positive_int, writable_folder
 
 OUT = Path(__file__).resolve().parent / "out" / "bench_threads"
 CONFIGS = ("library", "binlin", "one")
@@ -207,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="one small case, one round")
     ap.add_argument(
         "--out",
-        type=out_folder,
+        type=writable_folder,
         default=str(OUT),
         help="output folder, created at the start (default: %(default)s)",
     )
@@ -215,6 +215,7 @@ def main(argv: list[str] | None = None) -> int:
         "--child", nargs=3, metavar=("CONFIG", "CASE", "REPEATS"), help=argparse.SUPPRESS
     )
     args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)  # every argument is accepted now
     if args.child:
         config, case, repeats = args.child
         print(json.dumps(child(config, case, int(repeats))))

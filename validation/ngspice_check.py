@@ -52,7 +52,7 @@ from binlin.circuits import Circuit, Resistor
 from binlin.circuits import library as lib
 from binlin.circuits.ngspice import ROFF, RSW, NgspiceError, find_ngspice, run_ngspice
 
-from .arguments import description, out_folder, positive_int
+from .arguments import description, positive_int, writable_folder
 
 DEFAULT_OUT = Path(__file__).resolve().parent / "out" / "ngspice"
 RTOL = 1e-4
@@ -375,7 +375,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument(
         "--out",
-        type=out_folder,
+        type=writable_folder,
         default=str(DEFAULT_OUT),
         help=f"output folder (default {DEFAULT_OUT})",
     )
@@ -386,6 +386,7 @@ def main(argv: list[str] | None = None) -> int:
         help="timed repeats per circuit (median reported)",
     )
     args = p.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)  # every argument is accepted now
     if find_ngspice() is None:
         print(
             "ngspice is not installed (apt-get install ngspice); nothing to compare",
