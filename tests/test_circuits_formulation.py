@@ -346,6 +346,47 @@ def test_names_fold_ascii_case_only() -> None:
         c.add_current_source("ı1", "ß", "0", 1.0)
 
 
+_SOURCE_FREE = """no sources: every current is exactly 0
+R1 b a {r}
+R2 c 0 63608.9
+R3 d b 18721.2
+D1 c b DA
+D2 d 0 DB
+D3 a d DC
+D4 d a DD
+D5 b e DE
+.model DA D(VF=0.0134)
+.model DB D(VF=0.0685 RON=2.47)
+.model DC D(VF=0.769)
+.model DD D(VF=0.747 RON=526)
+.model DE D(VF=0.448)
+"""
+
+
+@pytest.mark.parametrize("r", ["3.56613u", "2.5u", "1u", "100n"])
+def test_rounding_noise_behind_a_large_conductance_is_no_current(r: str) -> None:
+    # the microohm resistor's KCL terms (kiloamperes) cancel; their rounding leaves
+    # picoamperes in D1 or, through the voltage errors, in D2: no diode conducts
+    op = Circuit.from_netlist(_SOURCE_FREE.format(r=r)).operating_point()
+    assert set(op.diode_states.values()) == {"off"}, dict(op.diode_states)
+    assert max(abs(x) for x in op.currents.values()) < 1e-10
+
+
+@pytest.mark.parametrize("r", ["1u", "1n", "100p"])
+@pytest.mark.parametrize("vin", [1.0, 100.0])
+def test_a_real_current_behind_a_large_conductance_is_on(r: str, vin: float) -> None:
+    # ... while milliamperes from the same kind of node are far above that rounding
+    c = Circuit.from_netlist(
+        f"t\nV1 in 0 {vin}\nR1 in a {r}\nR3 a 0 1meg\nD1 a b DM\nR2 b 0 1k\n"
+        "D2 a c DM\nI1 c 0 1m\nR4 c 0 1meg\n.model DM D\n"
+    )
+    op = c.operating_point()
+    assert dict(op.diode_states) == {"D1": "on", "D2": "on"}
+    # v(a) is vin less the microvolt R1 drops at most
+    assert op.currents["D1"] == pytest.approx(vin / 1e3, rel=1e-6)
+    assert op.currents["D2"] == pytest.approx(1e-3 + vin / 1e6, rel=1e-6)
+
+
 def test_linear_circuit_without_diodes() -> None:
     c = Circuit.from_netlist("V1 a 0 9\nR1 a b 1k\nR2 b 0 2k\nI1 0 b 1m\n")
     op = c.operating_point()

@@ -16,6 +16,7 @@ from binlin.circuits import (
     CurrentSource,
     Diode,
     DiodeModel,
+    NameMap,
     Resistor,
     VoltageSource,
     parse_value,
@@ -180,6 +181,51 @@ def test_control_block_and_ignored_cards() -> None:
     )
     c = Circuit.from_netlist(text)
     assert len(c.elements) == 2
+
+
+@pytest.mark.parametrize(
+    "tail",
+    [",,,", "()", "= =", "junk words (((", "+ more", "R1 a 0", "Q1 a b c", ".control", ".tran 1n"],
+)
+def test_text_after_end_is_ignored_unread(tail: str) -> None:
+    # the docs: anything after .end is ignored, punctuation-only lines included
+    c = Circuit.from_netlist(f"t\nV1 a 0 5\nR1 a 0 1k\n.end\n{tail}\n")
+    assert [e.name for e in c.elements] == ["V1", "R1"]
+
+
+def test_control_block_lines_are_skipped_unread() -> None:
+    # a front end's commands (punctuation, continuations after .endc) are no cards
+    text = "t\nV1 a 0 5\n.control\n()\n+ ,,,\n.endc\n+ (x)\nR1 a 0 1k\n"
+    assert [e.name for e in Circuit.from_netlist(text).elements] == ["V1", "R1"]
+    with pytest.raises(ProblemError, match=r"line 3: '\(\)' is not a card"):
+        Circuit.from_netlist("t\nV1 a 0 5\n()\nR1 a 0 1k\n.end\n")
+    with pytest.raises(ProblemError, match="not closed by .endc"):
+        Circuit.from_netlist("t\nV1 a 0 5\n.control\nop\n.end\n")
+
+
+@pytest.mark.parametrize(
+    "grounds", [("gnd", "GND"), ("0", "gnd"), ("Gnd", "0", "GND"), ("GND", "gND")]
+)
+def test_ground_is_listed_once_however_written(grounds: tuple[str, ...]) -> None:
+    cards = [f"R{k} a {g} 1k" for k, g in enumerate(grounds, start=1)]
+    text = "t\nV1 a {} 5\n{}\nR9 a b 1k\nR8 b {} 1k\n".format(
+        grounds[0], "\n".join(cards), grounds[-1]
+    )
+    op = Circuit.from_netlist(text).operating_point()
+    assert list(op.voltages) == ["0", "a", "b"]
+    assert all(op.voltages[g] == 0.0 for g in (*grounds, "0", "gnd", "GND"))
+    sweep = Circuit.from_netlist(text).dc_sweep("V1", [1.0, 2.0])
+    assert list(sweep.voltages) == ["0", "a", "b"]
+
+
+def test_name_map_stores_each_name_once() -> None:
+    m = NameMap({"OUT": 1.0, "out": 2.0, "gnd": 0.0, "0": 0.5})
+    assert dict(m) == {"OUT": 2.0, "gnd": 0.5}
+    m["Out"] = 3.0
+    assert m.setdefault("oUT", 9.0) == 3.0 and m.setdefault("in", 4.0) == 4.0
+    m.update({"GND": 1.5}, IN=5.0)
+    assert dict(m) == {"OUT": 3.0, "gnd": 1.5, "in": 5.0}
+    assert m["0"] == m["Gnd"] == 1.5 and "ß" not in NameMap({"ss": 1})
 
 
 def test_python_build_equals_netlist() -> None:

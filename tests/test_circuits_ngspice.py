@@ -11,9 +11,10 @@ import subprocess
 import numpy as np
 import pytest
 
+from binlin import ParameterError
 from binlin.circuits import Circuit, Resistor
 from binlin.circuits import library as lib
-from binlin.circuits.ngspice import ngspice_netlist, run_ngspice
+from binlin.circuits.ngspice import NgspiceError, ngspice_netlist, run_ngspice
 
 pytestmark = [
     pytest.mark.ngspice,
@@ -176,3 +177,87 @@ def test_numeric_node_names() -> None:
             "V1 1 0 5\nR1 1 2 1k\nD1 2 3 DM\nR2 3 0 1k\nD2 0 3 DM\n.model DM D(VF=0.6)\n"
         )
     )
+
+
+_CLAMP = (
+    "{title}\nV1 in 0 5\nR1 in {node} 1k\nR2 {node} 0 2k\n{diode} {node} 0 DI\n"
+    ".model DI D(VF=0.7)\n"
+)
+
+
+@pytest.mark.parametrize(
+    ("title", "node", "diode"),
+    [
+        ("Error amplifier clamp", "c", "D1"),
+        ("clamp", "error", "D1"),
+        ("clamp", "c", "Derror"),
+        ("op simulation(s) aborted", "aborted", "Dno_convergence"),
+        ("singular matrix; iteration limit; ERROR: fatal", "Error:", "DError"),
+    ],
+)
+def test_names_saying_error_do_not_fail_the_run(title: str, node: str, diode: str) -> None:
+    # ngspice echoes the title and prints every node: only its own reports count
+    c = Circuit.from_netlist(_CLAMP.format(title=title, node=node, diode=diode), title=True)
+    compare(c)
+    assert run_ngspice(c).voltages[node] == pytest.approx(0.7, abs=1e-4)
+
+
+def test_names_ngspice_would_not_keep_are_passed_under_its_own() -> None:
+    # ngspice merges é and ß (non-ASCII), "x and x (quotes), µ and u (its micro sign),
+    # refuses b{ (an expression) and reads ac after a source's nodes as a keyword
+    nodes = ["é", "ß", '"x', "x", "µ", "u", "b{", "ac"]
+    cards = ["Tëst µ {circuit} 'quoted' (title)", "Vé in 0 5", "Iµ 0 ac 1m", "Rac ac 0 3k"]
+    for k, n in enumerate(nodes):
+        cards += [f"Rª{k} in {n} {k + 1}k", f"Rß{k} {n} 0 {2 * k + 1}k"]
+    cards += ["Dé é ac DM", "Dß ac ß DM", ".model DM D(VF=0.3 RON=2)"]
+    c = Circuit.from_netlist("\n".join(cards) + "\n", title=True)
+    assert set(c.nodes) == {"in", *nodes}
+    compare(c)
+    ng = run_ngspice(c)
+    assert dict(ng.diode_states) == dict(c.operating_point().diode_states)
+    # below the title only ASCII cards of binlin's names, each after its element as named
+    body = ng.netlist.splitlines()[1:]
+    assert all(line.isascii() for line in body if not line.startswith("*"))
+    assert "* Dé é ac" in body
+
+
+@pytest.mark.parametrize(
+    ("option", "value"), [("rsw", 0.0), ("roff", -1.0), ("roff", float("nan")), ("timeout", 0)]
+)
+def test_switch_resistances_and_timeout_are_checked(option: str, value: float) -> None:
+    c = lib.half_wave_rectifier()
+    with pytest.raises(ParameterError, match=f"{option}: must be a finite number > 0"):
+        run_ngspice(c, **{option: value})
+    if option != "timeout":
+        with pytest.raises(ParameterError, match=f"{option}: must be"):
+            ngspice_netlist(c, **{option: value})
+
+
+def test_ngspice_failures_are_reported(tmp_path) -> None:
+    # an error line of ngspice's own on stderr fails the run, whatever it printed
+    divider = Circuit.from_netlist("V1 a 0 5\nR1 a b 1k\nR2 b 0 1k\n")
+    fake = tmp_path / "ngspice"
+    fake.write_text(
+        "#!/bin/sh\nprintf 'n1 = 5\\nn2 = 2.5\\nv1#branch = -2.5e-3\\n'\n"
+        "echo 'Error: singular matrix' >&2\n"
+    )
+    fake.chmod(0o755)
+    with pytest.raises(NgspiceError, match=r"exit status 0: Error: singular matrix"):
+        run_ngspice(divider, executable=str(fake))
+    # its exit status, and the values it must print, are judged too
+    for status, printed, match in [
+        (1, "n1 = 5\nn2 = 2.5\nv1#branch = -2.5e-3", "exit status 1"),
+        (0, "n1 = 5\nv1#branch = -2.5e-3", r"printed no voltage for node 'b' \(n2\)"),
+        (0, "n1 = 5\nn2 = 2.5", r"printed no current for 'V1' \(V1#branch\)"),
+    ]:
+        fake = tmp_path / "ngspice"
+        fake.write_text(f"#!/bin/sh\ncat <<'EOF'\n{printed}\nEOF\nexit {status}\n")
+        fake.chmod(0o755)
+        with pytest.raises(NgspiceError, match=match):
+            run_ngspice(divider, executable=str(fake))
+    fake.write_text("#!/bin/sh\nprintf 'n1 = 5\\nn2 = 2.5\\nv1#branch = -2.5e-3\\n'\n")
+    assert dict(run_ngspice(divider, executable=str(fake)).voltages) == {
+        "0": 0.0,
+        "a": 5.0,
+        "b": 2.5,
+    }

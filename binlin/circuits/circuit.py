@@ -55,20 +55,63 @@ __all__ = ["Circuit", "OperatingPoint", "NameMap", "DENSE_MAX"]
 #: circuits with at most this many MLCP rows hand the engine a dense M
 DENSE_MAX = 400
 
+_EPS = float(np.finfo(np.float64).eps)
+
 
 class NameMap(dict):
     """A dict keyed by element or node names as written, looked up
     case-insensitively as SPICE names are (``op.voltages["OUT"]`` finds
     ``out``): in ASCII letters only (:func:`~binlin.circuits.elements.fold`),
-    so ``ß`` does not find ``ss``."""
+    so ``ß`` does not find ``ss``. The ground aliases are one name
+    (``op.voltages["gnd"]`` finds ``"0"``), as they are one node.
+
+    Storing under a name already present in another spelling (``GND``
+    beside ``gnd``, ``OUT`` beside ``out``) replaces that entry's value and
+    keeps its first spelling, so no name is listed twice.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__()
+        self.update(*args, **kwargs)
 
     def _fold(self, key: Any) -> Any:
         if isinstance(key, str) and not dict.__contains__(self, key):
-            folded = fold(key)
+            folded = node_key(key)
             for k in self:
-                if isinstance(k, str) and fold(k) == folded:
+                if isinstance(k, str) and node_key(k) == folded:
                     return k
         return key
+
+    def __setitem__(self, key: Any, value: Any) -> None:
+        dict.__setitem__(self, self._fold(key), value)
+
+    def setdefault(self, key: Any, default: Any = None) -> Any:
+        """The value of ``key`` (looked up as ``[]`` does), first stored as
+        ``default`` if no spelling of the name is present.
+
+        Parameters
+        ----------
+        key : str
+            An element or node name.
+        default : object, optional
+            The value stored when the name is absent (default None).
+
+        Returns
+        -------
+        object
+        """
+        return dict.setdefault(self, self._fold(key), default)
+
+    def update(self, *args: Any, **kwargs: Any) -> None:
+        """Store each name and value (a mapping, pairs or keywords) as ``[]=`` does.
+
+        Parameters
+        ----------
+        *args, **kwargs
+            As for :meth:`dict.update`.
+        """
+        for key, value in dict(*args, **kwargs).items():
+            self[key] = value
 
     def __getitem__(self, key: Any) -> Any:
         k = self._fold(key)
@@ -104,7 +147,8 @@ class OperatingPoint:
     Attributes
     ----------
     voltages : NameMap
-        Node name -> voltage (V), ground (``"0"``) included as 0.
+        Node name -> voltage (V), ground included once, as ``"0"`` with
+        value 0 (found under ``gnd`` too).
     currents : NameMap
         Element name -> current (A), SPICE's signs: a resistor's from its
         first node to its second, a diode's from anode to cathode, a current
@@ -112,7 +156,8 @@ class OperatingPoint:
         terminal (ngspice's ``i(v1)``: negative when it delivers power).
     diode_states : NameMap
         Diode name -> ``"on"`` (conducting: the active branch, with a current
-        above the solution's tolerance) or ``"off"``. A diode exactly at its
+        above the solution's tolerance and above what the rounding of the
+        circuit's KCL rows can put through it) or ``"off"``. A diode exactly at its
         threshold (no current, no reverse margin) satisfies both branches
         and is reported ``"off"``.
     solution : binlin.Solution
@@ -526,10 +571,6 @@ class Circuit(BinarySystem):
         N, m = mna.n_nodes, len(mna.voltage_sources)
         v = dict(zip((fold(n) for n in mna.nodes), z[:N].tolist(), strict=True))
         voltages = NameMap({"0": 0.0})
-        for e in self._elements:
-            for node in e.nodes:
-                if is_ground(node):
-                    voltages.setdefault(node, 0.0)
         for node, x in zip(mna.nodes, z[:N].tolist(), strict=True):
             voltages[node] = x
 
@@ -555,15 +596,63 @@ class Circuit(BinarySystem):
         # threshold, where both branches hold; it is reported as not conducting.
         # "No current" is judged on the circuit's own current scale, floored at
         # what its voltage scale drives through its largest resistor, so that
-        # rounding noise in a circuit where nothing flows is not mistaken for a scale
+        # rounding noise in a circuit where nothing flows is not mistaken for a
+        # scale; nor is a current the rounding of the KCL rows can put through it
         i_scale = max((abs(x) for x in currents.values()), default=0.0)
         if mna.resistors:
             v_scale = max(np.abs(q).max(initial=0.0), np.abs(z[:N]).max(initial=0.0))
             i_scale = max(i_scale, v_scale / max(r.resistance for r in mna.resistors))
         floor = solution.certificate.tol * i_scale
+        above = [k for k, d in enumerate(mna.diodes) if active[d.name] and i[d.name] > floor]
+        hidden = self._hidden_current(solution.active, z, q, above)
+        on = {mna.diodes[k].name for k in above if i[mna.diodes[k].name] > hidden[k]}
         for d in mna.diodes:
-            states[d.name] = "on" if active[d.name] and i[d.name] > floor else "off"
+            states[d.name] = "on" if d.name in on else "off"
         return OperatingPoint(voltages, currents, states, solution)
+
+    def _hidden_current(
+        self, basic: np.ndarray, z: np.ndarray, q: np.ndarray, diodes: list[int]
+    ) -> dict[int, float]:
+        """The most current that the rounding of the KCL rows at ``z`` can
+        put through each of ``diodes`` (positions in ``mna.diodes``), with
+        the branches of ``basic`` (the solution's active rows).
+
+        A row's ``k`` terms (``M_kj z_j`` and the injection ``q_k``) of total
+        size ``s`` sum to within ``gamma_k s``, ``gamma_k = k eps / (1 - k
+        eps)`` (Higham's bound), so ``z`` is exact for the circuit with a
+        current ``rho_k`` (that rounding plus the row's own residual)
+        injected at each node ``k``. Diode ``d`` carries the fraction
+        ``T_dk`` of an injection at node ``k`` (a row of the inverse of the
+        active block, which is symmetric), hence up to ``sum_k |T_dk|
+        rho_k`` of them. In a network of positive resistors no branch carries
+        more than the current injected, ``|T_dk| <= 1``, so ``sum_k rho_k``
+        bounds them all: it is taken where the diode's current exceeds it
+        already, and where the active block is singular. Large conductances
+        lift these currents far above the circuit's own: at a microohm
+        resistor terms of kiloamperes cancel; a stiff source beside it takes
+        their rounding, a high-impedance rest of the circuit passes it on.
+        """
+        mna = self.mna
+        N, F = mna.n_nodes, mna.n_free
+        rows = mna.M[:N]
+        k = np.diff(rows.indptr) + (q[:N] != 0)
+        gamma = k * _EPS / (1.0 - k * _EPS)
+        rho = np.abs(rows @ z + q[:N]) + gamma * (abs(rows) @ np.abs(z) + np.abs(q[:N]))
+        hidden = dict.fromkeys(diodes, float(rho.sum()))
+        check = [d for d in diodes if z[F + d] <= hidden[d]]
+        B = np.flatnonzero(basic)
+        try:
+            lu = spla.splu(sp.csc_matrix(mna.M[B][:, B])) if check else None
+        except RuntimeError:  # singular: only the bound of every branch holds
+            lu = None
+        if lu is not None:
+            at = dict(zip(B.tolist(), range(B.size), strict=True))
+            rhs = np.zeros((B.size, len(check)))
+            rhs[[at[F + d] for d in check], np.arange(len(check))] = 1.0
+            # the node rows are equality rows, basic in every solution
+            T = lu.solve(rhs)[[at[n] for n in range(N)]]
+            hidden.update(zip(check, (np.abs(T).T @ rho).tolist(), strict=True))
+        return hidden
 
     # ------------------------------------------------------------------ analyses
     def initial_estimate(self, q: np.ndarray | None = None) -> np.ndarray:

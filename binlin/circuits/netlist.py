@@ -198,16 +198,28 @@ def _strip_comment(raw: str) -> str:
 
 
 def _cards(text: str) -> list[_Card]:
+    """The cards before ``.end``, without ``.control`` ... ``.endc`` blocks.
+
+    The scan stops at ``.end``: what follows is ignored unread, so it cannot
+    raise. A control block's lines (``+`` lines after its ``.endc``
+    included) are commands for a SPICE front end, skipped as read.
+    """
     cards: list[_Card] = []
+    in_control = False
+    # a '+' line continues the line before it, which may be a skipped control line
+    continues_skipped = False
     for number, raw in enumerate(text.splitlines(), start=1):
-        if _TITLE_CARD.match(raw):
+        if not in_control and _TITLE_CARD.match(raw):
             # ';' and '$' are text in a title (as in ngspice), so any title reads back
             cards.append(_Card((".title",), number, raw.strip()))
+            continues_skipped = False
             continue
         s = _strip_comment(raw)
         if not s or s.startswith("*"):
             continue
-        if s.startswith("+"):
+        if s.startswith("+") and not in_control:
+            if continues_skipped:
+                continue
             if not cards:
                 raise ProblemError(
                     f"line {number}: a '+' continuation line with no card before it to continue"
@@ -217,9 +229,19 @@ def _cards(text: str) -> list[_Card]:
             cards[-1] = _Card(prev.tokens + _tokens(rest), prev.line, f"{prev.text} {rest}")
             continue
         tokens = _tokens(s)
+        key = fold(tokens[0]) if tokens else ""
+        if in_control or key == ".control":
+            in_control = key != ".endc"
+            continues_skipped = True
+            continue
+        if key == ".end":
+            break
         if not tokens:
             raise ProblemError(f"line {number}: {s!r} is not a card (no name, nodes or values)")
         cards.append(_Card(tokens, number, s))
+        continues_skipped = False
+    if in_control:
+        raise ProblemError("a .control block is not closed by .endc")
     return cards
 
 
@@ -380,7 +402,7 @@ def _first_line_is_title(lines: list[str], first: int) -> bool:
     letter = _letter(tokens[0]) if tokens else None
     if letter is None:
         return True
-    cards = _kept(_cards("\n".join(lines)))
+    cards = _cards("\n".join(lines))
     card, rest = cards[0], cards[1:]
     models = _collect_models(rest)  # declared below: a diode card names one
     used = {node_key(n) for c in rest if not c.tokens[0].startswith(".") for n in c.tokens[1:3]}
@@ -401,26 +423,6 @@ def _first_line_is_title(lines: list[str], first: int) -> bool:
             "title=True)"
         ) from None
     return False
-
-
-def _kept(cards: list[_Card]) -> list[_Card]:
-    """The cards before ``.end``, without ``.control`` ... ``.endc`` blocks."""
-    kept: list[_Card] = []
-    in_control = False
-    for card in cards:
-        key = fold(card.tokens[0])
-        if in_control:
-            in_control = key != ".endc"
-            continue
-        if key == ".control":
-            in_control = True
-            continue
-        if key == ".end":
-            break
-        kept.append(card)
-    if in_control:
-        raise ProblemError("a .control block is not closed by .endc")
-    return kept
 
 
 def parse_netlist(text: str, title: bool | None = None) -> Circuit:
@@ -469,7 +471,7 @@ def parse_netlist(text: str, title: bool | None = None) -> Circuit:
     if first is not None and (title or (title is None and _first_line_is_title(lines, first))):
         circuit_title = lines[first].strip()
         lines[first] = ""  # keep the numbering of the other lines
-    kept = _kept(_cards("\n".join(lines)))
+    kept = _cards("\n".join(lines))
     models = _collect_models(kept)
     circuit = Circuit(title=circuit_title)
     for card in kept:

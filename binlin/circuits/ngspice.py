@@ -25,9 +25,13 @@ equivalent that ngspice solves accurately::
   and kilo-ohm resistors.
 
 :func:`run_ngspice` writes the netlist with ``.control / set numdgt=15 / op /
-print all`` (15 printed digits instead of 7),
-runs ``ngspice -b`` and reads the node voltages and branch currents from
-its output.
+print all / quit`` (15 printed digits instead of 7), every node and element
+under a name of binlin's making (:func:`ngspice_netlist`), runs ``ngspice
+-b`` and reads the node voltages and branch currents from its output. It
+judges the run by what ngspice reports of itself, never by the names it
+echoes: its exit status (0 once the script has run), its own failure lines on
+stderr (``Error...``, ``op simulation(s) aborted``) and the values it must
+print.
 """
 
 from __future__ import annotations
@@ -39,9 +43,11 @@ import subprocess
 import tempfile
 from dataclasses import dataclass, field
 
+from ..arrays import checked_real
 from ..errors import BinlinError, MissingDependencyError
 from .circuit import Circuit, NameMap
-from .elements import CurrentSource, Diode, Resistor, VoltageSource, fold, is_ground
+from .elements import CurrentSource, Diode, Resistor, VoltageSource, fold
+from .mna import node_key
 
 __all__ = [
     "NgspiceError",
@@ -111,54 +117,84 @@ class NgspiceResult:
     output: str = field(repr=False)
 
 
-def _unique(base: str, taken: set[str]) -> str:
-    name = base
-    while fold(name) in taken:
-        name += "_"
-    taken.add(fold(name))
-    return name
-
-
-def _node(n: str) -> str:
-    return "0" if is_ground(n) else n
-
-
 def ngspice_netlist(
     circuit: Circuit, rsw: float = RSW, roff: float = ROFF
 ) -> tuple[str, list[_Replacement]]:
     """The circuit as an ngspice netlist with each diode replaced by a switch
     (on-resistance ``rsw``, off-resistance ``roff``), a VF source and a
-    resistor (see the module docstring), and the replacements."""
-    taken = {fold(n) for n in circuit.nodes} | {fold(e.name) for e in circuit.elements}
+    resistor (see the module docstring), and the replacements.
+
+    Every node and element is written under a name of binlin's making
+    (``n1``, ``R2``; ground ``0``), each card after a comment line with the
+    element as the circuit names it, since ngspice does not keep every name
+    binlin accepts: it drops quotes (``"x`` would be node ``x``), reads braces
+    as expressions and words such as ``ac`` after a source's nodes as
+    keywords, and rewrites non-ASCII letters (``é`` and ``ß`` would be one
+    node).
+
+    Raises
+    ------
+    ParameterError
+        For an ``rsw`` or ``roff`` that is not a positive finite number.
+    """
+    return _netlist(circuit, rsw, roff)[:2]
+
+
+def _netlist(
+    circuit: Circuit, rsw: float, roff: float
+) -> tuple[str, list[_Replacement], dict[str, str], dict[str, str]]:
+    """:func:`ngspice_netlist`, the names written for the nodes (by
+    :func:`~binlin.circuits.mna.node_key`), and for each voltage source and
+    diode (by :func:`~binlin.circuits.elements.fold`) the source of the
+    netlist whose ``#branch`` current is its current."""
+    checked_real("rsw", rsw, 0.0, open_low=True)
+    checked_real("roff", roff, 0.0, open_low=True)
+    nodes = {node_key(n): f"n{k + 1}" for k, n in enumerate(circuit.nodes)}
+    nodes[node_key("0")] = "0"
+    branches: dict[str, str] = {}
     lines = [f"{circuit.title or 'binlin circuit'} (binlin cross-check)"]
     reps: list[_Replacement] = []
-    for e in circuit.elements:
+    for k, e in enumerate(circuit.elements, start=1):
+        a, b = nodes[node_key(e.n1)], nodes[node_key(e.n2)]
+        lines.append(f"* {e.name} {e.n1} {e.n2}")
         if isinstance(e, Diode):
-            x = _unique(f"{e.name}_x", taken)
             r_series = e.ron - rsw
-            y = _unique(f"{e.name}_y", taken) if r_series > 0 else _node(e.cathode)
             rep = _Replacement(
                 e,
-                x,
-                y,
-                _unique(f"S{e.name}", taken),
-                _unique(f"V{e.name}", taken),
-                _unique(f"R{e.name}", taken) if r_series > 0 else None,
+                x=f"x{k}",
+                y=f"y{k}" if r_series > 0 else b,
+                switch=f"S{k}",
+                vsource=f"VD{k}",
+                resistor=f"RD{k}" if r_series > 0 else None,
             )
-            a = _node(e.anode)
-            lines.append(f"{rep.switch} {a} {x} {a} {x} BLSWITCH")
-            lines.append(f"{rep.vsource} {x} {y} DC {e.vf!r}")
+            lines.append(f"{rep.switch} {a} {rep.x} {a} {rep.x} BLSWITCH")
+            lines.append(f"{rep.vsource} {rep.x} {rep.y} DC {e.vf!r}")
             if rep.resistor is not None:
-                lines.append(f"{rep.resistor} {y} {_node(e.cathode)} {r_series!r}")
+                lines.append(f"{rep.resistor} {rep.y} {b} {r_series!r}")
             reps.append(rep)
+            branches[fold(e.name)] = rep.vsource
         else:
+            if isinstance(e, VoltageSource):
+                branches[fold(e.name)] = f"V{k}"
             dc = "DC " if isinstance(e, (VoltageSource, CurrentSource)) else ""
-            lines.append(f"{e.name} {_node(e.n1)} {_node(e.n2)} {dc}{e.value!r}")
+            lines.append(f"{e.letter}{k} {a} {b} {dc}{e.value!r}")
     if reps:
         lines.append(f".model BLSWITCH SW(VT=0 VH=0 RON={rsw!r} ROFF={roff!r})")
-    # numdgt: print 15 digits, not ngspice's default 7, which would limit the comparison
-    lines += [".control", "set numdgt=15", "op", "print all", ".endc", ".end"]
-    return "\n".join(lines) + "\n", reps
+    # numdgt: print 15 digits, not ngspice's default 7, which would limit the
+    # comparison; quit: exit 0 once the script has run (else batch mode exits
+    # 1, "no simulations run", for want of an analysis card outside .control)
+    lines += [".control", "set numdgt=15", "op", "print all", "quit", ".endc", ".end"]
+    return "\n".join(lines) + "\n", reps, nodes, branches
+
+
+#: how ngspice reports that it failed, on stderr: "Error: ...", "Error on line
+#: ...", "ERROR: fatal error ...", and "op simulation(s) aborted" (also
+#: "interrupted", "not started"). Only its own lines can match: the one text of
+#: the user's it reads, the title, it echoes on stdout
+_FAILURE = re.compile(
+    r"^\s*(?:error\b.*|\S+ simulation(?:\(s\) aborted| interrupted| not started))$",
+    re.IGNORECASE | re.MULTILINE,
+)
 
 
 def run_ngspice(
@@ -177,23 +213,30 @@ def run_ngspice(
     MissingDependencyError
         If ngspice is not installed (Debian/Ubuntu: ``apt-get install ngspice``).
     NgspiceError
-        If ngspice fails or prints no operating point.
+        If ngspice fails (a non-zero exit status, or an error or aborted
+        analysis on stderr) or prints no value for a node or a source.
+    ParameterError
+        For an ``rsw``, ``roff`` or ``timeout`` that is not a positive
+        finite number.
     """
+    checked_real("timeout", timeout, 0.0, open_low=True)
     exe = executable or find_ngspice()
     if exe is None:
         raise MissingDependencyError(
             "ngspice", "ngspice", "the ngspice cross-check (apt-get install ngspice)"
         )
-    text, reps = ngspice_netlist(circuit, rsw, roff)
+    text, reps, nodes, branches = _netlist(circuit, rsw, roff)
     with tempfile.TemporaryDirectory(prefix="binlin-ngspice-") as tmp:
         path = os.path.join(tmp, "circuit.cir")
-        with open(path, "w") as fh:
+        with open(path, "w", encoding="utf-8") as fh:
             fh.write(text)
         try:
             proc = subprocess.run(
                 [exe, "-b", path],
                 capture_output=True,
                 text=True,
+                encoding="utf-8",
+                errors="replace",  # ngspice echoes a non-ASCII title as it pleases
                 timeout=timeout,
                 cwd=tmp,
                 check=False,
@@ -201,6 +244,12 @@ def run_ngspice(
         except subprocess.TimeoutExpired:
             raise NgspiceError(f"ngspice did not finish within {timeout} s") from None
     out = proc.stdout + proc.stderr
+    failure = _FAILURE.search(proc.stderr)
+    if proc.returncode != 0 or failure:
+        said = f": {failure.group(0).strip()}" if failure else ""
+        raise NgspiceError(
+            f"ngspice failed (exit status {proc.returncode}{said}); its output:\n{out[-2000:]}"
+        )
     values: dict[str, float] = {}
     for line in proc.stdout.splitlines():
         m = _LINE.match(line)
@@ -209,30 +258,21 @@ def run_ngspice(
                 values[fold(m.group(1))] = float(m.group(2))
             except ValueError:
                 continue
-    # in batch mode ngspice exits 1 when no analysis card is outside .control
-    # ("no simulations run"), so its exit code says nothing; its messages do
-    failed = re.search(
-        r"error|aborted|singular matrix|iteration limit|no convergence", out, re.IGNORECASE
-    )
-    if failed or not values:
-        raise NgspiceError(f"ngspice failed (exit {proc.returncode}); its output:\n{out[-2000:]}")
 
-    def pot(n: str) -> float:
-        if is_ground(n):
-            return 0.0
-        # ngspice prints a node named by a number as v(1), one named by a word bare
-        for key in (fold(n), f"v({fold(n)})"):
-            if key in values:
-                return values[key]
-        raise NgspiceError(f"ngspice printed no voltage for node {n!r}; output:\n{out[-2000:]}")
-
-    def branch(name: str) -> float:
+    def value(key: str, what: str) -> float:
         try:
-            return values[f"{fold(name)}#branch"]
+            return values[fold(key)]
         except KeyError:
             raise NgspiceError(
-                f"ngspice printed no current for {name!r}; output:\n{out[-2000:]}"
+                f"ngspice printed no {what} ({key}); its output:\n{out[-2000:]}"
             ) from None
+
+    def pot(n: str) -> float:
+        spice = nodes[node_key(n)]
+        return 0.0 if spice == "0" else value(spice, f"voltage for node {n!r}")
+
+    def branch(name: str) -> float:
+        return value(f"{branches[fold(name)]}#branch", f"current for {name!r}")
 
     voltages = NameMap({"0": 0.0})
     for n in circuit.nodes:
@@ -250,8 +290,8 @@ def run_ngspice(
             currents[e.name] = e.current
         elif isinstance(e, Diode):
             rep = rep_of[e.name]
-            i = branch(rep.vsource)
-            v_sw = pot(e.anode) - pot(rep.x)
+            i = branch(e.name)
+            v_sw = pot(e.anode) - value(rep.x, f"voltage between the switch and VF of {e.name!r}")
             # the switch conducts when its resistance v_sw / i is rsw, not roff
             on = abs(v_sw) < abs(i) * (rsw * roff) ** 0.5
             states[e.name] = "on" if on else "off"
