@@ -319,3 +319,150 @@ def test_the_sweep_method_passes_its_options_on(options: dict) -> None:
     np.testing.assert_allclose(by_method.currents["RL"], by_function.currents["RL"], atol=0.0)
     tol = options.get("tol", 1e-9)
     assert all(p.solution.certificate.tol == tol for p in by_method.points)
+
+
+def agg_pyplot():
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def strictly_monotone(values) -> bool:
+    d = np.diff(values)
+    return bool(np.all(d > 0) or np.all(d < 0))
+
+
+@pytest.mark.parametrize(
+    "values",
+    [
+        [0.0, 2.0, 1.0, 3.0, 0.0],
+        [-2.0, -1.0, 0.0, 1.0, 2.0, -1.0, 0.0, -3.0],
+        [1.0, 1.0, 2.0, 2.0, -2.0],
+        np.random.default_rng(0).permutation(np.linspace(-3.0, 3.0, 13)),
+        np.linspace(3.0, -3.0, 13),
+        np.geomspace(0.1, 5.0, 9),
+        [2.0],
+    ],
+    ids=["back", "jumps", "repeats", "random", "down", "uneven", "one"],
+)
+def test_plot_draws_each_step_at_its_own_place(values) -> None:
+    """Cells between midpoints in sweep order overlapped when the values
+    turned back, and later steps painted over earlier ones."""
+    plt = agg_pyplot()
+    values = np.asarray(values, dtype=float)
+    sweep = lib.bridge_rectifier(vf=0.7, ron=0.05).dc_sweep("V1", values)
+    fig = sweep.plot(signals=[("p", "n"), "i(RL)"])
+    try:
+        monotone = strictly_monotone(values)
+        where = values if monotone else np.arange(values.size)
+        for line, y in zip(
+            fig.axes[0].lines,
+            [sweep.voltages["p"] - sweep.voltages["n"], sweep.currents["RL"]],
+            strict=True,
+        ):
+            np.testing.assert_array_equal(line.get_xdata(), where)
+            np.testing.assert_array_equal(line.get_ydata(), y)
+        # the values themselves, step by step, only when they are not the x axis
+        assert len(fig.axes) == (2 if monotone else 3)
+        if not monotone:
+            np.testing.assert_array_equal(fig.axes[1].lines[0].get_ydata(), values)
+            assert fig.axes[-1].get_xlabel() == "step"
+        mesh = fig.axes[-1].collections[0]
+        edges = mesh.get_coordinates()[0, :, 0]
+        lo, hi = np.minimum(edges[:-1], edges[1:]), np.maximum(edges[:-1], edges[1:])
+        drawn = np.asarray(mesh.get_array()).reshape(4, values.size)
+        for k, x in enumerate(where):
+            # step k's place lies in step k's cell and in no other
+            np.testing.assert_array_equal(np.flatnonzero((lo < x) & (x < hi)), [k])
+            for row, name in enumerate(sweep.diode_states):
+                assert drawn[row, k] == (sweep.diode_states[name][k] == "on")
+    finally:
+        plt.close("all")
+
+
+REVERSE_FED = "I1 0 a 1m\nD1 0 a DI\n.model DI D(VF=0.5 RON=1)\n"  # no DC solution for I1 > 0
+
+
+@pytest.mark.parametrize("method", ["auto", "lemke", "factor"])
+def test_unverified_steps_are_not_points_of_the_sweep(method: str) -> None:
+    """throw=False stacked the iterate of a step with no DC solution into the
+    arrays like an operating point (lemke: v(a) = -0.499 V continuing the
+    trend)."""
+    from binlin import Status
+
+    c = Circuit.from_netlist(REVERSE_FED)
+    values = [-2e-3, -1e-3, 0.0, 1e-3, 2e-3, -1e-3]
+    sweep = c.dc_sweep("I1", values, throw=False, method=method)
+    ok = np.array([True, True, True, False, False, True])
+    np.testing.assert_array_equal(sweep.success, ok)
+    for table in (sweep.voltages, sweep.currents):
+        for name, x in table.items():
+            assert np.isnan(x[~ok]).all() and np.isfinite(x[ok]).all(), name
+    np.testing.assert_array_equal(sweep.voltages["a"][ok], [-0.502, -0.501, -0.5, -0.501])
+    np.testing.assert_array_equal(
+        sweep.diode_states["D1"], ["on", "on", "off"] + 2 * ["unverified"] + ["on"]
+    )
+    for k in (3, 4):  # each step keeps its own record
+        point = sweep[k]
+        assert not point.success and point.solution.status is Status.INFEASIBLE
+        assert point.solution.infeasibility is not None and np.isfinite(point.voltages["a"])
+    assert repr(sweep).endswith("steps=6, unverified=2)")
+    assert repr(c.dc_sweep("I1", values[:3])).endswith("steps=3, unverified=0)")
+
+
+@pytest.mark.parametrize(
+    "values", [[-2e-3, -1e-3, 0.0, 1e-3, 2e-3], [0.0, 1e-3, -1e-3, 2e-3, -2e-3]]
+)
+def test_plot_shades_the_unverified_steps(values) -> None:
+    plt = agg_pyplot()
+    sweep = Circuit.from_netlist(REVERSE_FED).dc_sweep("I1", values, throw=False)
+    failed = ~sweep.success
+    assert failed.sum() == 2
+    fig = sweep.plot(signals=["a"])
+    try:
+        ax = fig.axes[0]
+        x = ax.lines[0].get_xdata()
+        assert np.isnan(ax.lines[0].get_ydata()[failed]).all()
+        texts = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert "no verified operating point (2 steps)" in texts
+        for panel in fig.axes:
+            to_data = panel.transData.inverted()
+            spans = [
+                to_data.transform(p.get_transform().transform(p.get_path().vertices))[:, 0]
+                for p in panel.patches
+            ]
+            shaded = np.array([any(s.min() < xk < s.max() for s in spans) for xk in x])
+            np.testing.assert_array_equal(shaded, failed)
+        cells = fig.axes[-1].collections[0].get_array()
+        np.testing.assert_array_equal(np.ma.getmaskarray(cells).ravel(), failed)
+    finally:
+        plt.close("all")
+
+
+@pytest.mark.parametrize("index", [1.0, "1", [0, 1], None, True, np.float64(0.0)])
+def test_a_step_index_must_be_an_integer_or_a_slice(index) -> None:
+    sweep = lib.half_wave_rectifier().dc_sweep("V1", [0.0, 1.0, 2.0])
+    with pytest.raises(ParameterError, match=rf"^index: {re.escape(repr(index))} is not a step"):
+        sweep[index]
+
+
+def test_a_slice_of_a_sweep_is_a_sweep() -> None:
+    sweep = Circuit.from_netlist(REVERSE_FED).dc_sweep(
+        "I1", [-2e-3, -1e-3, 0.0, 1e-3, 2e-3], throw=False
+    )
+    for index in (slice(1, 4), slice(None, None, -2), slice(-2, None)):
+        part = sweep[index]
+        assert isinstance(part, DCSweep) and part.source == "I1"
+        assert part.points == sweep.points[index]
+        np.testing.assert_array_equal(part.values, sweep.values[index])
+        np.testing.assert_array_equal(part.voltages["a"], sweep.voltages["a"][index])
+        np.testing.assert_array_equal(part.success, sweep.success[index])
+    assert sweep[np.int64(1)] is sweep.points[1]
+    with pytest.raises(
+        ParameterError, match=r"index: slice\(7, None, None\) selects none of the sweep's 5"
+    ):
+        sweep[7:]

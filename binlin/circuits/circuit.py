@@ -863,7 +863,11 @@ class Circuit(BinarySystem):
             and the sweep has at least 100 steps.
         throw : bool
             Raise :class:`~binlin.SolveError` naming the step if one is not
-            verified (default).
+            verified (default). With ``False`` the sweep goes on and keeps
+            the step's own point (status and solution) in ``points``, but
+            not as a point of the curves: its voltages and currents are NaN
+            and its diode states ``"unverified"`` (see
+            :class:`~binlin.circuits.DCSweep`).
         **options
             Further options of :func:`binlin.solve` (``max_iter``,
             ``policy``, ``max_stall``); not ``init`` or ``problem``, which the

@@ -35,6 +35,26 @@ def _signal(sweep: DCSweep, spec: Any) -> tuple[str, np.ndarray]:
     raise ProblemError(f"signals: {spec!r} is not a node, a (node, node) pair or 'i(element)'")
 
 
+def _steps_on_axis(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Where each step is drawn (its value for strictly monotone values, else
+    its step number) and the edges of its cell in the state panel, halfway
+    to its neighbours (half a step beyond the ends), so that each step's
+    cell holds its place and no other's.
+
+    A sweep that turns back or repeats a value has steps whose cells around
+    their values would overlap (and curves that run back over themselves),
+    so no axis of values shows each step once; the step number does.
+    """
+    d = np.diff(values)
+    by_step = not (np.all(d > 0) or np.all(d < 0))
+    x = np.arange(values.size, dtype=float) if by_step else values
+    if x.size == 1:
+        return x, np.array([x[0] - 0.5, x[0] + 0.5]), by_step
+    mid = (x[1:] + x[:-1]) / 2
+    edges = np.concatenate([[2 * x[0] - mid[0]], mid, [2 * x[-1] - mid[-1]]])
+    return x, edges, by_step
+
+
 def plot_sweep(
     sweep: DCSweep,
     signals: Any = None,
@@ -46,6 +66,13 @@ def plot_sweep(
     """Plot a DC sweep: chosen signals against the source value, and below
     them which diodes conduct at each step.
 
+    Strictly increasing or decreasing values are the x axis. Values that
+    turn back or repeat (``[0, 2, 1, 3, 0]``) would draw steps over each
+    other, so the x axis is then the step number, and a panel below the
+    signals shows the source value at each step. Steps without a verified
+    operating point (``dc_sweep(throw=False)``) are gaps in the curves,
+    shaded red in every panel.
+
     Parameters
     ----------
     sweep : DCSweep
@@ -54,7 +81,7 @@ def plot_sweep(
         Node names (``"out"``), node pairs for a difference (``("p", "n")``)
         and currents (``"i(R1)"``); default every node voltage.
     states : bool
-        Add a panel with the diode states (dark: on).
+        Add a panel with the diode states (dark: on), one cell per step.
     title : str, optional
         Figure title.
     filename : str, optional
@@ -63,6 +90,9 @@ def plot_sweep(
     Returns
     -------
     matplotlib.figure.Figure
+        Its axes, top to bottom: the signals, the source value (only for
+        values that are not strictly monotone) and the diode states (with
+        ``states`` and at least one diode).
     """
     try:
         import matplotlib.pyplot as plt
@@ -70,41 +100,57 @@ def plot_sweep(
         raise MissingDependencyError("matplotlib", "plot", "binlin.circuits.plot_sweep") from None
     states = bool(check_flag(states, "states"))
     specs = list(sweep.voltages) if signals is None else list(signals)
-    diodes = list(sweep.diode_states)
-    panels = 2 if states and diodes else 1
+    diodes = list(sweep.diode_states) if states else []
+    x, edges, by_step = _steps_on_axis(sweep.values)
+    ratios = [3] + [1] * by_step + [1] * bool(diodes)
     fig, axes = plt.subplots(
-        panels,
+        len(ratios),
         1,
         sharex=True,
-        figsize=(7, 4.5 if panels == 1 else 6.5),
-        gridspec_kw={"height_ratios": [3, 1] if panels == 2 else [1]},
+        figsize=(7, 2.5 + 2 * len(ratios)),
+        gridspec_kw={"height_ratios": ratios},
         squeeze=False,
     )
-    ax = axes[0, 0]
+    panels = list(axes[:, 0])
+    ax = panels[0]
     for spec in specs:
         label, y = _signal(sweep, spec)
-        ax.plot(sweep.values, y, label=label)
+        ax.plot(x, y, label=label)
     ax.set_ylabel("V (or A)")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
     if title:
         ax.set_title(title)
-    if panels == 2:
-        bx = axes[1, 0]
+    if by_step:
+        vx = panels[1]
+        vx.plot(x, sweep.values, marker=".", color="0.3")
+        vx.set_ylabel(f"{sweep.source} value")
+        vx.grid(True, alpha=0.3)
+    failed = np.flatnonzero(~sweep.success)
+    if diodes:
+        bx = panels[-1]
         on = np.array([[s == "on" for s in sweep.diode_states[d]] for d in diodes], dtype=float)
-        x = sweep.values
-        edges = (
-            np.concatenate([[x[0]], (x[1:] + x[:-1]) / 2, [x[-1]]])
-            if x.size > 1
-            else np.array([x[0] - 0.5, x[0] + 0.5])
-        )
+        # left unpainted: such a step shows only the red shade laid over every panel
+        on[:, failed] = np.nan
         bx.pcolormesh(
-            edges, np.arange(len(diodes) + 1), on, cmap="Greys", vmin=0, vmax=1, shading="flat"
+            edges,
+            np.arange(len(diodes) + 1),
+            np.ma.masked_invalid(on),
+            cmap="Greys",
+            vmin=0,
+            vmax=1,
+            shading="flat",
         )
         bx.set_yticks(np.arange(len(diodes)) + 0.5)
         bx.set_yticklabels(diodes, fontsize="small")
         bx.set_ylabel("on")
-    axes[-1, 0].set_xlabel(f"{sweep.source} value")
+    label = f"no verified operating point ({failed.size} step{'s' * (failed.size != 1)})"
+    for run in np.split(failed, np.flatnonzero(np.diff(failed) != 1) + 1) if failed.size else []:
+        lo, hi = sorted((edges[run[0]], edges[run[-1] + 1]))
+        for p in panels:
+            p.axvspan(lo, hi, color="tab:red", alpha=0.25, lw=0, label=label)
+            label = "_nolegend_"
+    ax.legend(loc="best", fontsize="small")
+    panels[-1].set_xlabel("step" if by_step else f"{sweep.source} value")
     fig.tight_layout()
     if filename is not None:
         fig.savefig(filename, dpi=150)

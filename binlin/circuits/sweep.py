@@ -18,7 +18,7 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass, field
-from typing import IO, TYPE_CHECKING, Any
+from typing import IO, TYPE_CHECKING, Any, overload
 
 import numpy as np
 
@@ -31,7 +31,7 @@ from .elements import CurrentSource, VoltageSource, check_flag
 if TYPE_CHECKING:
     from .circuit import Circuit
 
-__all__ = ["DCSweep", "dc_sweep", "ProgressBar"]
+__all__ = ["DCSweep", "dc_sweep", "ProgressBar", "UNVERIFIED"]
 
 #: sweeps at least this long show a progress bar by default when stderr is a terminal
 PROGRESS_MIN_STEPS = 100
@@ -74,9 +74,20 @@ class ProgressBar:
         self.stream.flush()
 
 
+#: a step's entry in :attr:`DCSweep.diode_states` when it has no verified operating point
+UNVERIFIED = "unverified"
+
+
 @dataclass(frozen=True)
 class DCSweep:
     """The result of :func:`dc_sweep`: one :class:`OperatingPoint` per value.
+
+    A step without a verified operating point (kept by ``throw=False``) is
+    not a point of the curves: :attr:`voltages` and :attr:`currents` are
+    NaN there and :attr:`diode_states` is ``"unverified"``, while the step's
+    own :class:`OperatingPoint` (its status, solution and unverified
+    iterate) stays in :attr:`points`. :attr:`success` says which steps are
+    verified, and the repr how many are not.
 
     Attributes
     ----------
@@ -85,25 +96,54 @@ class DCSweep:
     values : ndarray
         The source values, in sweep order.
     points : tuple of OperatingPoint
-        The operating point at each value (each verified).
+        Each step's operating point, verified where :attr:`success` is true;
+        an unverified step's holds what ``operating_point(throw=False)``
+        returns (check ``point.success`` and ``point.solution.status``).
     """
 
     source: str
     values: np.ndarray
     points: tuple[OperatingPoint, ...] = field(repr=False)
 
+    def __repr__(self) -> str:
+        unverified = int(np.count_nonzero(~self.success))
+        return (
+            f"DCSweep(source={self.source!r}, values={self.values!r}, steps={len(self)}, "
+            f"unverified={unverified})"
+        )
+
     def __len__(self) -> int:
         return len(self.points)
 
-    def __getitem__(self, k: int) -> OperatingPoint:
-        """Step ``k``'s operating point (negative ``k`` from the end).
+    @overload
+    def __getitem__(self, k: int | np.integer) -> OperatingPoint: ...
+
+    @overload
+    def __getitem__(self, k: slice) -> DCSweep: ...
+
+    def __getitem__(self, k: int | np.integer | slice) -> OperatingPoint | DCSweep:
+        """Step ``k``'s operating point (negative ``k`` from the end), or for
+        a slice the sweep of the steps it selects (a :class:`DCSweep`).
 
         Raises
         ------
         IndexError
             For a step the sweep does not have (as a sequence does: it also
             ends iteration over the sweep).
+        ParameterError
+            For an index that is neither an integer nor a slice (a float, a
+            string, a list, a bool, None), or a slice that selects no step.
         """
+        if isinstance(k, slice):
+            steps = range(len(self))[k]
+            if not steps:
+                raise ParameterError(f"index: {k!r} selects none of the sweep's {len(self)} steps")
+            return DCSweep(self.source, self.values[k].copy(), self.points[k])
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+            raise ParameterError(
+                f"index: {k!r} is not a step of the sweep: give an integer step "
+                f"(0..{len(self) - 1}, negative from the end) or a slice of steps"
+            )
         try:
             return self.points[k]
         except IndexError:
@@ -112,24 +152,46 @@ class DCSweep:
                 f"-{len(self)}..-1 from the end)"
             ) from None
 
-    def _stack(self, attr: str) -> NameMap:
-        first = getattr(self.points[0], attr)
-        return NameMap({k: np.array([getattr(p, attr)[k] for p in self.points]) for k in first})
+    @property
+    def success(self) -> np.ndarray:
+        """Whether each step's operating point is verified (all true unless
+        the sweep ran with ``throw=False``)."""
+        return np.array([p.success for p in self.points], dtype=bool)
+
+    def _stack(self, attr: str, missing: Any) -> NameMap:
+        # an unverified step's iterate is not an operating point: it must not
+        # show as one on a curve, so it is stacked as ``missing``
+        ok = self.success
+        names = getattr(self.points[0], attr)
+        return NameMap(
+            {
+                name: np.array(
+                    [
+                        getattr(p, attr)[name] if good else missing
+                        for p, good in zip(self.points, ok, strict=True)
+                    ]
+                )
+                for name in names
+            }
+        )
 
     @property
     def voltages(self) -> NameMap:
-        """Node name -> array of voltages over the sweep."""
-        return self._stack("voltages")
+        """Node name -> array of voltages over the sweep (NaN at a step
+        without a verified operating point)."""
+        return self._stack("voltages", np.nan)
 
     @property
     def currents(self) -> NameMap:
-        """Element name -> array of currents over the sweep."""
-        return self._stack("currents")
+        """Element name -> array of currents over the sweep (NaN at a step
+        without a verified operating point)."""
+        return self._stack("currents", np.nan)
 
     @property
     def diode_states(self) -> NameMap:
-        """Diode name -> array of ``"on"`` / ``"off"`` over the sweep."""
-        return self._stack("diode_states")
+        """Diode name -> array of ``"on"`` / ``"off"`` over the sweep
+        (``"unverified"`` at a step without a verified operating point)."""
+        return self._stack("diode_states", UNVERIFIED)
 
     @property
     def iterations(self) -> np.ndarray:
@@ -186,7 +248,10 @@ def dc_sweep(
         and the sweep has at least 100 steps.
     throw : bool
         Raise :class:`~binlin.SolveError` naming the step if one is not
-        verified (default).
+        verified (default). With ``False`` the sweep goes on and keeps the
+        step's own point (status and solution) in ``points``, but not as a
+        point of the curves: its voltages and currents are NaN and its
+        diode states ``"unverified"`` (see :class:`DCSweep`).
     **options
         Further options of :func:`binlin.solve` (``max_iter``, ``policy``,
         ``max_stall``); not ``init`` or ``problem``, which the sweep sets at
