@@ -677,6 +677,140 @@ def test_load_path_states_with_rounding_level_plastic_elongations_are_verified()
         )
 
 
+# -- the load path's curve, across degenerate events ----------------------------------
+
+
+def random_frame(seed):
+    """A random 2-D frame: a 2-4 by 2-4 perturbed grid, its bottom row
+    pinned, nodes joined (most of them) to neighbours within 1.6 spacings,
+    70% bars and 30% wires, hardening on about 30% of the members, and
+    random loads on three free nodes. Such frames have many events, with
+    members unloading; at some of them a member unloads as another yields
+    and the frame is a mechanism for that one factor."""
+    rng = np.random.default_rng(seed)
+    nx, ny = int(rng.integers(2, 4)), int(rng.integers(2, 4))
+    X = np.array([(i, j) for i in range(nx) for j in range(ny)], float)
+    X += 0.2 * rng.standard_normal(X.shape)
+    members = [
+        (a, b)
+        for a in range(len(X))
+        for b in range(a + 1, len(X))
+        if np.linalg.norm(X[a] - X[b]) < 1.6 and rng.random() < 0.85
+    ]
+    supports = {i * ny: PIN for i in range(nx)}
+    m = len(members)
+    two_sided = rng.random(m) < 0.7
+    hardening = np.where(rng.random(m) < 0.3, rng.uniform(1e9, 1e10, m), 0.0)
+    truss = Truss(
+        X,
+        members,
+        rng.uniform(1e-4, 3e-4, m),
+        2e11,
+        rng.uniform(2e8, 4e8, m),
+        supports,
+        two_sided=two_sided,
+        hardening=hardening,
+    )
+    free = [i for i in range(len(X)) if i not in supports]
+    loads = {int(i): rng.standard_normal(2) * 1e4 for i in rng.choice(free, 3, replace=False)}
+    return truss, loads
+
+
+#: frames whose path has a degenerate event where the displacements jump
+#: (198: the audit's, u_x of node 1 from 208.9 mm to 3.3 mm at 5.0859)
+JUMPING_FRAMES = (55, 82, 166, 196, 198, 215, 246)
+
+
+def _curve(path, alpha):
+    """The member forces and displacements at ``alpha`` on the curve
+    through the path's points, interpolated linearly in its factors."""
+    f = path.factors
+    forces = np.array([p.member_forces for p in path.points])
+    n_nodes, dim = path.points[0].displacements.shape
+    Q = np.array([np.interp(alpha, f, forces[:, i]) for i in range(forces.shape[1])])
+    u = np.array(
+        [[np.interp(alpha, f, path.displacement(i, j)) for j in range(dim)] for i in range(n_nodes)]
+    )
+    return Q, u
+
+
+def _assert_same_state(truss, Q, u, res):
+    np.testing.assert_allclose(Q, res.member_forces, rtol=0, atol=1e-9 * truss.yield_force.max())
+    scale = max(float(np.abs(res.displacements).max()), float(np.abs(u).max()))
+    np.testing.assert_allclose(u, res.displacements, rtol=0, atol=1e-7 * scale)
+
+
+@pytest.mark.parametrize("seed", JUMPING_FRAMES + (20, 29))  # 20, 29: several events, no jump
+def test_the_curve_through_the_path_points_is_exact(seed):
+    """At the midpoint of every segment the curve through ``path.points``
+    is the state a cold ``Truss.solve`` gives there. The path kept only the
+    state leaving a degenerate event where the displacements jump, so on the
+    segment before it the curve ran to the wrong end (95.18 mm where the
+    truss has 197.97 mm, frame 198)."""
+    truss, loads = random_frame(seed)
+    path = truss.load_path(loads)
+    f = path.factors
+    assert np.all(np.diff(f) >= 0) and all(p.verified for p in path.points)
+    assert all(p.solution.iterations == 0 for p in path.points)
+    for a0, a1 in zip(f[:-1], f[1:], strict=True):
+        if a1 > a0:
+            mid = 0.5 * (a0 + a1)
+            res = truss.solve(loads, mid)
+            assert res.verified, res.message
+            _assert_same_state(truss, *_curve(path, mid), res)
+    jumps = np.flatnonzero(np.diff(f) == 0)
+    assert (jumps.size > 0) == (seed in JUMPING_FRAMES)
+    for k in jumps:
+        # both states at the event's factor: the one arriving (the limit of
+        # the segment before) and the one leaving (that of the segment after)
+        arriving, leaving = path.points[k], path.points[k + 1]
+        a = arriving.load_factor
+        assert a in [e.factor for e in path.events]
+        np.testing.assert_allclose(
+            arriving.member_forces,
+            leaving.member_forces,
+            rtol=0,
+            atol=1e-9 * truss.yield_force.max(),
+        )
+        jump = np.abs(leaving.displacements - arriving.displacements).max()
+        assert jump > 1e-3 * np.abs(arriving.displacements).max()
+        # and the curve runs into the one and out of the other (a step
+        # beyond the certificate's resolution: within 1e-9 of the event the
+        # state arriving passes the checks on the far side too)
+        for side in (1 - 1e-6, 1 + 1e-6):
+            res = truss.solve(loads, a * side)
+            assert res.verified, res.message
+            _assert_same_state(truss, *_curve(path, a * side), res)
+
+
+def test_an_event_at_factor_max_is_reached():
+    """A path stopped at ``factor_max`` equal to an event's factor reported
+    the event as not reached (first yield or collapse nan, the collapse
+    event missing); it is part of the path, with every point up to it."""
+    truss = three_bar_truss(np.deg2rad(30.0))
+    full = truss.load_path(LOAD)
+    at_yield = truss.load_path(LOAD, full.first_yield_factor)
+    assert at_yield.first_yield_factor == full.first_yield_factor
+    assert np.isnan(at_yield.collapse_factor) and at_yield.events == full.events[:1]
+    at_collapse = truss.load_path(LOAD, full.collapse_factor)
+    assert at_collapse.collapse_factor == full.collapse_factor
+    assert at_collapse.events == full.events
+    # every event of a frame with degenerate ones, jumps included
+    truss, loads = random_frame(198)
+    full = truss.load_path(loads)
+    for a in sorted({e.factor for e in full.events}):
+        short = truss.load_path(loads, a)
+        assert short.events == tuple(e for e in full.events if e.factor <= a)
+        assert short.factors.tolist() == [x for x in full.factors.tolist() if x <= a]
+        for p, q in zip(short.points, full.points[: len(short.points)], strict=True):
+            np.testing.assert_array_equal(p.yield_state, q.yield_state)
+        assert short.first_yield_factor == full.first_yield_factor
+        if a == full.collapse_factor:
+            assert short.collapse_factor == a
+        else:
+            assert np.isnan(short.collapse_factor)
+
+
 # -- results are read-only ------------------------------------------------------------
 
 ARRAYS = ("member_forces", "plastic_elongation", "displacements", "yield_state")

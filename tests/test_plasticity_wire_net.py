@@ -62,6 +62,24 @@ def test_solve_between_events(net, formulation, method):
             assert res.solution.iterations == 0
 
 
+def test_the_load_deflection_curve_through_the_points_is_exact(net):
+    """The plot of examples/06_wire_net.py: the centre's deflection and the
+    forces, interpolated through the path's points, are the state at every
+    midpoint of a segment."""
+    truss, loads, centre, path = net
+    f = path.factors
+    forces = np.array([p.member_forces for p in path.points])
+    for a in 0.5 * (f[:-1] + f[1:])[np.diff(f) > 0]:
+        res = truss.solve(loads, a)
+        assert res.verified, res.message
+        deflection = np.interp(a, f, path.displacement(centre, 2))
+        assert abs(deflection - res.displacements[centre, 2]) <= 1e-9 * abs(deflection)
+        Q = [np.interp(a, f, column) for column in forces.T]
+        np.testing.assert_allclose(
+            Q, res.member_forces, rtol=0, atol=1e-9 * truss.yield_force.max()
+        )
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [

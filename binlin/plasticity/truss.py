@@ -276,27 +276,39 @@ class LoadPath:
     """Proportional loading ``alpha P`` from ``alpha = 0``, event to event.
 
     Between events every quantity is affine in ``alpha``, so the curve
-    through :attr:`points` is exact.
+    through :attr:`points` is exact: interpolated linearly in
+    :attr:`factors` (``np.interp(alpha, path.factors, values)``), it is the
+    state :meth:`Truss.solve` gives at every factor strictly between two
+    points. At a degenerate event where the truss is momentarily a
+    mechanism (a member unloads as another yields), the displacements are
+    not unique and jump: two consecutive points then share that factor, the
+    state arriving along the segment before it and the state leaving along
+    the segment after it. Both are states of the truss there, as is every
+    state between them (the forces agree): :meth:`Truss.solve` at that
+    factor returns one of these.
 
     Attributes
     ----------
     events : tuple of PathEvent
         Branch changes in order.
     points : tuple of TrussResult
-        The state at ``alpha = 0``, at every event and at the end (the
-        collapse factor or ``factor_max``), each solved by the engine
-        warm-started with the path's branch choice (0 iterations when the
-        path is right) and checked (``verified``). Exactly at collapse the
+        The state at ``alpha = 0``, after every event (branch changes made
+        together at a degenerate event share a point), before a degenerate
+        event where the state jumps, and at the end (the collapse factor or
+        ``factor_max``); their factors never decrease. Each is solved by the
+        engine warm-started with the path's branch choice (0 iterations when
+        the path is right) and checked (``verified``). Exactly at collapse the
         members still elastic can be nearly a mechanism; rounding of order
         ``eps * cond`` may then move a zone across its bound and the last
         point can fail its check, which it reports rather than hides.
     first_yield_factor : float
         Load factor of the first yield; ``inf`` if nothing ever yields;
-        ``nan`` if ``factor_max`` was reached first.
+        ``nan`` if the path stopped at ``factor_max`` before it (an event
+        exactly at ``factor_max`` is reached).
     collapse_factor : float
         Load factor at which the yielded truss becomes a mechanism; ``inf`` if
         it never does (hardening, or loads the members carry elastically);
-        ``nan`` if ``factor_max`` was reached first.
+        ``nan`` if the path stopped at ``factor_max`` before it.
     """
 
     events: tuple[PathEvent, ...]
@@ -1115,7 +1127,9 @@ class Truss:
         elastic members no longer form a stable structure (the active block
         is singular): beyond it no state exists. Each point is then solved
         and certified by :func:`binlin.solve`, warm-started with the path's
-        branch choice (0 iterations when the path is right).
+        branch choice (0 iterations when the path is right). Where a
+        degenerate event makes the displacements jump, the path has two
+        points at its factor, one on each side (:class:`LoadPath`).
 
         Parameters
         ----------
@@ -1123,7 +1137,8 @@ class Truss:
             ``node index -> force vector`` (N), as for :meth:`load_vector`.
         factor_max : float
             Where to stop if collapse comes later (default ``inf``: at
-            collapse).
+            collapse); events exactly at ``factor_max`` are part of the
+            path.
         method : str
             Keyword-only: the :func:`binlin.solve` method certifying each
             point (default ``"auto"``).
@@ -1190,7 +1205,16 @@ class Truss:
                 for j in np.flatnonzero(nxt_state[:m] != prev[:m]):
                     events.append(PathEvent(alpha, int(j), int(prev[j]), int(nxt_state[j])))
                 state = nxt_state
-                states[-1] = state[:m].copy()
+                if _jumps(form, prev, state, alpha):
+                    # the truss is a mechanism at alpha: its displacements are
+                    # not unique there, and the state arriving along the last
+                    # segment is not the one leaving along the next. Both are
+                    # points, so the curve through them is exact on each side
+                    states[-1] = prev[:m].copy()
+                    factors.append(alpha)
+                    states.append(state[:m].copy())
+                else:
+                    states[-1] = state[:m].copy()
                 continue
             A = np.flatnonzero(state == ACTIVE)
             Ia = np.flatnonzero(state != ACTIVE)
@@ -1211,7 +1235,7 @@ class Truss:
             cand[cand < alpha - 1e-12 * max(1.0, alpha)] = np.inf
             k = int(np.argmin(cand))
             nxt = max(float(cand[k]), alpha)
-            if not np.isfinite(nxt) or nxt >= stop:
+            if not np.isfinite(nxt) or nxt > stop:
                 if np.isfinite(stop) and stop > alpha:
                     factors.append(float(stop))
                     states.append(state[:m].copy())
@@ -1423,6 +1447,18 @@ def _affine(form: BoxForm, state):
     zb[A] = fac.solve(-(M @ zb)[A])
     zq[A] = fac.solve(-q1[A])
     return zb, zq, M @ zb, M @ zq + q1
+
+
+def _jumps(form: BoxForm, before: np.ndarray, after: np.ndarray, alpha: float) -> bool:
+    """Whether the box MLCP's solutions of the branch choices ``before``
+    and ``after`` (both with a regular active block) differ at load factor
+    ``alpha`` by more than ``DOMAIN_TOL`` of the larger, in its scaled
+    units: the state jumps there."""
+    z_before, z_after = (
+        zb + alpha * zq for zb, zq, _, _ in (_affine(form, before), _affine(form, after))
+    )
+    scale = max(1.0, float(np.abs(z_before).max()), float(np.abs(z_after).max()))
+    return float(np.abs(z_after - z_before).max()) > DOMAIN_TOL * scale
 
 
 @dataclass
