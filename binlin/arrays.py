@@ -58,14 +58,16 @@ def checked_real(
 
 
 def frozen(arr: np.ndarray) -> np.ndarray:
-    """A read-only view of ``arr`` (which is made read-only too) that cannot
-    be made writable again: ``setflags(write=True)`` succeeds on an array
-    that owns its data, and fails on a view of a read-only base. Results
-    hold their arrays so, and a certified answer stays the one certified."""
-    arr.setflags(write=False)
-    view = arr.view()
-    view.setflags(write=False)
-    return view
+    """A read-only copy of ``arr`` that cannot be made writable again.
+
+    Its memory is an immutable ``bytes`` object, so ``setflags(write=True)``
+    fails on it and on its ``base``: a read-only array that owns its data
+    can be made writable again, and so can the base of a read-only view of
+    one. Results and problems hold their arrays so, and a certified answer
+    stays the one certified. ``arr`` itself is left as it is."""
+    arr = np.asarray(arr)
+    data = np.ascontiguousarray(arr).tobytes()
+    return np.frombuffer(data, dtype=arr.dtype).reshape(arr.shape)
 
 
 def real_array(

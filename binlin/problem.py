@@ -30,11 +30,11 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
-from .arrays import real_array, row_indices
+from .arrays import frozen, real_array, row_indices
 from .errors import ProblemError
 from .operators import AbstractOperator, as_operator
 
@@ -53,9 +53,15 @@ def _vector(x: Any, n: int, name: str) -> np.ndarray:
 
 
 def _checked_q(x: Any, n: int) -> np.ndarray:
+    if x is None:  # read as numbers, None is a NaN of shape ()
+        raise ProblemError(f"q: missing (None); give a vector of {n} floats (the size of M)")
     q = _vector(x, n, "q")
-    if not np.all(np.isfinite(q)):
-        raise ProblemError("q: contains NaN or infinite entries; every entry must be finite")
+    bad = np.flatnonzero(~np.isfinite(q))
+    if bad.size:
+        raise ProblemError(
+            f"q: contains NaN or infinite entries (or None in a list) at rows "
+            f"{bad[:10].tolist()}; every entry must be finite"
+        )
     return q
 
 
@@ -76,8 +82,26 @@ def _free_mask(free: Any, n: int) -> np.ndarray:
     return mask
 
 
+class ReadOnlyArrays:
+    """Base of a frozen dataclass whose array attributes ``read_only`` are
+    held by :func:`~binlin.arrays.frozen`: an unpickled copy holds them so
+    again (pickle restores every array writable), and a certified answer
+    read back from a file cannot be changed either."""
+
+    read_only: ClassVar[tuple[str, ...]] = ()
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # copy.copy passes the original's own, already frozen, arrays: kept
+        again = {
+            k: frozen(state[k])
+            for k in self.read_only
+            if isinstance(state.get(k), np.ndarray) and state[k].flags.writeable
+        }
+        self.__dict__.update({**state, **again})
+
+
 @dataclass(frozen=True, eq=False)
-class LCP:
+class LCP(ReadOnlyArrays):
     r"""A (mixed, box-constrained) linear complementarity problem.
 
     Parameters
@@ -160,6 +184,8 @@ class LCP:
     name: str = ""
     operator: AbstractOperator = field(init=False, repr=False)
 
+    read_only = ("q", "free", "lower", "upper")
+
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise ProblemError(f"name: must be a str, got {type(self.name).__name__}")
@@ -185,13 +211,11 @@ class LCP:
             )
         # rows with both bounds infinite are equality rows, however declared
         free = free | (np.isneginf(lower) & np.isposinf(upper))
-        for arr in (q, free, lower, upper):
-            arr.setflags(write=False)
         object.__setattr__(self, "operator", op)
-        object.__setattr__(self, "q", q)
-        object.__setattr__(self, "free", free)
-        object.__setattr__(self, "lower", lower)
-        object.__setattr__(self, "upper", upper)
+        object.__setattr__(self, "q", frozen(q))
+        object.__setattr__(self, "free", frozen(free))
+        object.__setattr__(self, "lower", frozen(lower))
+        object.__setattr__(self, "upper", frozen(upper))
         object.__setattr__(self, "symmetric", op.symmetric)
 
     @property
@@ -231,9 +255,7 @@ class LCP:
             If ``q`` is not a finite vector of length ``n``.
         """
         new = copy.copy(self)
-        q = _checked_q(q, self.n)
-        q.setflags(write=False)
-        object.__setattr__(new, "q", q)
+        object.__setattr__(new, "q", frozen(_checked_q(q, self.n)))
         return new
 
     def __repr__(self) -> str:

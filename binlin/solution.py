@@ -17,6 +17,7 @@ import numpy as np
 from .arrays import frozen, real_array
 from .errors import ParameterError, ProblemError
 from .farkas import Infeasibility
+from .problem import ReadOnlyArrays
 from .scale import (
     basic_variables,
     carried_rounding,
@@ -97,8 +98,22 @@ _MESSAGES = {
 }
 
 
+#: what SINGULAR means from Lemke's method, which never factorises a block
+#: the pivoting reached: it ends so only when it cannot start
+_LEMKE_SINGULAR = (
+    "Lemke's method found no starting basis it could use: each start keeps the variables "
+    "of the equality rows basic with some zones, and needs the block of M on those rows "
+    "and zones non-singular; it was singular for every start tried (the equality rows "
+    "alone, the first estimate's zones, a greedy completion by the zones of smallest q). "
+    "An equality row or column of M that is empty or a combination of the others makes "
+    "every such block singular (binlin retries without the equality rows that are "
+    "combinations of the others, so either that failed too or their q contradicts the "
+    "rows they combine); use method='auto', whose principal pivoting needs no such start"
+)
+
+
 @dataclass(frozen=True, eq=False)
-class IterationRecord:
+class IterationRecord(ReadOnlyArrays):
     """One iteration of the pivot engine.
 
     Attributes
@@ -141,9 +156,11 @@ class IterationRecord:
     objective: float | None
     seconds: float
 
+    read_only = ("toggled",)
+
     def __post_init__(self) -> None:
-        toggled = np.array(self.toggled, dtype=np.int64)  # a copy: the caller's stays its own
-        object.__setattr__(self, "toggled", frozen(toggled))
+        # frozen copies: the caller's array stays its own
+        object.__setattr__(self, "toggled", frozen(np.asarray(self.toggled, dtype=np.int64)))
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -454,7 +471,7 @@ def check_lcp(
 
 
 @dataclass(frozen=True, eq=False)
-class Solution:
+class Solution(ReadOnlyArrays):
     """The result of a solve.
 
     Attributes
@@ -524,6 +541,8 @@ class Solution:
     dependent: tuple[int, ...] = ()
     infeasibility: Infeasibility | None = None
     exhausted: int = 0
+
+    read_only = ("z", "w", "active", "state")
 
     @classmethod
     def certified(
@@ -636,6 +655,8 @@ class Solution:
                 "none is consistent to the tolerance; check the data (signs of q, missing "
                 "supports or sources)"
             )
+        if self.status is Status.SINGULAR and self.method == "lemke":
+            return _LEMKE_SINGULAR
         if not self.dependent:
             return self.status.message
         rows = ", ".join(map(str, self.dependent[:10]))
@@ -668,8 +689,14 @@ class Solution:
 
     def summary(self) -> str:
         """A short multi-line report: status, iterations, residuals."""
+        if self.success:
+            verdict = "verified"
+        elif self.infeasibility is not None or self.exhausted:
+            verdict = "proved: no solution"
+        else:
+            verdict = "NOT verified"
         return (
-            f"status: {self.status.value} ({'verified' if self.success else 'NOT verified'})\n"
+            f"status: {self.status.value} ({verdict})\n"
             f"method: {self.method}, iterations: {self.iterations}, seconds: {self.seconds:.4g}\n"
             f"active rows: {int(self.active.sum())} of {self.active.size}\n"
             f"residuals: {self.certificate}"

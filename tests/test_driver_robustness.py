@@ -178,3 +178,61 @@ def test_an_answer_beyond_floating_point_is_a_numerical_error_not_a_singular_blo
     sol = binlin.solve_lcp(M, q)
     assert sol.status is binlin.Status.NUMERICAL_ERROR and sol.infeasibility is None
     assert "beyond floating point" in sol.message
+
+
+_UNREACHED_NODE = """t
+R1 n1 0 10.6062
+R2 n2 n1 391.056
+R3 n3 n1 61066.2
+R4 n4 n3 20.6648
+R5 n6 n4 432.541
+R6 0 n2 28208.8
+R7 n1 n2 12801.0
+I1 n1 n6 0
+D1 n4 n1 MD1
+D2 n1 n6 MD2
+D3 n2 n1 MD3
+D4 n5 n3 MD4
+.model MD1 D(VF=0.249 RON=0.743)
+.model MD2 D(VF=0.138)
+.model MD3 D(VF=0.516 RON=16)
+.model MD4 D(VF=0.417 RON=0.288)
+.end
+"""
+
+
+@pytest.mark.parametrize("method", ["factor", "lemke", "auto"])
+def test_a_circuit_whose_nodes_no_source_reaches_gets_exact_zeros(method):
+    # every source is 0, and node n5 is reached only through D4, conducting
+    # at zero current: the node voltages are exactly 0 (v(n5) = 0.417), but
+    # LU of the whole active block left 1.8e-34 on them, which the rows, each
+    # judged on its own terms, rejected (not_verified with factor and lemke)
+    from binlin.circuits import Circuit
+
+    op = Circuit.from_netlist(_UNREACHED_NODE).operating_point(method=method, throw=False)
+    assert op.solution.success, op.solution.summary()
+    z = np.array(op.solution.z)
+    assert np.count_nonzero(z) == 1 and np.max(z) == pytest.approx(0.417, abs=1e-15)
+
+
+def test_solve_by_blocks_solves_each_block_from_what_it_reads_only():
+    from binlin.engine.factor import solve_by_blocks
+
+    # rows and columns shuffled: the form is found from the pattern, not
+    # the order; z_3 is fixed alone by its row, the rest reads it
+    M = np.array(
+        [[2.0, 1.0, 0.0, 1.0], [1.0, 3.0, 0.0, 0.0], [0.0, 0.0, 4.0, 1.0], [0.0, 0.0, 0.0, 5.0]]
+    )
+    perm = np.array([2, 0, 3, 1])
+    M = M[np.ix_(perm, perm)]
+    q = -M @ np.array([1.0, 0.0, 2.0, 0.0])[perm]
+    z = solve_by_blocks(binlin.LCP(M, q), np.zeros(4, dtype=np.int8))
+    np.testing.assert_array_equal(z, np.array([1.0, 0.0, 2.0, 0.0])[perm])
+    # nothing to gain from one block, nothing to do for a structurally singular one
+    dense = binlin.LCP(np.array([[2.0, 1.0], [1.0, 2.0]]), [-1.0, -1.0])
+    assert solve_by_blocks(dense, np.zeros(2, dtype=np.int8)) is None
+    empty = binlin.LCP(np.array([[1.0, 0.0], [1.0, 0.0]]), [-1.0, -1.0])
+    assert solve_by_blocks(empty, np.zeros(2, dtype=np.int8)) is None
+    # a sparse M, through its sparse blocks
+    z = solve_by_blocks(binlin.LCP(sp.csr_matrix(M), q), np.zeros(4, dtype=np.int8))
+    np.testing.assert_array_equal(z, np.array([1.0, 0.0, 2.0, 0.0])[perm])

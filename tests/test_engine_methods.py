@@ -513,6 +513,101 @@ def test_schur_solves_a_triangular_p_matrix_whose_inverse_is_badly_scaled(seed):
     assert [tuple(r.toggled) for r in sol.trace] == [tuple(r.toggled) for r in ref.trace]
 
 
+@pytest.mark.parametrize(
+    "M, q",
+    [
+        ([[9.0, 2.0], [2.0, 2.0]], [0.0, 2.0]),  # SPD, cond 6
+        ([[2.0, 0.0, 0.0], [3.0, 1.0, 0.0], [2.0, 3.0, 2.0]], [3.0, 1.0, 0.0]),
+    ],
+)
+def test_schur_stops_at_a_tie_instead_of_reversing_it_forever(M, q):
+    # the answer is z = 0 with w_i = 0 exactly on one row: eq. 48 gives
+    # w_i = -6e-16 there (rounding on the scale of zhat), which was judged
+    # on the row's own scale and reversed the zone for all 200 iterations
+    sol = binlin.solve_lcp(M, q, method="schur")
+    assert sol.success and sol.iterations == 0
+    np.testing.assert_array_equal(sol.z, 0.0)
+
+
+def test_schur_takes_the_other_kernels_iterations_on_small_spd_problems_with_ties():
+    # B B' + I of 2-4 zones with integer entries and half of q zero: 101 of
+    # 4000 such problems once ended schur at MAX_ITERATIONS
+    rng = np.random.default_rng(11)
+    for _ in range(400):
+        n = int(rng.integers(2, 5))
+        B = rng.integers(-2, 3, size=(n, n)).astype(float)
+        q = rng.integers(-3, 4, size=n).astype(float)
+        q[rng.random(n) < 0.5] = 0.0
+        p = binlin.LCP(B @ B.T + np.eye(n), q)
+        ref = binlin.solve(p, method="resolve")
+        sol = binlin.solve(p, method="schur")
+        assert ref.success and sol.success, sol.summary()
+        assert [tuple(r.toggled) for r in sol.trace] == [tuple(r.toggled) for r in ref.trace]
+
+
+@pytest.mark.parametrize("method", PIVOT_METHODS)
+def test_a_consistent_degenerate_choice_is_certified_exactly(method):
+    # z = (0, 3, 3), every zone active, zone 0 degenerate: row 0 (z_0 = 0)
+    # fixes z_0 alone, but LU with row pivoting of the whole block left
+    # z_0 = 1e-32 (1e-47 refined), which the certificate rejects (w_0 / s_0
+    # = 1); solved block by block, the same choice is exact
+    M = np.array([[1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [2.0, -1.0, 1.0]])
+    sol = binlin.solve_lcp(M, [0.0, -3.0, 0.0], method=method, init=[0, 1, 2])
+    assert sol.success, sol.summary()
+    np.testing.assert_array_equal(sol.z, [0.0, 3.0, 3.0])
+
+
+def test_warm_starts_from_every_consistent_choice_of_triangular_problems_with_ties():
+    # lower-triangular integer P-matrices (diagonal 1 or 2) and q with
+    # zeros: every principal block is triangular, so forward substitution
+    # gives each choice's exact z, and every choice consistent exactly is a
+    # warm start each method must certify (of these 850, 1-2 per method
+    # ended not_verified, and 18 with schur, which also cycled)
+    from scipy.linalg import solve_triangular
+
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        n = int(rng.integers(2, 6))
+        M = np.tril(rng.integers(-3, 4, size=(n, n)), -1) + np.diag(rng.integers(1, 3, size=n))
+        M = M.astype(float)
+        q = rng.integers(-4, 5, size=n).astype(float)
+        q[rng.random(n) < 0.5] = 0.0
+        for mask in range(1 << n):
+            A = np.flatnonzero([(mask >> i) & 1 for i in range(n)])
+            z = np.zeros(n)
+            z[A] = solve_triangular(M[np.ix_(A, A)], -q[A], lower=True)
+            w = M @ z + q
+            if np.any(z < 0) or np.any(np.delete(w, A) < 0):
+                continue
+            for method in ("factor", "resolve", "storage", "schur"):
+                sol = binlin.solve_lcp(M, q, method=method, init=A)
+                assert sol.success, (method, M.tolist(), q.tolist(), A.tolist())
+
+
+def test_schur_keeps_a_degenerate_active_zone_at_its_bound():
+    # the answer is z = 0 (q >= 0); zone 1 started active, where eq. 48 gives
+    # z_1 = 2.5e-32 by cancellation, and row 3 (M_31 = -1, q_3 = 0) read
+    # w_3 = -2.5e-32 on its own terms, once its w was M z + q: zone 3 was
+    # reversed for 200 iterations
+    M = np.array(
+        [
+            [1, 0, 0, 0, 0, 0],
+            [0, 2, 0, 0, 0, 0],
+            [-1, 2, 1, 0, 0, 0],
+            [2, -1, 1, 2, 0, 0],
+            [2, 0, 1, -1, 1, 0],
+            [-3, -2, 3, 0, -2, 2],
+        ],
+        dtype=float,
+    )
+    q = np.array([0.0, 0.0, 2.0, 0.0, 3.0, 1.0])
+    ref = binlin.solve_lcp(M, q, method="resolve", init=[1])
+    sol = binlin.solve_lcp(M, q, method="schur", init=[1])
+    assert ref.success and sol.success
+    np.testing.assert_array_equal(sol.z, 0.0)
+    assert [tuple(r.toggled) for r in sol.trace] == [tuple(r.toggled) for r in ref.trace]
+
+
 def test_singular_status_for_a_non_p_matrix():
     # M(A, A) = 0 for A = {0}: the pivot methods must say singular, not guess
     M = np.array([[0.0, 1.0], [1.0, 0.0]])

@@ -116,6 +116,72 @@ def test_contact_mlcp_singular_free_block(n):
     assert all(r.energy is not None for r in sol.trace)
 
 
+def test_mlcp_whose_smallest_q_zone_couples_to_the_equality_row_on_one_side():
+    # M(F, F) = 0 and zone 0, of the smallest q, has M(F, 0) = 1 but
+    # M(0, F) = 0: it raised the rank of M(F, :), so the greedy start took
+    # it, yet M({0, F}, {0, F}) is singular and every start was refused
+    M = np.array([[2.0, 0.0, 0.0], [0.0, 1.0, 1.0], [1.0, 1.0, 0.0]])
+    sol = binlin.solve_lcp(M, [-1.0, 0.0, -1.0], free=[2], method="lemke")
+    assert sol.success, sol.summary()
+    np.testing.assert_allclose(sol.z, [0.5, 0.5, -0.5], atol=1e-12)
+
+
+def test_greedy_start_completes_the_block_with_a_row_and_a_column_of_two_zones():
+    # the equality row couples to zone 0 only, its column to zone 1 only:
+    # neither zone alone makes M(B, B) regular, the two together do
+    M = np.array(
+        [[2.0, 1.0, 0.0, 0.0], [1.0, 2.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, 0.0]]
+    )
+    z = np.array([0.5, 1.0, 0.0, 0.7])
+    q = np.array([0.0, 0.0, 1.0, 0.0]) - M @ z
+    basic = lemke_module._greedy_start(lemke_module._reduce(binlin.LCP(M, q, free=[3])))
+    np.testing.assert_array_equal(basic, [True, True, False, True])
+    sol = binlin.solve_lcp(M, q, free=[3], method="lemke")
+    assert sol.success
+    np.testing.assert_allclose(sol.z, z, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_greedy_start_completes_the_whole_starting_block(seed):
+    # the bordered form M = [[A, b], [c', 0]] with b_0 = 0 and q_0 the
+    # smallest: the classical start (M(F, F) = 0) and the first estimate
+    # ({0}) are singular, and the greedy completion must skip zone 0
+    rng = np.random.default_rng(seed)
+    nc = 4
+    B = rng.standard_normal((nc, nc))
+    A = B @ B.T + np.eye(nc)
+    A[0, 1:3] += 20.0
+    b, c = rng.uniform(0.5, 2.0, nc), rng.uniform(0.5, 2.0, nc)
+    b[0] = 0.0
+    M = np.block([[A, b[:, None]], [c[None, :], np.zeros((1, 1))]])
+    z = np.zeros(nc + 1)
+    z[[1, 2]] = rng.uniform(0.5, 1.5, 2)
+    z[nc] = rng.standard_normal()
+    w = np.zeros(nc + 1)
+    w[[0, 3]] = rng.uniform(0.5, 1.5, 2)
+    q = w - M @ z
+    assert np.argmin(q[:nc]) == 0
+    red = lemke_module._reduce(binlin.LCP(M, q, free=[nc]))
+    basic = lemke_module._greedy_start(red)
+    block = M[np.ix_(basic, basic)]
+    assert not basic[0] and np.linalg.matrix_rank(block) == basic.sum()
+    sol = binlin.solve_lcp(M, q, free=[nc], method="lemke")
+    assert sol.success, sol.summary()
+    np.testing.assert_allclose(sol.z, z, atol=1e-10 * np.abs(z).max())
+
+
+def test_singular_from_lemke_says_no_starting_basis_was_regular():
+    # the equality row's variable appears in no row (an empty column of M):
+    # every basis holding it is singular, so Lemke's method cannot start;
+    # its message says so rather than speak of an active set it reached
+    M = np.array([[2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [1.0, 1.0, 0.0]])
+    q = [-1.0, -1.0, -2.0 / 3.0]
+    sol = binlin.solve_lcp(M, q, free=[2], method="lemke")
+    assert sol.status is binlin.Status.SINGULAR
+    assert sol.message.startswith("Lemke's method found no starting basis")
+    assert binlin.solve_lcp(M, q, free=[2]).success
+
+
 def test_mlcp_with_nonsingular_free_block():
     rng = np.random.default_rng(5)
     M = T.pd_nonsym_matrix(12, rng)

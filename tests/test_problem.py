@@ -208,6 +208,57 @@ def test_problem_is_frozen_and_its_arrays_read_only():
             arr[0] = 1
 
 
+def _cannot_be_made_writable(arr: np.ndarray) -> None:
+    """Neither ``arr`` nor any array it is a view of can be made writable."""
+    while isinstance(arr, np.ndarray):
+        assert not arr.flags.writeable
+        with pytest.raises(ValueError):
+            arr.setflags(write=True)
+        arr = arr.base
+
+
+def test_a_problem_s_arrays_cannot_be_made_writable_again():
+    # they owned their data, read-only by a flag that setflags(write=True)
+    # cleared: q changed after a certified solve, and success then
+    # disagreed with residuals()
+    p = binlin.LCP(I3, Q3, free=[2], upper=[1.0, np.inf, np.inf])
+    sol = binlin.solve(p)
+    for arr in (p.q, p.free, p.lower, p.upper, p.with_q(-Q3).q):
+        _cannot_be_made_writable(arr)
+    assert sol.success and sol.residuals().ok
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"free": [1]}, {"lower": -1.0, "upper": [0.5, np.inf, 2.0]}],
+)
+def test_a_pickled_problem_keeps_its_arrays_read_only(kwargs):
+    import pickle
+
+    p = binlin.LCP(I3, Q3, **kwargs)
+    r = pickle.loads(pickle.dumps(p))
+    for name in ("q", "free", "lower", "upper"):
+        np.testing.assert_array_equal(getattr(r, name), getattr(p, name))
+        _cannot_be_made_writable(getattr(r, name))
+    assert binlin.solve(r).success
+
+
+@pytest.mark.parametrize(
+    "q, match",
+    [
+        (None, r"q: missing \(None\)"),
+        (
+            [1.0, None, 0.0],
+            r"q: contains NaN or infinite entries \(or None in a list\) at rows \[1\]",
+        ),
+    ],
+)
+def test_a_missing_q_is_named_as_missing(q, match):
+    # None read as numbers is a NaN of shape (): "got shape ()" said nothing
+    with pytest.raises(ProblemError, match=match):
+        binlin.LCP(I3, q)
+
+
 def test_free_rows_get_infinite_bounds_and_infinite_bounds_make_free_rows():
     p = binlin.LCP(I3, Q3, free=[0], lower=[5.0, 0.0, -np.inf], upper=[6.0, 1.0, np.inf])
     assert p.lower[0] == -np.inf and p.upper[0] == np.inf

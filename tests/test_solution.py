@@ -259,6 +259,62 @@ def test_solutions_compare_by_identity_and_their_arrays_stay_read_only():
             arr[0] = 0
 
 
+def _cannot_be_made_writable(arr: np.ndarray) -> None:
+    """Neither ``arr`` nor any array it is a view of can be made writable."""
+    while isinstance(arr, np.ndarray):
+        with pytest.raises(ValueError):
+            arr.setflags(write=True)
+        arr = arr.base
+
+
+def test_a_solution_s_arrays_cannot_be_made_writable_through_their_base():
+    # a read-only view of a read-only array that owned its data: the base
+    # could be made writable, and z changed after it was certified
+    sol = binlin.solve_lcp(M2, Q2)
+    for arr in (sol.z, sol.w, sol.active, sol.state, sol.trace[0].toggled):
+        _cannot_be_made_writable(arr)
+    np.testing.assert_allclose(sol.z, Z2)
+
+
+@pytest.mark.parametrize(
+    "problem",
+    [
+        binlin.LCP(M2, Q2),
+        binlin.LCP(M2, Q2, lower=-1.0, upper=1.0),
+        binlin.LCP([[2.0, 1.0], [1.0, 0.0]], [-1.0, -1.0], free=[1]),
+        binlin.LCP(np.eye(2), [1.0, -1.0], upper=[np.inf, 0.5]),
+        binlin.LCP([[1.0, 0.0], [0.0, 1.0]], [-1.0, 0.0], free=[0, 1]),
+    ],
+)
+def test_a_pickled_solution_keeps_its_verdict_and_its_arrays_read_only(problem):
+    import pickle
+
+    sol = binlin.solve(problem)
+    back = pickle.loads(pickle.dumps(sol))
+    assert (back.success, back.status) == (sol.success, sol.status)
+    np.testing.assert_array_equal(back.z, sol.z)
+    arrays = [back.z, back.w, back.active, back.state, back.problem.q, back.problem.free]
+    arrays += [back.problem.lower, back.problem.upper, *(r.toggled for r in back.trace)]
+    for arr in arrays:
+        _cannot_be_made_writable(arr)
+    assert back.residuals().ok == sol.success
+
+
+def test_summary_says_a_proved_infeasibility_is_proved():
+    # "infeasible (NOT verified)" read as doubt about a proof checked from
+    # the original data. w_0 = z_1 + 1 = 0 with z_1 >= 0: a Farkas
+    # certificate of one row
+    sol = binlin.solve(binlin.LCP([[0.0, 1.0], [0.0, 1.0]], [1.0, 0.0], free=[0]))
+    assert sol.status is binlin.Status.INFEASIBLE and sol.infeasibility is not None
+    assert sol.summary().startswith("status: infeasible (proved: no solution)")
+    # every branch choice tried, none consistent (the report's other proof)
+    tried = dataclasses.replace(sol, infeasibility=None, exhausted=4)
+    assert tried.summary().startswith("status: infeasible (proved: no solution)")
+    failed = binlin.solve_lcp(M2, Q2, init=[], max_iter=0, method="factor")
+    assert failed.status is binlin.Status.MAX_ITERATIONS
+    assert failed.summary().startswith("status: max_iterations (NOT verified)")
+
+
 def test_check_lcp_refuses_data_an_lcp_would_ignore_and_matrix_shaped_z():
     p = binlin.LCP(M2, Q2)
     assert binlin.check_lcp(p, p.q, Z2).ok and binlin.check_lcp(p, None, Z2).ok

@@ -23,7 +23,11 @@ Then the final branch choice is re-solved once from the original data with
 a step of iterative refinement (the reported solution does not carry the
 rounding of however many storage-matrix updates; the default kernel, whose
 factor is of that very block, refines its last iterate instead), re-checked,
-and certified. Only a certified solution has ``success=True``. A problem
+and certified; a consistent choice that fails the certificate is solved once
+more block by block (:func:`~binlin.engine.factor.solve_by_blocks`: each
+variable from only what it depends on, so a degenerate zone that its row
+fixes alone is exactly at its bound) and certified afresh. Only a certified
+solution has ``success=True``. A problem
 with equality rows that fails is tried once more without the equality rows
 that are combinations of the others (:mod:`binlin.engine.redundant`).
 """
@@ -57,7 +61,7 @@ from ..scale import (
 )
 from ..solution import IterationRecord, Solution, Status, checked_tol
 from .exhaustive import MAX_CHOICES, Tally, choices, consistent_choices, positive_semidefinite
-from .factor import FactorKernel, solve_active_set
+from .factor import FactorKernel, solve_active_set, solve_by_blocks
 from .initial import bound_state, default_state, regular_state, state_from_init
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
 from .policies import AbstractPolicy, make_policy
@@ -809,8 +813,8 @@ def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched)
         status, z, w, state, trace, its = _pivot_solve(
             problem, kernel_cls, state, tol, n_iter, pol, handover=handover
         )
-        sol = Solution.certified(
-            problem, status, z, state.copy(), trace, its, kernel_cls.name, tol, t_start, w=w
+        sol = _certified_pivot(
+            problem, status, z, w, state, trace, its, kernel_cls.name, tol, t_start
         )
         if lemke_next and not sol.success:
             # a proof of no solution first where it is cheap (a single row;
@@ -828,9 +832,9 @@ def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched)
                 status, z, w, state, more, its2 = _pivot_solve(
                     problem, kernel_cls, state, tol, n_iter - its, pol
                 )
-                sol = Solution.certified(
-                    problem, status, z, state.copy(), trace + more, its + its2,
-                    kernel_cls.name, tol, t_start, w=w,
+                sol = _certified_pivot(
+                    problem, status, z, w, state, trace + more, its + its2,
+                    kernel_cls.name, tol, t_start,
                 )  # fmt: skip
     if not sol.success and problem.free.any():
         sol = _solve_without_dependent_rows(problem, sol, opts)
@@ -845,6 +849,39 @@ def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched)
             sol = _proved_infeasible(problem, sol, opts, searched)
         if sol.infeasibility is None:
             sol = _exhaustive(problem, sol, tol, t_start)
+    return sol
+
+
+def _certified_pivot(
+    problem: LCP,
+    status: Status,
+    z: np.ndarray,
+    w: np.ndarray | None,
+    state: np.ndarray,
+    trace: list[IterationRecord],
+    iterations: int,
+    method: str,
+    tol: float,
+    t_start: float,
+) -> Solution:
+    """The certified Solution of a pivoting run; where the run ended on a
+    consistent branch choice that fails the certificate, that choice solved
+    block by block (:func:`~binlin.engine.factor.solve_by_blocks`) instead,
+    if that passes it. A degenerate zone, active at ``z_i = 0``, whose row
+    fixes it alone took ``z_i = 1e-32`` from the rounding of the whole
+    block's LU, which the certificate, judging the row on its own terms,
+    rightly rejects; the exact answer of that very choice passes."""
+    sol = Solution.certified(
+        problem, status, z, state.copy(), trace, iterations, method, tol, t_start, w=w
+    )
+    if status is Status.SOLVED and not sol.success:
+        exact = solve_by_blocks(problem, state)
+        if exact is not None:
+            by_blocks = Solution.certified(
+                problem, status, exact, state.copy(), trace, iterations, method, tol, t_start
+            )
+            if by_blocks.success:
+                return by_blocks
     return sol
 
 

@@ -31,15 +31,18 @@ factorisation at every iteration.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components, maximum_bipartite_matching
 
 from ..errors import ProblemError
 from ..scale import row_scales
 from .fresh import FreshFactor
-from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, nonbasic_values
+from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock, nonbasic_values
+from .linalg import factorize
 from .sparse import SparseFactor
 from .updating import ActiveSetFactor
 
-__all__ = ["FactorKernel", "solve_active_set", "ITERATE_RTOL"]
+__all__ = ["FactorKernel", "solve_active_set", "solve_by_blocks", "ITERATE_RTOL", "BLOCKS_MAX"]
 
 #: residual of the active equations, relative to their scale, above which an
 #: iterate is refined (and, failing that, recomputed from a fresh factor)
@@ -170,6 +173,91 @@ def solve_active_set(
         factor.reset(state == ACTIVE)
     z, w, _ = _solve_with(problem, factor, state, refine_steps, None, start)
     return z, (w if residual else _zero_active(state, w))
+
+
+#: :func:`solve_by_blocks` reads the active block whole, and loops over its
+#: diagonal blocks: it is tried for active blocks of at most this many rows
+BLOCKS_MAX = 4096
+
+
+def solve_by_blocks(problem, state: np.ndarray) -> np.ndarray | None:
+    """``z`` for a branch choice, solved block by block in the
+    block-triangular form of its active block ``M(A, A)``.
+
+    The form permutes rows and columns: a maximum matching of the block's
+    pattern puts a non-zero on the diagonal, and the strongly connected
+    components of the permuted pattern are its diagonal blocks, solved in
+    an order where each reads only the variables of blocks solved before
+    it. Each variable is then computed from the equations that determine it
+    and what they depend on, and from nothing else: a row that fixes its
+    variable alone (``z_0 + 0 = 0`` beside ``z_1 = 3``) gives it exactly,
+    and a part whose right-hand side is exactly zero (a circuit's nodes
+    that no source reaches) exact zeros, where LU with row pivoting of the
+    whole block leaves ``1e-32`` there, the rounding of rows that do not
+    involve them. The certificate judges each row on its own terms, and
+    rejects that rounding on a variable whose value is 0 (``w_0 / s_0 =
+    1``).
+
+    Returns
+    -------
+    ndarray or None
+        ``z``; None where the form is a single block (nothing to gain), the
+        pattern is structurally singular, a diagonal block is numerically
+        singular, or there are more than ``BLOCKS_MAX`` active rows.
+    """
+    A = np.flatnonzero(state == ACTIVE)
+    if A.size == 0 or A.size > BLOCKS_MAX:
+        return None
+    op = problem.operator
+    if op.sparse:
+        B = op.sparse_block(A, A).tocsr()
+        B.eliminate_zeros()
+        pattern = B
+    else:
+        B = op.block(A, A)
+        pattern = sp.csr_matrix(B != 0)
+    if pattern.nnz == A.size * A.size:
+        return None
+    match = maximum_bipartite_matching(pattern, perm_type="column")  # a column for each row
+    if np.any(match < 0):
+        return None
+    # row i of the permuted pattern reads the variable of column match[k] for
+    # each of its entries k: the variable that row k determines
+    permuted = sp.csr_matrix(pattern[:, match])
+    count, label = connected_components(permuted, directed=True, connection="strong")
+    if count == 1:
+        return None
+    edges = permuted.tocoo()
+    reads, read = label[edges.row], label[edges.col]
+    pairs = np.unique(np.stack([reads, read])[:, reads != read], axis=1)
+    waiting = np.bincount(pairs[0], minlength=count)  # blocks each has still to wait for
+    readers = sp.csr_matrix(
+        (np.ones(pairs.shape[1], dtype=bool), (pairs[1], pairs[0])), shape=(count, count)
+    )
+    members = np.argsort(label, kind="stable")
+    starts = np.searchsorted(label[members], np.arange(count + 1))
+    z = nonbasic_values(problem, state)
+    rhs = -(problem.q + op.matvec(z) if np.any(z) else problem.q)[A]
+    zA = np.zeros(A.size)
+    ready = list(np.flatnonzero(waiting == 0))
+    try:
+        while ready:
+            b = ready.pop()
+            rows = members[starts[b] : starts[b + 1]]
+            cols = match[rows]
+            # the blocks not solved yet read as 0 in zA
+            zA[cols] = factorize(_dense(B[rows][:, cols])).solve(rhs[rows] - B[rows] @ zA)
+            after = readers.indices[readers.indptr[b] : readers.indptr[b + 1]]
+            waiting[after] -= 1
+            ready.extend(after[waiting[after] == 0])
+    except SingularBlock:
+        return None
+    z[A] = zA
+    return z
+
+
+def _dense(block) -> np.ndarray:
+    return block.toarray() if sp.issparse(block) else np.asarray(block)
 
 
 class FactorKernel(AbstractKernel):

@@ -48,7 +48,8 @@ tried, in order, until one ends at a solution:
    basis is non-singular: this is the start with the theoretical guarantee;
 2. the engine's first estimate (:func:`~binlin.engine.initial.default_state`:
    the paper's rule for the contact form);
-3. a greedy completion of ``M(F, F)`` by the zones of smallest ``q``, when
+3. a greedy completion of ``M(F, F)`` by the zones of smallest ``q`` to a
+   non-singular ``M(F ∪ A0, F ∪ A0)`` (:func:`_greedy_start`), when
    neither basis above is usable;
 4. ``RESTARTS`` more runs from these starts with seeded random covering
    weights (``B^{-1} d`` log-uniform in ``[1/10, 10]``): from a matrix that
@@ -483,21 +484,37 @@ def _run(
 
 
 def _greedy_start(red: _Reduction) -> np.ndarray:
-    """Zones added to the equality rows, smallest ``q`` first, while they
-    raise the rank of the equality rows' columns, until ``M(F ∪ A0, F ∪ A0)``
-    can be non-singular."""
-    F = np.flatnonzero(red.free)
+    """Zones added to the equality rows, smallest ``q`` first, until the
+    starting block ``M(B, B)`` of ``B = F ∪ A0`` is non-singular (or no zone
+    is left): first each zone that lowers its rank deficiency
+    ``|B| - rank M(B, B)``, then, if some is left, each that raises its rank.
+
+    A zone lowers the deficiency only if its row and its column are both
+    independent of the block's (the rank grows by two). One coupled to the
+    equality rows on one side only (``M(k, F) = 0``, ``M(F, k) != 0``)
+    raises the rank of ``M(F, B)`` yet leaves ``M(B, B)`` singular; the
+    earlier test of ``M(F, B)`` alone took it, and a solvable MLCP ended as
+    ``SINGULAR``. Such zones are taken in the second pass only, where the
+    row and the column that complete the block can come from two zones
+    (``M(F, a)`` and ``M(b, F)`` the only couplings, ``M_ab != 0``); a zone
+    whose row or column of ``M`` is empty, which makes every block holding
+    it singular, is never taken."""
     basic = red.free.copy()
-    rank = np.linalg.matrix_rank(red.M[np.ix_(F, F)]) if F.size else 0
-    for k in np.argsort(red.q, kind="stable"):
-        if rank >= F.size:
-            break
-        if basic[k]:
-            continue
-        cols = np.flatnonzero(basic | (np.arange(basic.size) == k))
-        r = np.linalg.matrix_rank(red.M[np.ix_(F, cols)])
-        if r > rank:
-            basic[k], rank = True, r
+    B = np.flatnonzero(basic)
+    rank = np.linalg.matrix_rank(red.M[np.ix_(B, B)]) if B.size else 0
+    nonzero = red.M != 0
+    candidates = np.argsort(red.q, kind="stable")
+    candidates = candidates[nonzero.any(axis=1)[candidates] & nonzero.any(axis=0)[candidates]]
+    for gain in (2, 1):
+        for k in candidates:
+            if rank == B.size:
+                return basic
+            if basic[k]:
+                continue
+            cols = np.sort(np.append(B, k))
+            r = np.linalg.matrix_rank(red.M[np.ix_(cols, cols)])
+            if r >= rank + gain:
+                basic[k], B, rank = True, cols, r
     return basic
 
 
@@ -612,8 +629,11 @@ def lemke(
         ``SOLVED`` (the certificate holds), ``INFEASIBLE`` (every start ended
         on a secondary ray; from the classical start this proves there is no
         solution when ``M`` is copositive-plus or P), ``MAX_ITERATIONS``,
-        ``SINGULAR`` (no non-singular starting basis: the equality rows are
-        dependent), ``NUMERICAL_ERROR`` (the basis became singular) or
+        ``SINGULAR`` (no start tried had a non-singular basis: the block
+        ``M(F ∪ A0, F ∪ A0)`` of the equality rows and the zones started
+        basic was singular for each; an empty or dependent equality row or
+        column of ``M`` makes every one singular), ``NUMERICAL_ERROR`` (the basis
+        became singular) or
         ``NOT_VERIFIED`` (a complementary basis was reached but its solution
         fails the certificate).
     z : ndarray

@@ -21,16 +21,31 @@ not ill-conditioned (a lower-triangular P-matrix of 300 rows, diagonal in
 unscaled and ``1e3`` scaled, which the singularity test of the unscaled
 block refused). The final re-solve and the certificate, from the original
 ``M``, are as for every kernel.
+
+The test vector's ``w`` is ``M z + q`` from the original data for the ``z``
+of eq. 48, as in ``resolve``, not eq. 48's ``w(alpha_c)`` itself: that one
+carries rounding on the scale of ``zhat`` and of ``S(alpha_c, alpha_c)^-1``,
+not of the row's own terms, and a tie (an exact ``w_i = 0``: ``M = [[9, 2],
+[2, 2]]``, ``q = (0, 2)`` at ``z = 0``, where eq. 48 gives ``w_0 = -6e-16``)
+then read as a wrong sign on the row's scale and reversed the zone forever.
+Likewise an active zone whose ``z`` of eq. 48 lies within the rounding of
+that formula's terms (``ZERO_IN_NAME`` units of ``|zhat| + |S(:, alpha_c)|
+|w(alpha_c)|``) of a bound is put at the bound: the cancellation leaves
+``2e-32`` on a degenerate zone whose exact value is 0, and its rows, read on
+their own terms, showed other zones a wrong sign of that size.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..scale import ZERO_IN_NAME
 from .kernel import ACTIVE, AbstractKernel, nonbasic_values
 from .linalg import factorize
 
 __all__ = ["SchurKernel"]
+
+_EPS = np.finfo(float).eps
 
 
 class SchurKernel(AbstractKernel):
@@ -43,6 +58,7 @@ class SchurKernel(AbstractKernel):
         p = self.problem
         full = factorize(p.operator.to_dense())
         self.Sinv = full.inverse()  # eq. 45: the stored full-contact inverse
+        self.Sinv_max = float(np.abs(self.Sinv).max())
         self.zhat = self.Sinv @ (-p.q)
 
     def _flip(self, idx: np.ndarray, old: np.ndarray) -> None:
@@ -53,13 +69,28 @@ class SchurKernel(AbstractKernel):
         ac = np.flatnonzero(self.state != ACTIVE)
         b = nonbasic_values(p, self.state)
         z = self.zhat.copy()
-        w = np.zeros(p.n)
         if ac.size:
-            w[ac] = _equilibrated_solve(
+            w48 = np.zeros(p.n)
+            w48[ac] = _equilibrated_solve(
                 self.Sinv[np.ix_(ac, ac)], b[ac] - self.zhat[ac], bool(p.symmetric)
             )
-            z += self.Sinv @ w  # w is zero on alpha: S(:, alpha_c) w(alpha_c) without a copy
+            z += self.Sinv @ w48  # zero on alpha: S(:, alpha_c) w(alpha_c) without a copy
             z[ac] = b[ac]
+            # an active zone within the rounding of eq. 48's terms of a bound
+            # is at it, to this formula's precision (the terms computed for
+            # the zones within their bound max|S| sum|w| of one)
+            A = np.flatnonzero((self.state == ACTIVE) & ~p.free)
+            dist = np.minimum(np.abs(z[A] - p.lower[A]), np.abs(z[A] - p.upper[A]))
+            wide = np.abs(self.zhat[A]) + self.Sinv_max * float(np.abs(w48).sum())
+            A = A[dist <= ZERO_IN_NAME * _EPS * wide]
+            if A.size:
+                terms = np.abs(self.zhat[A]) + np.abs(self.Sinv[np.ix_(A, ac)]) @ np.abs(w48[ac])
+                noise = ZERO_IN_NAME * _EPS * terms
+                for bound in (p.lower[A], p.upper[A]):
+                    at = np.abs(z[A] - bound) <= noise
+                    z[A[at]] = bound[at]
+        w = p.operator.matvec(z) + p.q
+        w[self.state == ACTIVE] = 0.0
         return z, w
 
 
