@@ -35,7 +35,7 @@ import numpy as np
 
 from .engine.driver import METHODS, solve
 from .errors import BinlinError, ParameterError, ProblemError
-from .io import example_path, list_examples, load, read_siconos_mlcp
+from .io import _is_npz, example_path, list_examples, load, read_siconos_mlcp
 
 __all__ = ["main"]
 
@@ -167,7 +167,7 @@ def _solve(args: argparse.Namespace) -> int:
         raise ParameterError("FILE: give a problem file (or --list-examples)")
     path = _resolve(args.file)
     if args.form is not None:
-        if path.suffix.lower() == ".npz":
+        if _is_npz(path):
             raise ParameterError("--form: applies to Siconos MLCP files only, not to .npz")
         try:
             problem = read_siconos_mlcp(path, form=args.form)

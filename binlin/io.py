@@ -31,20 +31,23 @@ with ``n`` equality rows (``u`` free) and ``m`` complementarity rows:
 whole-matrix form the rows of blocks with ``blocksIsComp = 0`` are the
 equality rows.
 
-**npz** (``numpy.savez``): keys ``q``, ``free`` (bool mask), ``lower``,
+**npz** (``numpy.savez``): keys ``q``, ``free`` (a boolean mask, one
+entry per row; an array of 0s and 1s is read as that mask), ``lower``,
 ``upper``, ``name`` and either ``M`` (dense) or ``M_data``, ``M_indices``,
 ``M_indptr``, ``M_shape`` (a CSC sparse matrix). A lazy operator is stored as
 its dense matrix.
 
 Every reader raises :class:`~binlin.ProblemError` naming the file and what
 is wrong (missing file, truncated data, inconsistent counts, unsupported
-storage).
+storage). A pipe (``<(zcat f.gz)``, ``/dev/stdin`` fed by one) is read like
+a file; devices are refused.
 """
 
 from __future__ import annotations
 
 import os
 import re
+from io import BytesIO
 from pathlib import Path
 from typing import Any
 
@@ -70,9 +73,10 @@ PathLike = str | os.PathLike
 
 _DATA = Path(__file__).resolve().parent / "data"
 
-#: the numbers of a Siconos file, as C's ``strtod`` / ``strtol`` read them:
-#: Python's ``int`` and ``float`` also take ``1_0`` and non-ASCII digits,
-#: which no Siconos file holds
+#: the numbers of a Siconos file: decimal ASCII numbers, ``inf`` and ``nan``,
+#: as C's ``strtod`` / ``strtol`` read them but without C's hexadecimal
+#: floats (``0x1p3``); Python's ``int`` and ``float`` would also take ``1_0``
+#: and non-ASCII digits. No Siconos file holds any of these.
 _INTEGER = re.compile(r"[+-]?[0-9]+")
 _FLOAT = re.compile(
     r"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|inf(?:inity)?|nan)", re.IGNORECASE
@@ -87,31 +91,74 @@ def _as_path(path: Any) -> Path:
     return Path(path)
 
 
+#: the first bytes of a zip archive (an empty one starts with the second)
+_ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
+
+
 def _existing_file(path: Any) -> Path:
+    """``path``, checked to be a readable kind of file: a regular file or a
+    pipe (``<(zcat f.gz)``, ``/dev/stdin`` fed by one), which is read to its
+    end. Devices are refused: ``/dev/zero`` never ends, a terminal would wait
+    for typed input."""
     path = _as_path(path)
     if path.is_dir():
         raise ProblemError(f"{path}: is a directory (give the path of a problem file)")
-    if not path.is_file():
-        raise ProblemError(f"{path}: file not found (give the path of an existing file)")
-    return path
+    if path.is_file() or path.is_fifo():
+        return path
+    if path.exists():
+        raise ProblemError(
+            f"{path}: is not a regular file or a pipe (a device or a socket); "
+            "give the path of a problem file"
+        )
+    raise ProblemError(f"{path}: file not found (give the path of an existing file)")
+
+
+def _read_bytes(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise ProblemError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+
+
+def _head(path: Path, raw: bytes | None) -> bytes:
+    """The first four bytes of the file (of ``raw``, a pipe's bytes already
+    read: a pipe cannot be read twice)."""
+    if raw is not None:
+        return raw[:4]
+    try:
+        with path.open("rb") as fh:
+            return fh.read(4)
+    except OSError as exc:
+        raise ProblemError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+
+
+def _all_numbers(tokens: list[str]) -> bool:
+    return bool(tokens) and all(_FLOAT.fullmatch(t) for t in tokens)
 
 
 class _Tokens:
     """Whitespace-separated tokens of a file, read in order, with errors that
-    name the file and the item being read."""
+    name the file and the item being read. ``raw``: the file's bytes, when
+    they were read already (a pipe's)."""
 
-    def __init__(self, path: PathLike) -> None:
+    def __init__(self, path: PathLike, raw: bytes | None = None) -> None:
         self.path = _existing_file(path)
-        try:
-            text = self.path.read_text(encoding="utf-8", errors="replace")
-        except OSError as exc:
-            raise ProblemError(f"{self.path}: cannot be read ({exc})") from None
+        text = (_read_bytes(self.path) if raw is None else raw).decode("utf-8", errors="replace")
         if "\x00" in text:  # no text file holds a NUL byte; quoting its tokens would show bytes
             npz = text.startswith("PK")
-            kind = "a .npz archive: read it with binlin.io.load" if npz else "it holds binary data"
+            kind = (
+                "a .npz archive: read it with binlin.io.load or binlin.io.load_npz"
+                if npz
+                else "it holds binary data"
+            )
             raise ProblemError(f"{self.path}: not a Siconos text file ({kind})")
         self.toks = text.split()
         self.pos = 0
+
+    @property
+    def remaining(self) -> int:
+        """The number of tokens not read yet."""
+        return len(self.toks) - self.pos
 
     def fail(self, what: str) -> ProblemError:
         return ProblemError(f"{self.path}: {what}")
@@ -133,10 +180,8 @@ class _Tokens:
         return val
 
     def numbers(self, k: int, what: str) -> np.ndarray:
-        if self.pos + k > len(self.toks):
-            raise self.fail(
-                f"truncated: {what} needs {k} numbers but only {len(self.toks) - self.pos} remain"
-            )
+        if k > self.remaining:
+            raise self.fail(f"truncated: {what} needs {k} numbers but only {self.remaining} remain")
         chunk = self.toks[self.pos : self.pos + k]
         bad = next((t for t in chunk if not _FLOAT.fullmatch(t)), None)
         if bad is not None:
@@ -215,6 +260,14 @@ def _read_matrix(tk: _Tokens) -> np.ndarray | sp.csc_matrix:
             (size0, size1), order="F"
         )
     if storage == 1:
+        # q (size1 numbers) follows M in both Siconos layouts; a file that
+        # cannot hold it is refused before the size1 + 1 column pointers of
+        # the sparse matrix are allocated (sizes of 1e10 exhaust memory)
+        if size1 > tk.remaining:
+            raise tk.fail(
+                f"truncated: sparse block storage declares M as {size0} x {size1}, and q "
+                f"({size1} numbers) follows it, but only {tk.remaining} numbers remain"
+            )
         return _read_sparse_block(tk, size0, size1)
     raise tk.fail(
         f"storageType {storage} is not supported "
@@ -245,9 +298,15 @@ def read_siconos_lcp(path: PathLike) -> LCP:
     Raises
     ------
     ProblemError
-        Missing file, truncated data, inconsistent sizes, unsupported storage.
+        Missing file, truncated data, inconsistent sizes, unsupported
+        storage, or numbers only after ``q`` (where the layout has a
+        free-text comment): the file then looks like an MLCP file, whose
+        first numbers can read as a small LCP (module docstring).
     """
-    tk = _Tokens(path)
+    return _read_lcp(_Tokens(path))
+
+
+def _read_lcp(tk: _Tokens) -> LCP:
     n = tk.integer("n (problem size)", 1)
     M = _read_matrix(tk)
     if M.shape != (n, n):
@@ -255,6 +314,16 @@ def read_siconos_lcp(path: PathLike) -> LCP:
             f"M is {M.shape[0]} x {M.shape[1]} but n = {n}; an LCP needs a square n x n matrix"
         )
     q = tk.numbers(n, f"q ({n} numbers)")
+    # the comments of the Siconos LCP files are text ("Example 4.4.7 ..."),
+    # while an MLCP file read as an LCP (``1 1 1 1 0 1`` is a one-zone LCP in
+    # sparse storage) leaves the rest of its numbers
+    if _all_numbers(tk.toks[tk.pos :]):
+        raise tk.fail(
+            f"{tk.remaining} numbers follow q (n = {n}) where an LCP file has at most a "
+            "free-text comment: the file looks like a Siconos MLCP file, whose first numbers "
+            "read as a small LCP; read it with read_siconos_mlcp (binlin solve FILE --form "
+            "auto) or give it a name that contains 'mlcp'"
+        )
     _finite(tk, M, "M")
     _finite(tk, q, "q")
     return LCP(M, q, name=tk.path.stem)
@@ -284,12 +353,24 @@ def read_siconos_mlcp(path: PathLike, form: str = "auto") -> LCP:
     ------
     ProblemError
         Missing file, truncated data, wrong counts, a non-square whole
-        matrix (use ``form="blocks"`` if the block form is square), or a
-        form that the file does not contain.
+        matrix (use ``form="blocks"`` if the block form is square), a form
+        that the file does not contain, or, with ``form="auto"``, two forms
+        that describe different problems: an entry of ``M`` or ``q`` that
+        differs by more than ``1e-5`` of its magnitude (the rounding of six
+        printed digits, the fewest C's ``%g`` prints), once the whole form's
+        equality rows are put first as in the block form.
     """
     if form not in ("auto", "whole", "blocks"):
         raise ProblemError(f"form: must be 'auto', 'whole' or 'blocks', got {form!r}")
-    tk = _Tokens(path)
+    return _read_mlcp(_Tokens(path), form)
+
+
+#: how far an entry of the two forms of an MLCP file may differ, relative to
+#: its magnitude: the rounding of six significant digits in either
+_FORMS_RTOL = 1e-5
+
+
+def _read_mlcp(tk: _Tokens, form: str) -> LCP:
     st1 = tk.integer("st1 (whole-matrix form flag)")
     st2 = tk.integer("st2 (block form flag)")
     if st1 not in (0, 1) or st2 not in (0, 1) or not (st1 or st2):
@@ -312,15 +393,14 @@ def read_siconos_mlcp(path: PathLike, form: str = "auto") -> LCP:
             )
         M = _read_matrix(tk)
         q = tk.numbers(M.shape[1], f"q ({M.shape[1]} numbers: size1 of M, as Siconos reads it)")
-        free = np.zeros(n + m, dtype=bool)
-        for lo, hi, comp in zip(bounds[:-1], bounds[1:], is_comp, strict=True):
-            free[lo:hi] = comp == 0
-        if free.sum() != n:
+        spans = list(zip(bounds[:-1], bounds[1:], is_comp, strict=True))
+        equality = sum(hi - lo for lo, hi, comp in spans if comp == 0)
+        if equality != n:
             raise tk.fail(
-                f"blocksIsComp {is_comp} with blocksRows {bounds} mark {free.sum()} equality "
+                f"blocksIsComp {is_comp} with blocksRows {bounds} mark {equality} equality "
                 f"rows, but n = {n} (and m = {m})"
             )
-        whole = (M, q, free)
+        whole = (M, q, spans)
     if st2:
         A = tk.numbers(n * n, f"A ({n} x {n})").reshape(n, n)
         B = tk.numbers(m * m, f"B ({m} x {m})").reshape(m, m)
@@ -334,19 +414,53 @@ def read_siconos_mlcp(path: PathLike, form: str = "auto") -> LCP:
         raise tk.fail(
             f"form={form!r} requested but the file does not contain it (st1={st1}, st2={st2})"
         )
-    chosen = blocks if form == "blocks" or whole is None else whole
-    M, q, free = chosen  # type: ignore[misc]
-    if M.shape[0] != M.shape[1] or M.shape[0] != n + m:
-        hint = (
-            " (the block form is square: read it with form='blocks')" if blocks is not None else ""
-        )
-        raise tk.fail(
-            f"the whole matrix M is {M.shape[0]} x {M.shape[1]}, "
-            f"but an MLCP with n = {n} and m = {m} needs {n + m} x {n + m}{hint}"
-        )
+    if form == "blocks" or whole is None:
+        M, q, free = blocks  # type: ignore[misc]
+    else:
+        M, q, spans = whole
+        if M.shape != (n + m, n + m):
+            hint = (
+                " (the block form is square: read it with form='blocks')"
+                if blocks is not None
+                else ""
+            )
+            raise tk.fail(
+                f"the whole matrix M is {M.shape[0]} x {M.shape[1]}, "
+                f"but an MLCP with n = {n} and m = {m} needs {n + m} x {n + m}{hint}"
+            )
+        # built only now: n + m is bounded by the numbers of M read, not
+        # by the file's counts alone
+        free = np.zeros(n + m, dtype=bool)
+        for lo, hi, comp in spans:
+            free[lo:hi] = comp == 0
     _finite(tk, M, "M")
     _finite(tk, q, "q")
+    if form == "auto" and whole is not None and blocks is not None:
+        _forms_agree(tk, (M, q, free), blocks)
     return LCP(M, q, free=free, name=tk.path.stem)
+
+
+def _forms_agree(tk: _Tokens, whole: tuple, blocks: tuple) -> None:
+    """Refuse an MLCP file whose two forms describe different problems:
+    ``"auto"`` reads the whole form, and the other would be ignored."""
+    (Mw, qw, free), (Mb, qb, _) = whole, blocks
+    # the block form has the equality rows first; the whole form has them
+    # where blocksIsComp puts them, in the same order
+    order = np.concatenate([np.flatnonzero(free), np.flatnonzero(~free)])
+    dense = Mw.toarray() if sp.issparse(Mw) else Mw
+    for what, a, b in (("M", dense[np.ix_(order, order)], Mb), ("q", qw[order], qb)):
+        # NaN compares as a difference
+        bad = ~(np.abs(a - b) <= _FORMS_RTOL * np.maximum(np.abs(a), np.abs(b)))
+        if bad.any():
+            at = np.unravel_index(int(np.argmax(bad)), bad.shape)
+            where = ", ".join(str(int(order[i])) for i in at)
+            raise tk.fail(
+                "the whole-matrix form and the block form describe different problems: "
+                f"{what}[{where}] is {float(a[at])!r} in the whole-matrix form and "
+                f"{float(b[at])!r} in the block form ({int(bad.sum())} of the {bad.size} entries "
+                f"of {what} differ beyond the rounding of printed digits); read the one meant "
+                "with form='whole' or form='blocks' (binlin solve FILE --form whole|blocks)"
+            )
 
 
 def _check_problem(path: Any, problem: Any, writer: str) -> None:
@@ -385,11 +499,17 @@ def write_siconos_lcp(path: PathLike, problem: LCP, comment: str = "") -> None:
         If the problem has equality rows or bounds (the Siconos LCP format
         cannot express them; use :func:`save_npz`).
     ParameterError
-        If ``comment`` is not a string.
+        If ``comment`` is not a string, or holds numbers only (which
+        :func:`read_siconos_lcp` takes for the data of an MLCP file).
     """
     _check_problem(path, problem, "write_siconos_lcp")
     if not isinstance(comment, str):
         raise ParameterError(f"comment: must be a str, got {type(comment).__name__}")
+    if _all_numbers(comment.split()):
+        raise ParameterError(
+            f"comment: {comment!r} holds numbers only, which read_siconos_lcp would take "
+            "for the data of an MLCP file; add a word to it"
+        )
     if problem.free.any() or problem.is_box:
         raise ProblemError(
             "problem: the Siconos LCP format holds plain LCPs only; "
@@ -469,21 +589,24 @@ def load_npz(path: PathLike) -> LCP:
         If the file is missing, is not a zip archive or numpy cannot read it
         (damaged, encrypted), lacks ``M`` or ``q``, holds both a dense ``M``
         and sparse keys, has sparse index or shape arrays that are not
-        integers or do not fit together, or holds an invalid problem.
+        integers or do not fit together, a ``free`` that is not a mask
+        (row indices are not read: with 0/1 integers the two readings
+        differ), or holds an invalid problem.
     """
-    p = _existing_file(path)
-    try:
-        with p.open("rb") as fh:
-            magic = fh.read(4)
-    except OSError as exc:
-        raise ProblemError(f"{p}: cannot be read ({exc.strerror or exc})") from None
+    return _load_npz(_existing_file(path), None)
+
+
+def _load_npz(p: Path, raw: bytes | None) -> LCP:
+    if raw is None and p.is_fifo():  # zipfile seeks, which a pipe cannot
+        raw = _read_bytes(p)
+    magic = _head(p, raw)
     # numpy reads any other file as a .npy array or a pickle, and its error
     # would advise allow_pickle, which binlin never sets
-    if magic not in (b"PK\x03\x04", b"PK\x05\x06"):
+    if magic not in _ZIP_MAGIC:
         single = " (it holds a single .npy array)" if magic == b"\x93NUM" else ""
         raise ProblemError(f"{p}: not a .npz (zip) archive{single}")
     try:
-        with np.load(p, allow_pickle=False) as f:
+        with np.load(p if raw is None else BytesIO(raw), allow_pickle=False) as f:
             data = {k: f[k] for k in f.files}
     except Exception as exc:
         # a damaged archive fails in zipfile, zlib or numpy's header parser,
@@ -528,7 +651,7 @@ def load_npz(path: PathLike) -> LCP:
         return LCP(
             M,
             data["q"],
-            free=data.get("free"),
+            free=_npz_mask(p, data.get("free")),
             lower=data.get("lower"),
             upper=data.get("upper"),
             name=name,
@@ -537,18 +660,37 @@ def load_npz(path: PathLike) -> LCP:
         raise ProblemError(f"{p}: {exc}") from None
 
 
-def load(path: PathLike) -> LCP:
-    """Load a problem, choosing the reader by the file name.
+def _npz_mask(p: Path, free: np.ndarray | None) -> np.ndarray | None:
+    """The ``free`` key as the boolean mask the format stores. An array of
+    0s and 1s is that mask too (``np.savez`` of an int mask, another tool's
+    file); :class:`~binlin.LCP` would read integers as row indices, which for
+    ``[0, 1]`` or ``[1, 0]`` is another problem."""
+    if free is None or free.dtype == bool:
+        return free
+    if free.dtype.kind in "iuf" and free.ndim == 1 and np.all((free == 0) | (free == 1)):
+        return free != 0
+    raise ProblemError(
+        f"{p}: the key 'free' must be a boolean mask of the equality rows, one entry per row "
+        f"(0s and 1s are read as that mask; row indices are not), got {free.dtype} values of "
+        f"shape {free.shape}"
+    )
 
-    ``.npz`` uses :func:`load_npz`; any other file is a Siconos text file,
+
+def load(path: PathLike) -> LCP:
+    """Load a problem, choosing the reader by the file's name and kind.
+
+    A ``.npz`` name or a zip archive (what :func:`save_npz` writes, under
+    any name) uses :func:`load_npz`; any other file is a Siconos text file,
     read by :func:`read_siconos_mlcp` when its name contains ``mlcp`` and by
     :func:`read_siconos_lcp` otherwise. (The two layouts can share their
-    first numbers, so the reader is not guessed from the content.)
+    first numbers, so the Siconos reader is not guessed from the content;
+    an MLCP file read as an LCP leaves numbers after ``q``, which
+    :func:`read_siconos_lcp` refuses.) A pipe is read to its end first.
 
     Parameters
     ----------
     path : str or path-like
-        A ``.npz``, ``*mlcp*`` or other Siconos ``.dat`` file.
+        A ``.npz``, ``*mlcp*`` or other Siconos ``.dat`` file, or a pipe.
 
     Returns
     -------
@@ -561,11 +703,24 @@ def load(path: PathLike) -> LCP:
         If the file is missing, or as the reader chosen raises.
     """
     p = _existing_file(path)
-    if p.suffix.lower() == ".npz":
-        return load_npz(p)
-    if "mlcp" in p.name.lower():
-        return read_siconos_mlcp(p)
-    return read_siconos_lcp(p)
+    # a pipe can be read once only: its bytes choose the reader and are read
+    raw = _read_bytes(p) if p.is_fifo() else None
+    if _is_npz(p, raw):
+        return _load_npz(p, raw)
+    tk = _Tokens(p, raw)
+    return _read_mlcp(tk, "auto") if "mlcp" in p.name.lower() else _read_lcp(tk)
+
+
+def _is_npz(path: Path, raw: bytes | None = None) -> bool:
+    """Whether :func:`load` reads ``path`` with :func:`load_npz`: a ``.npz``
+    name, or a file that starts as a zip archive does. ``raw``: the bytes of
+    a pipe already read; a pipe's first bytes cannot be looked at without
+    consuming them, so without ``raw`` a pipe is judged by its name."""
+    if path.suffix.lower() == ".npz":
+        return True
+    if raw is None and not path.is_file():
+        return False
+    return _head(path, raw) in _ZIP_MAGIC
 
 
 def list_examples() -> list[str]:

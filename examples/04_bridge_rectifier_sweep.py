@@ -11,7 +11,8 @@ below; the script checks that at every step and exits 1 if it does not
 hold or a step is not verified.
 
 Run: python examples/04_bridge_rectifier_sweep.py [--out DIR] [--steps N] [--no-plot]
-(the plot goes to out/bridge_rectifier_sweep.png; out/ is git-ignored).
+(the plot goes to out/bridge_rectifier_sweep.png; out/ is git-ignored; without
+matplotlib the plot is skipped with a note).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from binlin import MissingDependencyError
 from binlin.circuits import Circuit
 
 NETLIST = """Bridge rectifier
@@ -66,12 +68,15 @@ def main() -> int:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         path = out / "bridge_rectifier_sweep.png"
-        sweep.plot(
-            signals=[("p", "n"), "s"],
-            title="Bridge rectifier: VF = 0.7 V, RON = 0.05 ohm, RL = 1 kOhm",
-            filename=str(path),
-        )
-        print(f"wrote {path}")
+        try:
+            sweep.plot(
+                signals=[("p", "n"), "s"],
+                title="Bridge rectifier: VF = 0.7 V, RON = 0.05 ohm, RL = 1 kOhm",
+                filename=str(path),
+            )
+            print(f"wrote {path}")
+        except MissingDependencyError:
+            print("matplotlib is not installed: no plot (pip install 'binlin[plot]')")
     return 0 if verified and err < 1e-9 else 1
 
 

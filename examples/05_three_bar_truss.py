@@ -51,6 +51,14 @@ def main() -> None:
     print(f"collapse by limit-analysis LP: {lp:.10f} N (rel. difference {abs(lp / Pc - 1):.1e})")
     for e in path.events:
         print(f"  P = {e.factor:12.3f} N: member {e.member} {e.kind}")
+    # by symmetry the inclined bars 1 and 2 reach the yield force together,
+    # and the path records one branch change: the one that leaves a mechanism
+    collapse = path.points[-1].member_forces
+    at_yield = np.flatnonzero(np.isclose(np.abs(collapse), truss.yield_force, rtol=1e-12))
+    print(
+        f"  at collapse: forces {collapse.round(3)} N, the yield force sigma_y A = "
+        f"{SIGMA_Y * A:.0f} N in members {at_yield.tolist()} (the inclined bars yield together)"
+    )
     delta = -path.displacement(0, 1)
     print(
         f"deflection at first yield {delta[1] * 1e3:.6f} mm (closed form "

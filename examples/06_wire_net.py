@@ -5,9 +5,11 @@ hung from anchors above each interior node; the interior nodes carry downward
 loads growing from one side to the other. Wires yield in tension only (two
 branches each). binlin follows proportional loading event to event: each
 event is a wire starting to yield, each point is solved as an LCP and
-certified, and cross-checked against the complementary-energy QP (Clarabel).
-The load-displacement curves (the node that moves most, and the centre
-node), with the yield events marked, go to out/wire_net.png.
+certified, and cross-checked against the complementary-energy QP (Clarabel,
+the optional ``qp`` extra). The load-displacement curves (the node that moves
+most, and the centre node), with the yield events marked, go to
+out/wire_net.png (matplotlib, the ``plot`` extra). Without an extra, its part
+is skipped with a note.
 
 Run: python examples/06_wire_net.py
 """
@@ -18,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from binlin import MissingDependencyError
 from binlin.plasticity import wire_net
 
 
@@ -49,16 +52,25 @@ def main() -> None:
 
 
 def qp_cross_check(truss, loads, path) -> float | None:
-    try:
-        from binlin.qp import solve_qp
-    except ImportError:
-        return None
+    from binlin.qp import solve_qp
+
     worst = 0.0
     for point in path.points[1:]:
         system = truss.system(loads, point.load_factor)
-        qp = solve_qp(
-            system.to_lcp(), "cvxpy-clarabel", tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12
-        )
+        try:
+            qp = solve_qp(
+                system.to_lcp(),
+                "cvxpy-clarabel",
+                tol_gap_abs=1e-12,
+                tol_gap_rel=1e-12,
+                tol_feas=1e-12,
+            )
+        except MissingDependencyError as exc:
+            print(
+                f"{exc.package} is not installed: no QP cross-check "
+                f"(pip install 'binlin[{exc.extra}]')"
+            )
+            return None
         Q, _, _ = system.form.recover(truss, qp.z, qp.w)
         worst = max(worst, float(np.abs(Q - point.member_forces).max() / truss.yield_force.max()))
     return worst

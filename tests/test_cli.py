@@ -310,3 +310,81 @@ def test_paper_usage_and_errors_name_the_command_typed(capsys, tmp_path, prog):
     afile.write_text("")
     assert run(["--out", str(afile)]) == 2
     assert capsys.readouterr().err == f"{prog}: error: --out: {afile} exists and is not a folder\n"
+
+
+@pytest.mark.skipif(not Path("/dev/stdin").exists(), reason="no /dev/stdin")
+@pytest.mark.parametrize("kind", ["lcp", "npz", "mlcp"])
+def test_solve_reads_a_problem_piped_to_dev_stdin(tmp_path, kind):
+    from test_io import MLCP
+
+    if kind == "mlcp":
+        data, extra = MLCP.encode(), ["--form", "auto"]  # a pipe's name has no "mlcp" in it
+    else:
+        path = io.example_path(f"example_lcp.{'npz' if kind == 'npz' else 'dat'}")
+        data, extra = path.read_bytes(), []
+    out = subprocess.run(
+        [sys.executable, "-m", "binlin.cli", "solve", "/dev/stdin", "--json", *extra],
+        input=data,
+        capture_output=True,
+        check=False,
+    )
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["success"] is True
+
+
+# -- the example scripts without their optional packages: the optional part
+# is skipped with a one-line note, and the exit code is that of the checks
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+# run an example with some modules made unimportable (None in sys.modules)
+WITHOUT = (
+    "import runpy, sys\n"
+    "script, *blocked = sys.argv[1:]\n"
+    "sys.modules.update(dict.fromkeys(blocked))\n"
+    "sys.argv = [script]\n"
+    "runpy.run_path(script, run_name='__main__')\n"
+)
+NO_PLOT = "matplotlib is not installed: no plot (pip install 'binlin[plot]')"
+
+
+@pytest.mark.parametrize(
+    "script, blocked, expected",
+    [
+        ("04_bridge_rectifier_sweep.py", ["matplotlib"], [NO_PLOT, "all verified: True"]),
+        (
+            "05_three_bar_truss.py",
+            ["matplotlib"],
+            # at collapse every bar carries sigma_y A (P_c = sigma_y A (1 + 2 cos theta))
+            [
+                NO_PLOT,
+                "sigma_y A = 25000 N in members [0, 1, 2] (the inclined bars yield together)",
+            ],
+        ),
+        (
+            "06_wire_net.py",
+            ["cvxpy"],
+            ["cvxpy is not installed: no QP cross-check (pip install 'binlin[qp]')", "wrote out"],
+        ),
+        (
+            "06_wire_net.py",
+            ["cvxpy", "matplotlib"],
+            ["cvxpy is not installed: no QP cross-check", NO_PLOT, "every point verified"],
+        ),
+    ],
+)
+def test_an_example_without_an_optional_package_skips_that_part(
+    tmp_path, script, blocked, expected
+):
+    if "matplotlib" not in blocked:
+        pytest.importorskip("matplotlib")
+    out = subprocess.run(
+        [sys.executable, "-c", WITHOUT, str(EXAMPLES / script), *blocked],
+        cwd=tmp_path,  # the figures go to out/ here
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "Traceback" not in out.stderr
+    for line in expected:
+        assert out.stdout.count(line) == 1, out.stdout

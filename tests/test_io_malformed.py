@@ -3,6 +3,7 @@ ProblemError (or ParameterError) naming the file or the argument."""
 
 from __future__ import annotations
 
+import os
 import struct
 import zipfile
 from pathlib import Path
@@ -217,3 +218,227 @@ def test_a_binary_file_given_to_a_text_reader_is_named_not_quoted(tmp_path, read
     other.write_bytes(b"\x93NUMPY\x01\x00v\x00{'descr': '<f8'}")
     with pytest.raises(ProblemError, match=r"not a Siconos text file \(it holds binary data\)"):
         reader(other)
+
+
+# -- the npz key `free` is a boolean mask: 0/1 integers are that mask, never row indices
+
+
+@pytest.mark.parametrize("dtype", [np.int64, np.int8, np.uint8, np.float64])
+@pytest.mark.parametrize("mask", [[0, 1], [1, 0], [1], [0, 0, 1], [1, 1, 0]])
+def test_an_npz_free_of_zeros_and_ones_is_the_mask(tmp_path, dtype, mask):
+    n = len(mask)
+    rng = np.random.default_rng(n)
+    G = rng.standard_normal((n, n))
+    M, q = G @ G.T + n * np.eye(n), rng.standard_normal(n)
+    path = tmp_path / "int_mask.npz"
+    np.savez(path, M=M, q=q, free=np.array(mask, dtype=dtype))
+    p = io.load(path)
+    np.testing.assert_array_equal(p.free, np.array(mask, bool))
+    sol, meant = binlin.solve(p), binlin.solve(binlin.LCP(M, q, free=np.array(mask, bool)))
+    assert sol.success and meant.success
+    np.testing.assert_allclose(sol.z, meant.z, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "free, fragment",
+    [
+        (np.array([0, 2]), r"the key 'free' must be a boolean mask .*int64 values of shape \(2,\)"),
+        (np.array([[1, 0], [0, 1]]), r"the key 'free' must be a boolean mask .*shape \(2, 2\)"),
+        (np.array(["a", "b"]), r"the key 'free' must be a boolean mask .*<U1"),
+        (np.array(1), r"the key 'free' must be a boolean mask .*shape \(\)"),
+        (np.array([0.5, 1.0]), r"the key 'free' must be a boolean mask"),
+        (np.array([1]), r"free: a boolean mask must have length 2"),  # an index list, n = 2
+    ],
+)
+def test_an_npz_free_that_is_not_a_mask_is_refused(tmp_path, free, fragment):
+    path = tmp_path / "bad_mask.npz"
+    np.savez(path, M=np.eye(2), q=np.ones(2), free=free)
+    with pytest.raises(ProblemError, match=f"bad_mask.npz: {fragment}"):
+        io.load(path)
+
+
+# -- an MLCP file whose two forms differ is refused by form="auto"
+
+TWO_FORMS = """1 1 1 2
+0 1 3
+0 1
+0 3 3 3 3
+1 0 0 2 1 0 0 0.5 1
+-1 1 -3
+1
+1 0.5 0 1
+2 0
+0 0
+-1
+1 -3
+"""
+
+
+@pytest.mark.parametrize(
+    "old, new, fragment",
+    [
+        ("1 0.5 0 1\n", "1 0.6 0 1\n", r"M\[1, 2\] is 0.5 in the whole-matrix form and 0.6"),
+        ("\n1 -3\n", "\n1 5\n", r"q\[2\] is -3.0 in the whole-matrix form and 5.0"),
+        ("\n-1\n1 -3\n", "\n-1.001\n1 -3\n", r"q\[0\] is -1.0 .* and -1.001"),
+        ("2 0\n0 0\n", "2 0\n0 1e-300\n", r"M\[2, 0\] is 0.0 .* and 1e-300"),
+        ("\n-1\n1 -3\n", "\n-1\n1 nan\n", r"q\[2\] is -3.0 .* and nan"),
+    ],
+)
+def test_mlcp_forms_that_disagree_are_refused_by_auto(tmp_path, old, new, fragment):
+    path = tmp_path / "two_mlcp.dat"
+    content = TWO_FORMS[::-1].replace(old[::-1], new[::-1], 1)[::-1]  # the block form's copy
+    assert content != TWO_FORMS
+    path.write_text(content)
+    with pytest.raises(
+        ProblemError,
+        match=f"two_mlcp.dat: the whole-matrix form and the block "
+        f"form describe different problems: {fragment}",
+    ) as info:
+        io.read_siconos_mlcp(path)
+    assert "form='whole' or form='blocks'" in str(info.value)
+    assert io.read_siconos_mlcp(path, form="whole").n == 3  # the way out the message names
+    if "nan" not in new:
+        assert io.read_siconos_mlcp(path, form="blocks").n == 3
+
+
+@pytest.mark.parametrize(
+    "content",
+    [
+        # the block form printed with six digits: rounding, not another problem
+        TWO_FORMS.replace("1 0.5 0 1\n", "1 0.500001 0 1\n").replace("\n1 -3\n", "\n1 -2.99999\n"),
+        # the whole form with its equality row last, in sparse block storage
+        "1 1 1 2\n0 2 3\n1 0\n1 3 3\n1 1 1\n3\n3\n2\n1\n0 1\n0\n0 1 0 2 0.5 1 0 0 0 1\n"
+        "1 -3 -1\n1\n1 0.5 0 1\n2 0\n0 0\n-1\n1 -3\n",
+    ],
+)
+def test_mlcp_forms_that_agree_are_read(tmp_path, content):
+    path = tmp_path / "agree_mlcp.dat"
+    path.write_text(content)
+    auto, blocks = io.read_siconos_mlcp(path), io.read_siconos_mlcp(path, form="blocks")
+    assert auto.n == blocks.n == 3 and auto.free.sum() == 1
+    order = np.concatenate([np.flatnonzero(auto.free), np.flatnonzero(~auto.free)])
+    np.testing.assert_allclose(
+        auto.operator.to_dense()[np.ix_(order, order)], blocks.operator.to_dense(), rtol=1e-5
+    )
+    np.testing.assert_allclose(auto.q[order], blocks.q, rtol=1e-5)
+
+
+# -- declared sizes beyond what the file holds are refused before allocating
+
+BIG = 10**15  # numpy cannot even reserve memory for this many entries
+
+
+@pytest.mark.parametrize(
+    "name, content",
+    [
+        ("lcp_sbm.dat", f"{BIG} 1 {BIG} {BIG} 0 1\n"),  # no stored block
+        # one 1 x 1 block on a BIG x BIG matrix
+        (
+            "lcp_tiny_block.dat",
+            f"{BIG} 1 {BIG} {BIG}\n1 2 2\n1 {BIG}\n1 {BIG}\n3 1\n0 1 1\n0\n0 5\n1\n",
+        ),
+        ("sbm_mlcp.dat", f"1 0 0 {BIG}\n0 {BIG}\n1\n1 {BIG} {BIG} 0 1\n"),
+        ("dense_mlcp.dat", f"1 0 0 {BIG}\n0 {BIG}\n1\n0 1 1 1 1 2.0\n1.0\n"),  # n + m alone
+    ],
+)
+def test_huge_declared_sizes_are_refused_before_allocating(tmp_path, capsys, name, content):
+    path = tmp_path / name
+    path.write_text(content)
+    with pytest.raises(ProblemError, match=f"{name}: .*{BIG}"):
+        io.load(path)
+    assert cli.main(["solve", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{name}: " in err
+
+
+# -- what io.load reads: a .npz under any name, pipes; an MLCP file renamed
+
+
+@pytest.mark.parametrize("name", ["problem.dat", "problem", "problem.bin", "x_mlcp.dat"])
+def test_load_reads_an_npz_saved_under_any_name(tmp_path, capsys, name):
+    p = binlin.LCP(np.eye(2), [-1.0, 1.0], free=[1], name="p")
+    path = tmp_path / name
+    io.save_npz(path, p)
+    back = io.load(path)
+    np.testing.assert_array_equal(back.q, p.q)
+    np.testing.assert_array_equal(back.free, p.free)
+    assert cli.main(["solve", str(path)]) == 0
+    capsys.readouterr()
+    assert cli.main(["solve", str(path), "--form", "auto"]) == 2
+    assert "--form: applies to Siconos MLCP files only, not to .npz" in capsys.readouterr().err
+    with pytest.raises(ProblemError, match="read it with binlin.io.load or binlin.io.load_npz"):
+        io.read_siconos_lcp(path)
+
+
+def _through_a_pipe(tmp_path: Path, data: bytes) -> Path:
+    """A named pipe that a thread fills with ``data`` once it is opened."""
+    import threading
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+
+    def write() -> None:
+        with open(fifo, "wb") as fh:
+            fh.write(data)
+
+    threading.Thread(target=write, daemon=True).start()
+    return fifo
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no named pipes here")
+@pytest.mark.parametrize("kind", ["lcp", "mlcp", "npz"])
+def test_a_pipe_is_read_like_a_file(tmp_path, kind):
+    from test_io import MLCP
+
+    p = binlin.LCP([[2.0, 1.0], [1.0, 2.0]], [-1.0, 1.0])
+    if kind == "lcp":
+        io.write_siconos_lcp(tmp_path / "f.dat", p, comment="a comment")
+        data = (tmp_path / "f.dat").read_bytes()
+    elif kind == "npz":
+        io.save_npz(tmp_path / "f.npz", p)
+        data = (tmp_path / "f.npz").read_bytes()
+    else:
+        data = MLCP.encode()
+    fifo = _through_a_pipe(tmp_path, data)
+    got = io.read_siconos_mlcp(fifo) if kind == "mlcp" else io.load(fifo)
+    if kind == "mlcp":
+        assert got.n == 3 and got.free.tolist() == [True, False, False]
+    else:
+        np.testing.assert_array_equal(got.operator.to_dense(), p.operator.to_dense())
+        np.testing.assert_array_equal(got.q, p.q)
+
+
+@pytest.mark.skipif(not Path("/dev/null").exists(), reason="no /dev/null")
+def test_a_device_is_named_not_a_regular_file_not_missing():
+    for reader in (io.load, io.load_npz, io.read_siconos_lcp, io.read_siconos_mlcp):
+        with pytest.raises(ProblemError, match="/dev/null: is not a regular file or a pipe"):
+            reader("/dev/null")
+
+
+RENAMED_MLCP = "1 1 1 1\n0 1 2\n0 1\n0 2 2 2 2 2 1 1 2\n-1 -1\n2\n2\n1\n1\n-1\n-1\n"
+
+
+def test_an_mlcp_file_without_mlcp_in_its_name_is_not_read_as_a_small_lcp(tmp_path, capsys):
+    # as an LCP, "1 1 1 1 0 1" is one zone in sparse storage with q = 1,
+    # and the remaining numbers would be its comment
+    path = tmp_path / "renamed.dat"
+    path.write_text(RENAMED_MLCP)
+    with pytest.raises(
+        ProblemError, match="renamed.dat: 20 numbers follow q .*looks like a Siconos MLCP"
+    ):
+        io.load(path)
+    p = io.read_siconos_mlcp(path)
+    assert p.n == 2 and p.free.tolist() == [True, False]
+    assert cli.main(["solve", str(path), "--form", "auto"]) == 0
+    capsys.readouterr()
+    # a text comment after q, and numbers within it, are still a comment
+    path.write_text("1 0 1 1 1 1 2.0 -1.0\nExample 4.4.7 CPS 2009\n")
+    assert io.load(path).n == 1
+
+
+def test_write_siconos_lcp_refuses_a_comment_of_numbers_only(tmp_path):
+    p = binlin.LCP(np.eye(2), [1.0, 2.0])
+    with pytest.raises(ParameterError, match="comment: '42 7' holds numbers only"):
+        io.write_siconos_lcp(tmp_path / "x.dat", p, comment="42 7")
+    io.write_siconos_lcp(tmp_path / "x.dat", p, comment="run 42")
+    assert io.load(tmp_path / "x.dat").n == 2
