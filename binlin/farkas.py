@@ -39,14 +39,15 @@ constraints. The LP holds all of ``M``, so it is tried only up to
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import scipy.sparse as sp
 
-from .arrays import real_array
+from .arrays import frozen, real_array
 from .errors import ProblemError
 from .operators import GATHER_PIECE
+from .problem import ReadOnlyArrays
 
 __all__ = ["Infeasibility", "check_infeasibility", "find_infeasibility", "search", "MAX_ENTRIES"]
 
@@ -63,7 +64,7 @@ MAX_SCAN = 400_000_000
 
 
 @dataclass(frozen=True, eq=False)
-class Infeasibility:
+class Infeasibility(ReadOnlyArrays):
     r"""A Farkas certificate ``y`` and its check against the original data.
 
     Attributes
@@ -94,6 +95,11 @@ class Infeasibility:
     value: float
     violation: float
     tol: float
+
+    read_only: ClassVar[tuple[str, ...]] = ("y",)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "y", frozen(self.y))
 
     @property
     def ok(self) -> bool:
@@ -213,7 +219,6 @@ def check_infeasibility(problem, y, tol: float = 1e-9) -> Infeasibility:
         raise ProblemError(f"y: expected a vector of length {problem.n}, got shape {yy.shape}")
     if not np.all(np.isfinite(yy)):
         raise ProblemError("y: contains NaN or infinite entries; every entry must be finite")
-    yy.setflags(write=False)
     if problem.symmetric:  # M' y = M y: the operator's own products, no dense copy
         op = problem.operator
         return _check(problem, yy, op.matvec(yy), op.abs_matvec(yy), tol)
@@ -347,7 +352,6 @@ def _first_row(
         if hit.size:
             y = np.zeros(problem.n)
             y[R[hit[0]]] = sign
-            y.setflags(write=False)
             row = np.zeros(problem.n)
             row[c[r == hit[0]]] = v[r == hit[0]]
             return _check(problem, y, row, np.abs(row), tol)
@@ -404,6 +408,5 @@ def _by_lp(problem, M, tol: float) -> Infeasibility | None:
     y[ge] = np.maximum(y[ge], 0.0)
     y[le] = np.minimum(y[le], 0.0)
     y[box] = 0.0
-    y.setflags(write=False)
     cert = _check(problem, y, *_products(M, y), tol)
     return cert if cert.ok else None

@@ -495,7 +495,10 @@ class Solution(ReadOnlyArrays):
         Iterations of the pivot engine (pivots for Lemke, branch choices
         tried for ``"exhaustive"``).
     trace : tuple of IterationRecord
-        One record per iteration (iteration 0 is the initial estimate).
+        One record per iterate, in order: iteration 0 is a starting point
+        (the initial estimate; a restart adds another, as Lemke's starts
+        and the driver's fall-backs do), so ``len(trace)`` can exceed
+        ``iterations + 1``; Lemke's method records two per pivot.
     method : str
         The method that produced this solution (for ``"auto"``, the one that
         succeeded: ``"factor"``, ``"lemke"``, or ``"exhaustive"`` for a small

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -23,6 +25,18 @@ def test_plain_lcp_without_solution():
     assert binlin.check_infeasibility(p, cert.y).ok
     assert "proves there is no solution" in str(cert)
     assert cert.rows == tuple(np.flatnonzero(cert.y)) and f"rows {cert.rows[0]}" in str(cert)
+
+
+def test_a_certificate_s_multipliers_stay_read_only_through_pickling():
+    p = binlin.LCP(-np.eye(4), -np.ones(4))
+    y = np.ones(4)
+    cert = binlin.check_infeasibility(p, y)
+    y[0] = -5.0  # the caller's array is the caller's
+    assert cert.ok and cert.y[0] == 1.0
+    for c in (cert, pickle.loads(pickle.dumps(cert))):
+        assert c.ok and not c.y.flags.writeable
+        with pytest.raises(ValueError):
+            c.y.setflags(write=True)
 
 
 @pytest.mark.parametrize("method", binlin.METHODS)

@@ -13,7 +13,11 @@ A load sweep changes ``q`` (the load ``F``, the gap ``v``, a source) and keeps
 
 Every step is still verified from its own original data (the driver's final
 re-solve with refinement and certificate), and a step that fails falls back
-to a cold :func:`binlin.solve` (with its own fall-back to Lemke).
+to a cold :func:`binlin.solve` (with its own fall-back to Lemke). A problem
+whose equality rows are dependent (one given twice) is solved by the cold
+solve at every step, since only it removes such rows
+(:mod:`binlin.engine.redundant`): the answers are right, the warm start is
+lost (a repeated ``q`` takes the cold solve's iterations, not 0).
 """
 
 from __future__ import annotations
