@@ -17,21 +17,75 @@ import numpy as np
 
 from .errors import ParameterError, ProblemError
 
-__all__ = ["frozen", "real_array", "generator", "row_indices", "checked_count", "checked_real"]
+__all__ = [
+    "frozen",
+    "real_array",
+    "real_number",
+    "generator",
+    "row_indices",
+    "checked_count",
+    "checked_real",
+]
 
 
-def checked_count(value: Any, minimum: int = 1, name: str = "n") -> int:
+def checked_count(
+    value: Any, minimum: int = 1, name: str = "n", error: type[Exception] = ParameterError
+) -> int:
     """``value`` as an int, if it is an integer of at least ``minimum``.
 
     Raises
     ------
-    ParameterError
+    ParameterError (or ``error``)
         Naming ``name``; for a bool too (``True`` as a size is a mistake,
         not 1).
     """
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ParameterError(f"{name}: must be an integer >= {minimum}, got {value!r}")
+        raise error(f"{name}: must be an integer >= {minimum}, got {value!r}")
     return int(value)
+
+
+def _holds_bool(x: Any) -> bool:
+    """Whether ``x`` is a boolean or an array of them, or a list or tuple
+    holding one at any depth: ``np.asarray([True, 2.0])`` is a float array,
+    so a boolean among numbers shows only in the list itself."""
+    if isinstance(x, (bool, np.bool_)):
+        return True
+    if isinstance(x, np.ndarray):
+        return x.dtype == bool or (x.dtype == object and any(map(_holds_bool, x.flat)))
+    if isinstance(x, (list, tuple)):
+        return any(map(_holds_bool, x))
+    return False
+
+
+def real_number(
+    value: Any, name: str, what: str = "a number", error: type[Exception] = ProblemError
+) -> float:
+    """``value``, one real number (Python's or numpy's), as a float.
+
+    ``float()`` would read a boolean as 0 or 1 and drop the imaginary part
+    of a numpy complex scalar with only a warning; both are refused, as is
+    text (a caller that reads text, such as a netlist value, parses it
+    first). A complex number with a zero imaginary part is its real part,
+    as in :func:`real_array`. The value is not checked to be finite.
+
+    Raises
+    ------
+    ProblemError (or ``error``)
+        Naming ``name`` and saying it must be ``what``.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        raise error(f"{name}: must be {what}, got the boolean {value!r}")
+    if isinstance(value, (str, bytes, bytearray)):
+        raise error(f"{name}: must be {what}, got {type(value).__name__} {value!r}")
+    try:
+        x = complex(value)  # numbers of any kind, numpy's and 0-d arrays included
+    except (TypeError, ValueError):
+        raise error(f"{name}: must be {what}, got {value!r}") from None
+    except OverflowError:  # an int beyond the float range
+        raise error(f"{name}: must be {what} within the float range, got {value!r}") from None
+    if x.imag != 0:
+        raise error(f"{name}: must be {what} (binlin's models are real), got {value!r}")
+    return x.real
 
 
 def checked_real(
@@ -76,16 +130,23 @@ def real_array(
     what: str = "an array of floats",
     error: type[Exception] = ProblemError,
     copy: bool = True,
+    booleans: bool = True,
 ) -> np.ndarray:
     """``x`` as a float64 array (a copy unless ``copy=False``).
+
+    With ``booleans=False`` a boolean anywhere in ``x`` (a bool, a boolean
+    array, a list holding one) is refused: read as numbers ``True`` is 1, a
+    silent value where a number was meant (a bound ``lower=True``).
 
     Raises
     ------
     ProblemError (or ``error``)
-        If ``x`` cannot be read as numbers, or is complex with a non-zero
-        imaginary part. The message names ``name`` and says it must be
-        ``what``.
+        If ``x`` cannot be read as numbers, is complex with a non-zero
+        imaginary part, or (with ``booleans=False``) holds a boolean. The
+        message names ``name`` and says it must be ``what``.
     """
+    if not booleans and _holds_bool(x):
+        raise error(f"{name}: holds booleans (True would be read as 1); give {what}")
     try:
         raw = np.asarray(x)
         if np.iscomplexobj(raw):
@@ -122,15 +183,21 @@ def row_indices(
     Raises
     ------
     ProblemError (or ``error``)
-        Naming ``name``: for nested (two-dimensional) or ragged lists, a mask of the wrong
-        length, indices that are not integers (a float with a fraction
-        would be truncated to another row), ``n`` floats of 0 and 1 (a mask
-        or indices?) or out of range.
+        Naming ``name``: for nested (two-dimensional) or ragged lists, a
+        mask of the wrong length, a list mixing booleans and numbers
+        (``[True, 2]``: a mask or rows 1 and 2?), indices that are not
+        integers (a float with a fraction would be truncated to another
+        row), ``n`` floats of 0 and 1 (a mask or indices?) or out of range.
     """
     try:
         arr = np.asarray(x)
     except ValueError:  # ragged nested lists
         raise error(f"{name}: give a flat list of {what} or a boolean mask") from None
+    if arr.dtype != bool and _holds_bool(x):  # [True, 2] would be rows 1 and 2
+        raise error(
+            f"{name}: mixes booleans and numbers; give a boolean mask of length {n} or "
+            f"integer {what}"
+        )
     if arr.dtype == bool:
         if arr.shape != (n,):
             raise error(f"{name}: a boolean mask must have length {n}, got shape {arr.shape}")

@@ -353,14 +353,15 @@ def read_siconos_mlcp(path: PathLike, form: str = "auto") -> LCP:
     ------
     ProblemError
         Missing file, truncated data, wrong counts, a non-square whole
-        matrix (use ``form="blocks"`` if the block form is square), a form
-        that the file does not contain, or, with ``form="auto"``, two forms
+        matrix (use ``form="blocks"`` if the block form is square), a
+        ``form`` that is not one of the three strings, a form that the file
+        does not contain, or, with ``form="auto"``, two forms
         that describe different problems: an entry of ``M`` or ``q`` that
         differs by more than ``1e-5`` of its magnitude (the rounding of six
         printed digits, the fewest C's ``%g`` prints), once the whole form's
         equality rows are put first as in the block form.
     """
-    if form not in ("auto", "whole", "blocks"):
+    if not isinstance(form, str) or form not in ("auto", "whole", "blocks"):
         raise ProblemError(f"form: must be 'auto', 'whole' or 'blocks', got {form!r}")
     return _read_mlcp(_Tokens(path), form)
 
@@ -741,7 +742,7 @@ def example_path(name: str) -> Path:
     Raises
     ------
     ProblemError
-        If no shipped example has that name.
+        If ``name`` is not a str, or no shipped example has that name.
 
     Examples
     --------
@@ -750,6 +751,10 @@ def example_path(name: str) -> Path:
     'contact_mlcp.npz'
     """
     names = list_examples()
+    if not isinstance(name, str):
+        raise ProblemError(
+            f"name: must be a str, one of {', '.join(names)}, got {type(name).__name__}"
+        )
     for cand in names:
         if name in (cand, Path(cand).stem):
             return _DATA / cand

@@ -439,10 +439,23 @@ class AbstractOperator(ABC):
         Returns
         -------
         ndarray, shape (len(rows),) or (k, len(rows))
+
+        Raises
+        ------
+        ProblemError
+            For ``values`` that are not real numbers of shape ``(n,)`` or
+            ``(k, n)``, or bad ``rows`` (as :meth:`components` raises).
         """
         own = self.components(rows)
         labels = self.__dict__["_components"]
-        values = np.asarray(values, dtype=np.float64)
+        values = real_array(values, "values", "one real value per row", copy=False)
+        if values.ndim not in (1, 2) or values.shape[-1] != self.n:
+            raise ProblemError(
+                f"values: expected shape ({self.n},) or (k, {self.n}): one value per row, "
+                f"got shape {values.shape}"
+            )
+        if own.size == 0:  # no component to look up (none may be labelled yet)
+            return np.empty((*values.shape[:-1], 0))
         if self.connected():  # the usual case: one component
             top = values.max(axis=-1)
             return np.repeat(top[..., None], own.size, axis=-1)

@@ -42,7 +42,7 @@ __all__ = ["LCP", "as_lcp"]
 
 
 def _vector(x: Any, n: int, name: str) -> np.ndarray:
-    arr = real_array(x, name, "a vector of floats")
+    arr = real_array(x, name, "a vector of floats", booleans=False)
     if arr.ndim == 2 and 1 in arr.shape:
         arr = arr.ravel()
     if arr.shape != (n,):
@@ -67,7 +67,7 @@ def _checked_q(x: Any, n: int) -> np.ndarray:
 
 def _bound(x: Any, n: int, name: str) -> np.ndarray:
     """A bound vector; a scalar is the same bound for every zone."""
-    arr = real_array(x, name, "a number or a vector of floats")
+    arr = real_array(x, name, "a number or a vector of floats", booleans=False)
     return np.full(n, float(arr)) if arr.ndim == 0 else _vector(arr, n, name)
 
 
@@ -155,7 +155,8 @@ class LCP(ReadOnlyArrays):
     ProblemError
         For a non-square or non-finite ``M``, a ``q`` of the wrong length or
         with NaN, free indices out of range or repeated, bounds with
-        ``lower >= upper``, an empty problem, a ``symmetric`` that is not a
+        ``lower >= upper``, booleans in ``q`` or the bounds (``lower=True``
+        would be the bound 1), an empty problem, a ``symmetric`` that is not a
         bool or None or contradicts an operator ``M``'s own, or a ``name``
         that is not a string.
 

@@ -110,7 +110,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .arrays import checked_count, checked_real
+from .arrays import checked_count, checked_real, real_array
 from .errors import (
     BinlinError,
     MissingDependencyError,
@@ -211,12 +211,49 @@ class QPForm:
         """Number of QP variables."""
         return int(self.variables.size)
 
-    def objective(self, x: np.ndarray) -> float:
-        """``1/2 x'Px + c'x``."""
+    def objective(self, x: Any) -> float:
+        """``1/2 x'Px + c'x``.
+
+        Parameters
+        ----------
+        x : array_like, shape (k,)
+            A point of the QP's variables.
+
+        Returns
+        -------
+        float
+
+        Raises
+        ------
+        ProblemError
+            For an ``x`` that is not a real vector of length ``k``.
+        """
+        x = _qp_vector(x, self.k, "x", "QP variables")
         return float(0.5 * x @ (self.P @ x) + self.c @ x)
 
-    def lift(self, x: np.ndarray, y: np.ndarray | None) -> np.ndarray:
-        """The LCP's ``z`` from the QP primal ``x`` and equality multipliers ``y``."""
+    def lift(self, x: Any, y: Any) -> np.ndarray:
+        """The LCP's ``z`` from the QP primal ``x`` and equality multipliers ``y``.
+
+        Parameters
+        ----------
+        x : array_like, shape (k,)
+            The QP's variables (NaN where a solver gave no point).
+        y : array_like, shape (m,), or None
+            The multipliers of ``A x = b``; None where a solver gave none
+            (their rows of ``z`` are then NaN).
+
+        Returns
+        -------
+        ndarray, shape (n,)
+
+        Raises
+        ------
+        ProblemError
+            For an ``x`` or ``y`` that is not a real vector of its length.
+        """
+        x = _qp_vector(x, self.k, "x", "QP variables")
+        if y is not None:
+            y = _qp_vector(y, self.multipliers.size, "y", "equality multipliers")
         z = np.zeros(self.problem.n)
         z[self.variables] = x
         if self.multipliers.size:
@@ -224,6 +261,15 @@ class QPForm:
         if self.eliminated.size:
             z[self.eliminated] = self.K @ x + self.e
         return z
+
+
+def _qp_vector(x: Any, size: int, name: str, what: str) -> np.ndarray:
+    """``x`` as a float vector of ``size`` entries, one per QP variable or
+    multiplier (NaN allowed: a failed solve's point)."""
+    arr = real_array(x, name, f"a vector of {size} {what}", copy=False)
+    if arr.shape != (size,):
+        raise ProblemError(f"{name}: expected a vector of {size} {what}, got shape {arr.shape}")
+    return arr
 
 
 def _shifted_cholesky_ok(P: np.ndarray, sign: float) -> bool:

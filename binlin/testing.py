@@ -125,7 +125,7 @@ def planted(
         Expected share of complementarity rows that are active (ignored when
         ``active`` is given).
     active : bool mask, optional
-        The active complementarity rows (z basic).
+        The active complementarity rows (z basic): booleans, one per row.
     n_degenerate : int
         Inactive zones given ``w*_i = 0`` as well (at most the number of
         inactive zones).
@@ -142,8 +142,8 @@ def planted(
     ------
     ParameterError
         For an ``rng`` that is not a Generator, a ``fraction`` or
-        ``n_degenerate`` out of range, or an ``active`` mask of the wrong
-        length.
+        ``n_degenerate`` out of range, or an ``active`` that is not a
+        boolean mask of length ``n``.
     """
     generator(rng)
     checked_real("fraction", fraction, 0.0, 1.0)
@@ -155,9 +155,17 @@ def planted(
     if active is None:
         act = c & (rng.random(n) < fraction)
     else:
-        act = np.asarray(active, dtype=bool).copy()
-        if act.shape != (n,):
-            raise ParameterError(f"active: a boolean mask of length {n} is needed")
+        try:
+            act = np.array(active)
+        except ValueError:  # ragged nested lists
+            act = None
+        # 0/1 numbers are refused too: as row indices [1, 0] would be rows {0, 1}
+        if act is None or act.dtype != bool or act.shape != (n,):
+            got = "ragged lists" if act is None else f"{act.dtype} of shape {act.shape}"
+            raise ParameterError(
+                f"active: a boolean mask of length {n} is needed (astype(bool) for 0/1 "
+                f"numbers), got {got}"
+            )
         act &= c
     inact = np.flatnonzero(c & ~act)
     if not 0 <= n_degenerate <= inact.size:
@@ -668,7 +676,7 @@ def fathi(n: int, orientation: str = "lower") -> LCP:
 
 
 def _lower(orientation: str) -> bool:
-    if orientation not in ("lower", "upper"):
+    if not isinstance(orientation, str) or orientation not in ("lower", "upper"):
         raise ParameterError(f"orientation: 'lower' or 'upper', got {orientation!r}")
     return orientation == "lower"
 

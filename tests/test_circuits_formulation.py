@@ -5,6 +5,7 @@ forms, and random networks against an independent brute-force reference
 from __future__ import annotations
 
 import itertools
+import warnings
 
 import numpy as np
 import pytest
@@ -664,3 +665,74 @@ def test_a_boolean_is_not_a_value(make):
             c.add_voltage_source("V1", "a", "0", True)
         else:
             c.add_diode("D1", "a", "0", vf=True)
+
+
+@pytest.mark.parametrize(
+    ("build", "label"),
+    [
+        (lambda v: Resistor("R1", "a", "0", v), "R1: resistance"),
+        (lambda v: VoltageSource("V1", "a", "0", v), "V1: voltage"),
+        (lambda v: CurrentSource("I1", "a", "0", v), "I1: current"),
+        (lambda v: binlin.circuits.DiodeModel("DM", vf=v), "DM: VF"),
+        (lambda v: binlin.circuits.DiodeModel("DM", ron=v), "DM: RON"),
+        (lambda v: Circuit().add_diode("D1", "a", "0", vf=v), "D1_model: VF"),
+        (lambda v: _divider().set_value("R1", v), "R1: resistance"),
+    ],
+)
+@pytest.mark.parametrize("make", [np.complex128, np.complex64, complex, np.asarray])
+def test_a_complex_value_is_refused_not_cut_to_its_real_part(build, label, make):
+    """float() on a numpy complex scalar dropped the imaginary part with only
+    a ComplexWarning: R1 = 1e3 + 1e3j ohm became 1 kohm. A value is a real
+    number; a zero imaginary part is the real number itself."""
+    with pytest.raises(
+        ProblemError, match=rf"^{label}: must be a number \(binlin's models are real\)"
+    ):
+        build(make(0.7 + 0.7j))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        build(make(0.7 + 0j))  # no imaginary part: the number 0.7, without a warning
+
+
+def test_an_exactly_real_complex_value_is_its_real_part():
+    assert Resistor("R1", "a", "0", np.complex128(2.2e3)).value == 2200.0
+    assert VoltageSource("V1", "a", "0", np.float32(2.5)).value == 2.5
+    assert Resistor("R1", "a", "0", "2.2k").value == 2200.0  # text still reads as a netlist
+
+
+@pytest.mark.parametrize(
+    ("call", "where"),
+    [
+        (lambda c: c.add_resistor("R9", "out", None, 100), r"R9: n2 \(the second node\)"),
+        (lambda c: c.add_resistor("R9", 7, "out", 100), r"R9: n1 \(the first node\)"),
+        (lambda c: c.add_voltage_source("V9", None, "0", 1), r"V9: n1 \(the positive node\)"),
+        (lambda c: c.add_current_source("I9", "a", "", 1), r"I9: n2 \(the negative node\)"),
+        (lambda c: c.add_diode("D9", "a b", "0"), r"D9: n1 \(the anode\)"),
+        (lambda c: c.add_diode("D9", "a", ["0"]), r"D9: n2 \(the cathode\)"),
+    ],
+)
+def test_a_bad_node_is_named_with_its_role(call, where):
+    """The message said "a node name must be ..." without saying which of
+    the two nodes."""
+    with pytest.raises(ProblemError, match=rf"^{where}: a node name must be a non-empty string"):
+        call(Circuit())
+
+
+@pytest.mark.parametrize("line", ["abc", -3, 0, 1.0, True, np.bool_(True), [3]])
+@pytest.mark.parametrize(
+    "build",
+    [
+        lambda line: Resistor("R1", "a", "0", 1.0, line),
+        lambda line: Diode("D1", "a", "0", binlin.circuits.DiodeModel("DM"), line),
+        lambda line: binlin.circuits.DiodeModel("DM", line=line),
+    ],
+)
+def test_an_element_line_is_a_positive_integer(build, line):
+    """line="abc" was stored, then printed in messages as "line abc (R1): ..."."""
+    with pytest.raises(ProblemError, match=r"^(R1|D1|DM): line: must be an integer >= 1"):
+        build(line)
+
+
+def test_an_element_line_is_kept_as_an_int():
+    r = Resistor("R1", "a", "0", 1.0, np.int64(3))
+    assert r.line == 3 and type(r.line) is int
+    assert Resistor("R1", "a", "0", 1.0).line is None

@@ -405,10 +405,11 @@ def test_from_netlist_title_must_be_a_bool_or_none(title) -> None:
 def test_node_names_a_netlist_cannot_hold_are_refused(node: str) -> None:
     c = Circuit()
     with pytest.raises(
-        ProblemError, match=f"R1: a node name must be .*got {re.escape(repr(node))}"
+        ProblemError,
+        match=rf"R1: n1 \(the first node\): a node name must be .*got {re.escape(repr(node))}",
     ):
         c.add_resistor("R1", node, "0", 1.0)
-    with pytest.raises(ProblemError, match="D1: a node name must be"):
+    with pytest.raises(ProblemError, match=r"D1: n2 \(the cathode\): a node name must be"):
         c.add_diode("D1", "0", node)
 
 
@@ -564,3 +565,33 @@ def test_the_reader_folds_ascii_case_only() -> None:
     # the Kelvin sign is not a k: no scale suffix
     with pytest.raises(ProblemError, match="cannot read value"):
         parse_value("1\u212a")
+
+
+@pytest.mark.parametrize(
+    ("labels", "match"),
+    [
+        ({"line": "abc"}, r"^line: must be an integer >= 1, got 'abc'"),
+        ({"line": -3}, r"^line: must be an integer >= 1"),
+        ({"line": True}, r"^line: must be an integer >= 1"),
+        ({"name": 5}, r"^name: the element named in messages, must be a str or None"),
+        ({"name": ["R1"]}, r"^name: the element named in messages"),
+        ({"what": None}, r"^what: the quantity named in messages, must be a str"),
+    ],
+)
+def test_parse_value_labels_are_checked(labels, match) -> None:
+    """The labels only word messages, and were taken as anything: line="abc"
+    printed "line abc: ...", a list as name raised a TypeError."""
+    with pytest.raises(ProblemError, match=match):
+        parse_value("2.2k", **labels)
+    assert parse_value("2.2k", line=3, name="R1", what="resistance") == 2200.0
+
+
+@pytest.mark.parametrize("title", [None, 3, b"clamp", ["clamp"]])
+def test_a_title_is_a_str(title) -> None:
+    """Circuit(title=None) stored the title "None"."""
+    with pytest.raises(ParameterError, match=r"^title: must be a str"):
+        Circuit(title)
+    c = Circuit("kept")
+    with pytest.raises(ParameterError, match=r"^title: must be a str"):
+        c.title = title
+    assert c.title == "kept"

@@ -107,7 +107,7 @@ def test_sweep_bad_input() -> None:
     c = lib.half_wave_rectifier()
     with pytest.raises(ProblemError, match="sweep a V or I source"):
         c.dc_sweep("RL", [1.0])
-    with pytest.raises(ProblemError, match="no element"):
+    with pytest.raises(ProblemError, match="^source: 'V9' is not an element"):
         c.dc_sweep("V9", [1.0])
     with pytest.raises(ParameterError, match="values"):
         c.dc_sweep("V1", [])
@@ -466,3 +466,67 @@ def test_a_slice_of_a_sweep_is_a_sweep() -> None:
         ParameterError, match=r"index: slice\(7, None, None\) selects none of the sweep's 5"
     ):
         sweep[7:]
+
+
+@pytest.mark.parametrize("circuit", [None, {"V1": 1.0}, ["V1"], "V1 a 0 1"])
+def test_dc_sweep_refuses_what_is_not_a_circuit(circuit) -> None:
+    """dc_sweep(None, ...) raised "'NoneType' object is not subscriptable", a
+    dict KeyError, a list IndexError."""
+    from binlin.circuits import dc_sweep
+
+    with pytest.raises(ProblemError, match=r"^circuit: expected a binlin.circuits.Circuit"):
+        dc_sweep(circuit, "V1", [1.0])
+
+
+@pytest.mark.parametrize(
+    "method", [np.array("auto"), np.array([]), np.array(["auto", "lemke"]), None]
+)
+def test_dc_sweep_method_is_a_method_name(method) -> None:
+    """A method held in a numpy array met `method == "auto"` first: numpy's
+    "truth value of an array is ambiguous" ValueError."""
+    with pytest.raises(ParameterError, match=r"^method: unknown method"):
+        lib.half_wave_rectifier().dc_sweep("V1", [1.0], method=method)
+
+
+def test_plot_sweep_checks_its_arguments(tmp_path) -> None:
+    """A sweep of None gave AttributeError, signals=True "'bool' object is
+    not iterable", filename=True "no attribute 'write'", an array title the
+    truth-value ValueError; a single signal as a str was read letter by
+    letter."""
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from binlin.circuits import plot_sweep
+
+    sweep = lib.half_wave_rectifier().dc_sweep("V1", [0.0, 1.0, 2.0])
+    for bad in (None, sweep.points[0], [sweep]):
+        with pytest.raises(ProblemError, match=r"^sweep: expected a DCSweep"):
+            plot_sweep(bad)
+    for bad in (True, 1.5, object()):
+        with pytest.raises(ParameterError, match=r"^signals: give a signal or a sequence"):
+            plot_sweep(sweep, signals=bad)
+    for bad in (np.array(["t"]), np.array([]), 3, True):
+        with pytest.raises(ParameterError, match=r"^title: must be a str or None"):
+            plot_sweep(sweep, title=bad)
+    for bad in (True, 0, 1.5, np.array([])):
+        with pytest.raises(ParameterError, match=r"^filename: give a path"):
+            plot_sweep(sweep, filename=bad)
+    assert plt.get_fignums() == []  # refused before a figure was made
+    name = next(node for node in sweep.voltages if node != "0")
+    fig = plot_sweep(sweep, signals=name, filename=tmp_path / "one.png")
+    assert [line.get_label() for line in fig.axes[0].lines] == [f"v({name})"]
+    assert (tmp_path / "one.png").stat().st_size > 1000
+    plt.close("all")
+
+
+@pytest.mark.parametrize("source", [None, 1.5, np.array(["V1"]), "V9"])
+def test_dc_sweep_names_the_source_argument(source) -> None:
+    """dc_sweep(source=None) said "None: no element of that name in the
+    circuit", naming the value, not the argument."""
+    with pytest.raises(
+        ProblemError, match=r"^source: .* is not an element of the circuit; .*\(V1\)"
+    ):
+        lib.half_wave_rectifier().dc_sweep(source, [1.0])

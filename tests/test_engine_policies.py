@@ -320,3 +320,26 @@ def test_damping_stops_where_admitted_zones_do_not_relieve_the_others(storage):
     sol = binlin.solve(p)
     assert sol.success
     assert sol.iterations <= 8
+
+
+@pytest.mark.parametrize("cls", [SafeguardedBlockPolicy, DampedBlockPolicy])
+@pytest.mark.parametrize(
+    "max_stall", [-1, 1.5, True, np.True_, "3", None, np.complex128(2 + 5j), 2.0]
+)
+def test_a_policy_checks_max_stall_as_solve_does(cls, max_stall):
+    """solve(max_stall=...) refused these values while the constructors read
+    them with int(): -1 was stored as -1, 1.5 and True as 1, "3" as 3, a
+    complex as its real part; None and "abc" raised int()'s own errors."""
+    match = r"^max_stall: must be an integer >= 0"
+    with pytest.raises(binlin.ParameterError, match=match):
+        binlin.solve(T.murty(4), max_stall=max_stall)
+    with pytest.raises(binlin.ParameterError, match=match):
+        cls(max_stall)
+
+
+@pytest.mark.parametrize("cls", [SafeguardedBlockPolicy, DampedBlockPolicy])
+@pytest.mark.parametrize("max_stall", [0, 3, np.int64(2)])
+def test_a_policy_takes_a_non_negative_integer_max_stall(cls, max_stall):
+    pol = cls(max_stall)
+    assert pol.max_stall == max_stall and type(pol.max_stall) is int
+    assert binlin.solve(T.block_cycling(), policy=pol).success

@@ -442,3 +442,23 @@ def test_write_siconos_lcp_refuses_a_comment_of_numbers_only(tmp_path):
         io.write_siconos_lcp(tmp_path / "x.dat", p, comment="42 7")
     io.write_siconos_lcp(tmp_path / "x.dat", p, comment="run 42")
     assert io.load(tmp_path / "x.dat").n == 2
+
+
+@pytest.mark.parametrize(
+    "form", [np.array([]), np.array(["auto", "whole"]), np.array("auto"), None, 1]
+)
+def test_an_mlcp_form_that_is_not_a_str_is_refused(tmp_path: Path, form) -> None:
+    """A form in a numpy array met `in`: numpy's "truth value of an array is
+    ambiguous" ValueError."""
+    path = tmp_path / "x_mlcp.dat"  # the option is checked before the file is read
+    with pytest.raises(ProblemError, match=r"^form: must be 'auto', 'whole' or 'blocks'"):
+        io.read_siconos_mlcp(path, form=form)
+
+
+@pytest.mark.parametrize(
+    "name", [np.array([]), np.array(["example_lcp"]), None, 3, Path("example_lcp")]
+)
+def test_an_example_name_that_is_not_a_str_is_refused(name) -> None:
+    with pytest.raises(ProblemError, match=r"^name: must be a str, one of contact_mlcp.npz"):
+        io.example_path(name)
+    assert io.example_path("example_lcp").name == "example_lcp.dat"

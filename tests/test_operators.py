@@ -501,3 +501,46 @@ def test_components_of_the_graph_of_m(kind):
     assert groups == {(0, 3), (1, 2, 4), (5,)}
     values = np.array([1.0, 2.0, 3.0, -4.0, 0.5, 9.0])
     np.testing.assert_array_equal(op.component_max(values, [3, 4, 5]), [1.0, 3.0, 9.0])
+
+
+def _component_operators():
+    M = np.eye(4)
+    M[0, 1] = M[1, 0] = 0.5  # components {0, 1}, {2}, {3}
+    from binlin.contact import ToeplitzOperator, strip_kernel
+
+    return [
+        DenseOperator(M),
+        SparseOperator(sp.csr_matrix(M)),
+        BorderedOperator(M[:3, :3], np.array([0.0, 0.0, 1.0])),
+        ToeplitzOperator(strip_kernel(4, 1e-4, 1e11)),
+    ]
+
+
+@pytest.mark.parametrize("op", _component_operators(), ids=lambda op: type(op).__name__)
+@pytest.mark.parametrize(
+    ("values", "match"),
+    [
+        (None, r"^values: expected shape \(4,\) or \(k, 4\)"),
+        (1.5, r"^values: expected shape \(4,\) or \(k, 4\)"),
+        (np.ones(3), r"^values: expected shape \(4,\) or \(k, 4\).*got shape \(3,\)"),
+        (np.ones((2, 2, 4)), r"^values: expected shape"),
+        ("abc", r"^values: cannot be read as one real value per row"),
+        ({}, r"^values: cannot be read as one real value per row"),
+        (np.arange(4.0) + 1j, r"^values: has complex entries"),
+    ],
+)
+def test_component_max_checks_its_values(op, values, match):
+    """values=None gave [nan nan], a wrong length was taken, a string or a
+    dict raised numpy's ValueError or TypeError."""
+    with pytest.raises(binlin.ProblemError, match=match):
+        op.component_max(values, [0, 2])
+
+
+@pytest.mark.parametrize("op", _component_operators(), ids=lambda op: type(op).__name__)
+def test_component_max_of_no_rows_is_empty(op):
+    """rows=[] on an operator with no component known yet raised numpy's
+    "cannot reshape array of size 0"."""
+    assert op.component_max(np.arange(4.0), []).shape == (0,)
+    assert op.component_max(np.ones((2, 4)), []).shape == (2, 0)
+    top = op.component_max(np.arange(4.0), [0, 3])
+    assert top.shape == (2,) and top[1] == 3.0

@@ -116,9 +116,9 @@ def test_a_number_as_a_bound_is_the_bound_of_every_zone():
         ({"max_iter": True}, r"max_iter: must be a non-negative integer"),
         ({"max_iter": "x"}, r"max_iter: must be a non-negative integer"),
         ({"tol": True}, r"tol: must be a number in \(0, 1\)"),
-        ({"max_stall": "x"}, r"max_stall: must be a non-negative integer"),
-        ({"max_stall": None}, r"max_stall: must be a non-negative integer"),
-        ({"max_stall": -1}, r"max_stall: must be a non-negative integer"),
+        ({"max_stall": "x"}, r"max_stall: must be an integer >= 0"),
+        ({"max_stall": None}, r"max_stall: must be an integer >= 0"),
+        ({"max_stall": -1}, r"max_stall: must be an integer >= 0"),
     ],
 )
 def test_bad_solver_options_raise_parameter_error(options, match):
@@ -365,3 +365,63 @@ def test_a_flag_is_a_bool_and_nothing_else():
         check_flag(None, "x")  # None only where the option takes it
     with pytest.raises(binlin.ProblemError, match=r"or None \(detect\), got str 'no'"):
         check_flag("no", "x", "detect", binlin.ProblemError)
+
+
+_BOOLEANS = [
+    True,
+    np.True_,
+    [True, False, True],
+    [0.0, True, 1.0],
+    np.ones(3, dtype=bool),
+    [[True], [0.0], [1.0]],
+]
+
+
+@pytest.mark.parametrize("value", _BOOLEANS)
+@pytest.mark.parametrize("name", ["lower", "upper"])
+def test_a_boolean_bound_is_refused_not_read_as_one(name, value):
+    """lower=True was the bound 1 in every zone: solve_lcp(M, q, lower=True)
+    solved another problem, and check_lcp judged against it."""
+    match = rf"^{name}: holds booleans \(True would be read as 1\)"
+    with pytest.raises(ProblemError, match=match):
+        binlin.LCP(I3, Q3, **{name: value})
+    with pytest.raises(ProblemError, match=match):
+        binlin.solve_lcp(I3, Q3, **{name: value})
+    with pytest.raises(ProblemError, match=match):
+        binlin.check_lcp(I3, Q3, np.ones(3), **{name: value})
+
+
+@pytest.mark.parametrize(
+    "value", [[True, 1.0, 1.0], np.array([True, False, True]), (1, 1, np.True_)]
+)
+def test_booleans_in_q_are_refused(value):
+    with pytest.raises(ProblemError, match=r"^q: holds booleans"):
+        binlin.LCP(I3, value)
+    with pytest.raises(ProblemError, match=r"^q: holds booleans"):
+        binlin.LCP(I3, Q3).with_q(value)
+
+
+def test_numeric_bounds_and_the_problems_binlin_builds_are_unaffected():
+    p = binlin.LCP(I3, [1, -2, 3], lower=np.array([-1, 0, 0]), upper=[2, np.inf, 1])
+    assert p.lower.tolist() == [-1.0, 0.0, 0.0] and p.q.tolist() == [1.0, -2.0, 3.0]
+    from binlin.circuits import library
+    from binlin.plasticity import three_bar_truss
+
+    truss = three_bar_truss(0.5).system({0: (0.0, -5e4)})
+    for system in (library.half_wave_rectifier(), binlin.testing.murty(4), truss):
+        assert binlin.solve(system).success
+
+
+@pytest.mark.parametrize("rows", [[True, 2], [np.True_, 0], [1, False], (0, True)])
+def test_a_list_mixing_booleans_and_indices_is_refused(rows):
+    """[True, 2] was read as the rows 1 and 2."""
+    match = r"mixes booleans and numbers; give a boolean mask of length 3 or integer"
+    with pytest.raises(ProblemError, match=rf"^free: {match}"):
+        binlin.LCP(I3, Q3, free=rows)
+    with pytest.raises(ProblemError, match=rf"^init: {match}"):
+        binlin.solve(binlin.LCP(I3, Q3), init=rows)
+    with pytest.raises(ProblemError, match=rf"^rows: {match}"):
+        binlin.DenseOperator(I3).block(rows, [0])
+    # a list of booleans alone is a mask, of integers alone indices
+    assert np.flatnonzero(binlin.LCP(I3, Q3, free=[True, False, True]).free).tolist() == [0, 2]
+    assert np.flatnonzero(binlin.LCP(I3, Q3, free=[2, 0]).free).tolist() == [0, 2]

@@ -436,3 +436,51 @@ def test_qpsolvers_status_is_the_solvers_own(solver):
     assert r.status == solved and r.solved
     r = qp.solve_qp(_NO_SOLUTION["contact pulled apart"], solver)
     assert r.status == infeasible and not r.solved
+
+
+def _contact_form():
+    M = np.block([[np.eye(3), np.ones((3, 1))], [np.ones((1, 3)), np.zeros((1, 1))]])
+    return qp.to_qp(binlin.LCP(M, [0.0, 2.0, 3.0, -1.0], free=[3]))  # k = 3, one multiplier
+
+
+@pytest.mark.parametrize(
+    ("x", "match"),
+    [
+        (None, r"^x: expected a vector of 3 QP variables, got shape \(\)"),
+        (1.5, r"^x: expected a vector of 3 QP variables, got shape \(\)"),
+        (np.ones(4), r"^x: expected a vector of 3 QP variables, got shape \(4,\)"),
+        ("abc", r"^x: cannot be read as a vector of 3 QP variables"),
+        ({}, r"^x: cannot be read as a vector of 3 QP variables"),
+        (np.ones(3) + 1j, r"^x: has complex entries"),
+    ],
+)
+def test_lift_and_objective_check_x(x, match):
+    """lift(None, None) returned NaN, objective took a complex x (another
+    value) and raised numpy's TypeError or ValueError for None, a string or
+    a wrong length."""
+    form = _contact_form()
+    with pytest.raises(binlin.ProblemError, match=match):
+        form.lift(x, None)
+    with pytest.raises(binlin.ProblemError, match=match):
+        form.objective(x)
+
+
+@pytest.mark.parametrize(
+    ("y", "match"),
+    [
+        (np.ones(2), r"^y: expected a vector of 1 equality multipliers, got shape \(2,\)"),
+        ("abc", r"^y: cannot be read"),
+        (np.ones(1) * 1j, r"^y: has complex entries"),
+    ],
+)
+def test_lift_checks_y(y, match):
+    with pytest.raises(binlin.ProblemError, match=match):
+        _contact_form().lift(np.ones(3), y)
+
+
+def test_lift_and_objective_of_good_points():
+    form = _contact_form()
+    np.testing.assert_array_equal(form.lift([1.0, 0.0, 0.0], [-1.0]), [1.0, 0.0, 0.0, -1.0])
+    z = form.lift(np.full(3, np.nan), None)  # a failed solve's point: no multipliers either
+    assert np.isnan(z).all()
+    assert form.objective([1.0, 0.0, 0.0]) == pytest.approx(0.5)

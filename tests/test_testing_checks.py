@@ -87,6 +87,25 @@ _BAD = [
     ],
     ("spd_matrix(n=True)", lambda: T.spd_matrix(True, _rng()), "n"),
     ("random_spd(n=np.True_)", lambda: T.random_spd(np.True_, _rng()), "n"),
+    # a ragged list met numpy's ValueError; 0/1 numbers were a mask, though as
+    # row indices (free=) [1, 0, 1, 1] would be rows {0, 1}
+    *[
+        (f"planted(active={a!r})", lambda a=a: T.planted(np.eye(4), _rng(), active=a), "active")
+        for a in (
+            [[True, False], [True]],
+            [1, 0, 1, 1],
+            np.ones(4),
+            "abcd",
+            np.ones(3, dtype=bool),
+            np.ones((4, 1), dtype=bool),
+        )
+    ],
+    # an orientation in a numpy array met `in`: numpy's truth-value ValueError
+    *[
+        (f"{f}(orientation={o!r})", lambda f=f, o=o: getattr(T, f)(4, o), "orientation")
+        for f in ("murty", "fathi", "exponential_solution")
+        for o in (np.array([]), np.array(["lower", "upper"]), np.array("lower"), None)
+    ],
 ]
 
 
@@ -125,3 +144,12 @@ def test_degenerate_refuses_too_many_zones_as_planted_does():
     with pytest.raises(binlin.ParameterError, match=r"n_degenerate: must lie in \[0, 3\]"):
         T.degenerate(6, _rng(), 4)
     assert T.degenerate(6, _rng(), 3).name == "degenerate(n=6, k=3)"
+
+
+@pytest.mark.parametrize("as_list", [False, True])
+def test_planted_takes_a_boolean_mask_of_active_rows(as_list):
+    active = np.array([True, False, True, False])
+    pl = T.planted(np.eye(4), _rng(), active=active.tolist() if as_list else active, free=[2])
+    np.testing.assert_array_equal(pl.active, active)  # row 2 is active as an equality row
+    assert pl.z[0] > 0 and pl.z[1] == pl.z[3] == 0
+    assert active.tolist() == [True, False, True, False]  # the caller's mask is not changed

@@ -203,7 +203,7 @@ class Circuit(BinarySystem):
     Raises
     ------
     ParameterError
-        If ``title`` holds a line break.
+        If ``title`` is not a str or holds a line break.
 
     Examples
     --------
@@ -237,21 +237,24 @@ class Circuit(BinarySystem):
     def title(self) -> str:
         """The circuit's title: one line, without surrounding whitespace.
 
-        Setting it converts the value with ``str`` and strips surrounding
-        whitespace, so that :meth:`to_netlist` writes it on a ``.title``
-        card that reads back to the same text; a line break raises
-        :class:`~binlin.ParameterError`.
+        Setting it strips surrounding whitespace, so that :meth:`to_netlist`
+        writes it on a ``.title`` card that reads back to the same text; a
+        value that is not a str (``None`` would become the title "None") or
+        holds a line break raises :class:`~binlin.ParameterError`.
         """
         return self._title
 
     @title.setter
     def title(self, title: Any) -> None:
-        text = str(title)
-        if "".join(text.splitlines()) != text:
+        if not isinstance(title, str):
             raise ParameterError(
-                f"title: must be a single line (a netlist's title is one line), got {text!r}"
+                f"title: must be a str (one line), got {type(title).__name__} {title!r}"
             )
-        self._title = text.strip()
+        if "".join(title.splitlines()) != title:
+            raise ParameterError(
+                f"title: must be a single line (a netlist's title is one line), got {title!r}"
+            )
+        self._title = title.strip()
 
     # ------------------------------------------------------------------ building
     @classmethod
@@ -884,7 +887,8 @@ class Circuit(BinarySystem):
             circuit.
         ParameterError
             For ``values`` that are not a non-empty 1-D sequence of finite
-            numbers, a flag that is not a bool (``progress`` may be None),
+            numbers, a ``method`` that is not one of :data:`binlin.METHODS`,
+            a flag that is not a bool (``progress`` may be None),
             ``init`` or ``problem``, or an option :func:`binlin.solve` does
             not take.
         SolveError

@@ -3,9 +3,11 @@
 Each element is a frozen record of its name, its two nodes, its value and,
 when it came from a netlist, the line it was declared on (so that every
 error can point at that line). A value (a diode model's ``vf`` and ``ron``
-too) is given as a number or as text read as a netlist reads it
-(``"1k"``, ``"50m"``: :func:`~binlin.circuits.netlist.parse_value`), and
-kept as a float. Sign conventions are SPICE's:
+too) is given as a real number (Python's or numpy's; a boolean, or a
+complex number with an imaginary part, is refused) or as text read as a
+netlist reads it (``"1k"``, ``"50m"``:
+:func:`~binlin.circuits.netlist.parse_value`), and kept as a float. Sign
+conventions are SPICE's:
 
 * ``R n1 n2 value``: the current is ``(v(n1) - v(n2)) / R``, from ``n1`` to
   ``n2`` through the resistor;
@@ -30,6 +32,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..arrays import checked_count, real_number
 from ..errors import ProblemError
 from ..flags import check_flag
 
@@ -44,6 +47,7 @@ __all__ = [
     "is_ground",
     "where",
     "check_name",
+    "check_line",
     "check_flag",
     "fold",
 ]
@@ -87,11 +91,9 @@ def where(line: int | None, name: str | None = None) -> str:
 
 
 def _finite(value: float | str, what: str, line: int | None, name: str) -> float:
-    """``value`` as a finite float: a number, or text read as a netlist
+    """``value`` as a finite float: a real number, or text read as a netlist
     reads a value (``"1k"``; ``float`` would take ``"5"`` and refuse
     ``"1k"``)."""
-    if isinstance(value, (bool, np.bool_)):  # float() would read it as 0 or 1
-        raise ProblemError(f"{where(line, name)}{what} must be a number, got the boolean {value}")
     if isinstance(value, (bytes, bytearray)):  # float() would read b"5", not b"1k"
         raise ProblemError(
             f"{where(line, name)}{what} must be a number or text (str), got {value!r}"
@@ -101,12 +103,7 @@ def _finite(value: float | str, what: str, line: int | None, name: str) -> float
 
         x = parse_value(value, line, name, what)
     else:
-        try:
-            x = float(value)
-        except (TypeError, ValueError):
-            raise ProblemError(
-                f"{where(line, name)}{what} must be a number, got {value!r}"
-            ) from None
+        x = real_number(value, f"{where(line, name)}{what}")
     if not math.isfinite(x):
         raise ProblemError(f"{where(line, name)}{what} must be finite, got {x}")
     return x
@@ -136,8 +133,20 @@ def check_name(text: object, what: str, line: int | None = None, owner: str | No
     return text
 
 
-def _node(node: str, line: int | None, name: str) -> str:
-    return check_name(node, "a node name", line, name)
+def check_line(line: object, owner: str | None = None) -> int | None:
+    """``line``, a netlist line number (1 or more) or None, as an int: it
+    words the messages (:func:`where`); else a :class:`~binlin.ProblemError`
+    naming ``owner`` (the element or model) when given."""
+    if line is None:
+        return None
+    return checked_count(line, 1, f"{where(None, owner)}line", ProblemError)
+
+
+def _nodes(element: Element | Diode) -> None:
+    """Refuse a node of ``element`` that a netlist could not hold, naming
+    the field and its role (``n2 (the cathode)``)."""
+    for field, role, node in zip(("n1", "n2"), element.terminals, element.nodes, strict=True):
+        check_name(node, f"{field} (the {role}): a node name", element.line, element.name)
 
 
 @dataclass(frozen=True)
@@ -157,13 +166,15 @@ class DiodeModel:
         On-resistance in ohms, ``>= 0``; default 0 (with ``vf = 0`` the ideal
         diode).
     line : int or None
-        Netlist line of the ``.model`` card; None when built in code.
+        Netlist line of the ``.model`` card (1 or more); None when built in code.
 
     Raises
     ------
     ProblemError
-        For a name a netlist could not hold, a non-finite ``vf`` or
-        ``ron``, or a negative ``ron``.
+        For a name a netlist could not hold, a ``vf`` or ``ron`` that is
+        not a finite real number (a boolean or a complex number is not one)
+        or reads as none, a negative ``ron``, or a ``line`` that is not a
+        positive integer.
     """
 
     name: str
@@ -173,6 +184,7 @@ class DiodeModel:
 
     def __post_init__(self) -> None:
         check_name(self.name, "model: a diode model's name", self.line)
+        object.__setattr__(self, "line", check_line(self.line, self.name))
         object.__setattr__(self, "vf", _finite(self.vf, "VF", self.line, self.name))
         ron = _finite(self.ron, "RON", self.line, self.name)
         if ron < 0:
@@ -188,6 +200,8 @@ class Element:
     letter: ClassVar[str]
     #: what the value is, for messages
     quantity: ClassVar[str]
+    #: what ``n1`` and ``n2`` are, for messages
+    terminals: ClassVar[tuple[str, str]] = ("first node", "second node")
 
     name: str
     n1: str
@@ -197,13 +211,13 @@ class Element:
 
     def __post_init__(self) -> None:
         check_name(self.name, "name: an element name", self.line)
+        object.__setattr__(self, "line", check_line(self.line, self.name))
         if fold(self.name[0]) != fold(self.letter):
             raise ProblemError(
                 f"{where(self.line, self.name)}a {type(self).__name__}'s name must start with "
                 f"{self.letter!r} (SPICE's element letter)"
             )
-        _node(self.n1, self.line, self.name)
-        _node(self.n2, self.line, self.name)
+        _nodes(self)
         object.__setattr__(self, "value", _finite(self.value, self.quantity, self.line, self.name))
 
     @property
@@ -230,7 +244,7 @@ class Resistor(Element):
         floats, since the formulation holds ``1/R``. A short is a 0 V
         source.
     line : int or None
-        Netlist line of the card; None when built in code.
+        Netlist line of the card (1 or more); None when built in code.
     resistance : float
         ``value``.
     nodes : tuple of str
@@ -239,8 +253,10 @@ class Resistor(Element):
     Raises
     ------
     ProblemError
-        For a name that does not start with ``R`` or nodes a netlist could
-        not hold, or a resistance that is not positive or out of range.
+        Naming the field (``n2 (the second node)``): for a name that does not
+        start with ``R``, nodes a netlist could not hold, a resistance that is
+        not a real number, not positive or out of range, or a ``line`` that
+        is not a positive integer.
     """
 
     letter = "R"
@@ -287,7 +303,7 @@ class VoltageSource(Element):
     value : float
         The voltage (V), finite.
     line : int or None
-        Netlist line of the card; None when built in code.
+        Netlist line of the card (1 or more); None when built in code.
     voltage : float
         ``value``.
     nodes : tuple of str
@@ -296,12 +312,15 @@ class VoltageSource(Element):
     Raises
     ------
     ProblemError
-        For a name that does not start with ``V``, nodes a netlist could not
-        hold, or a non-finite voltage.
+        Naming the field (``n2 (the negative node)``): for a name that does
+        not start with ``V``, nodes a netlist could not hold, a voltage that
+        is not a finite real number, or a ``line`` that is not a positive
+        integer.
     """
 
     letter = "V"
     quantity = "voltage"
+    terminals = ("positive node", "negative node")
 
     @property
     def voltage(self) -> float:
@@ -326,7 +345,7 @@ class CurrentSource(Element):
     value : float
         The current (A), finite.
     line : int or None
-        Netlist line of the card; None when built in code.
+        Netlist line of the card (1 or more); None when built in code.
     current : float
         ``value``.
     nodes : tuple of str
@@ -335,12 +354,15 @@ class CurrentSource(Element):
     Raises
     ------
     ProblemError
-        For a name that does not start with ``I``, nodes a netlist could not
-        hold, or a non-finite current.
+        Naming the field (``n2 (the negative node)``): for a name that does
+        not start with ``I``, nodes a netlist could not hold, a current that
+        is not a finite real number, or a ``line`` that is not a positive
+        integer.
     """
 
     letter = "I"
     quantity = "current"
+    terminals = ("positive node", "negative node")
 
     @property
     def current(self) -> float:
@@ -367,7 +389,7 @@ class Diode:
     model : DiodeModel
         Its ``vf`` and ``ron``.
     line : int or None
-        Netlist line of the card; None when built in code.
+        Netlist line of the card (1 or more); None when built in code.
     anode, cathode : str
         ``n1`` and ``n2``.
     vf, ron : float
@@ -378,11 +400,13 @@ class Diode:
     Raises
     ------
     ProblemError
-        For a name that does not start with ``D``, nodes a netlist could not
-        hold, or a ``model`` that is not a DiodeModel.
+        Naming the field (``n2 (the cathode)``): for a name that does not
+        start with ``D``, nodes a netlist could not hold, a ``model`` that is
+        not a DiodeModel, or a ``line`` that is not a positive integer.
     """
 
     letter: ClassVar[str] = "D"
+    terminals: ClassVar[tuple[str, str]] = ("anode", "cathode")
 
     name: str
     n1: str
@@ -392,12 +416,12 @@ class Diode:
 
     def __post_init__(self) -> None:
         check_name(self.name, "name: a diode's name", self.line)
+        object.__setattr__(self, "line", check_line(self.line, self.name))
         if fold(self.name[0]) != "d":
             raise ProblemError(
                 f"{where(self.line, str(self.name))}a diode's name must start with 'D'"
             )
-        _node(self.n1, self.line, self.name)
-        _node(self.n2, self.line, self.name)
+        _nodes(self)
         if not isinstance(self.model, DiodeModel):
             raise ProblemError(f"{where(self.line, self.name)}model must be a DiodeModel")
 

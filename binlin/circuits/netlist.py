@@ -44,6 +44,7 @@ from .elements import (
     Resistor,
     VoltageSource,
     check_flag,
+    check_line,
     fold,
     is_ground,
     where,
@@ -133,7 +134,7 @@ def parse_value(
     token : str
         The number as written in a netlist (``"2.2k"``, ``"5V"``).
     line : int, optional
-        The netlist line, for error messages.
+        The netlist line (1 or more), for error messages.
     name : str, optional
         The element or model the value belongs to, for error messages.
     what : str
@@ -149,13 +150,27 @@ def parse_value(
     ------
     ProblemError
         If ``token`` is not a string or does not read as a number (the
-        message names ``line`` and ``name`` when given).
+        message names ``line`` and ``name`` when given), or a label is not
+        what it must be: ``line`` a positive integer or None, ``name`` a
+        string or None, ``what`` a string.
 
     Examples
     --------
     >>> parse_value("1kOhm"), parse_value("2.2MEG"), parse_value("3m"), parse_value("5V")
     (1000.0, 2200000.0, 0.003, 5.0)
     """
+    # the labels word the messages: checked first, so that no message goes wrong
+    check_line(line)
+    if name is not None and not isinstance(name, str):
+        raise ProblemError(
+            f"name: the element named in messages, must be a str or None, got "
+            f"{type(name).__name__} {name!r}"
+        )
+    if not isinstance(what, str):
+        raise ProblemError(
+            f"what: the quantity named in messages, must be a str, got "
+            f"{type(what).__name__} {what!r}"
+        )
     if not isinstance(token, str):
         raise ProblemError(
             f"{where(line, name)}token: parse_value reads a SPICE number written as text "

@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+import os
+from typing import Any
 
 import numpy as np
 
-from ..errors import MissingDependencyError, ProblemError
+from ..errors import MissingDependencyError, ParameterError, ProblemError
 from ..flags import check_flag
 from .elements import fold
-
-if TYPE_CHECKING:
-    from .sweep import DCSweep
+from .sweep import DCSweep
 
 __all__ = ["plot_sweep"]
 
@@ -61,7 +60,7 @@ def plot_sweep(
     *,
     states: bool = True,
     title: str | None = None,
-    filename: str | None = None,
+    filename: Any = None,
 ):
     """Plot a DC sweep: chosen signals against the source value, and below
     them which diodes conduct at each step.
@@ -77,14 +76,15 @@ def plot_sweep(
     ----------
     sweep : DCSweep
         The result of :meth:`Circuit.dc_sweep`.
-    signals : sequence, optional
+    signals : str or sequence, optional
         Node names (``"out"``), node pairs for a difference (``("p", "n")``)
-        and currents (``"i(R1)"``); default every node voltage.
+        and currents (``"i(R1)"``), or one str alone (``"out"`` plots v(out));
+        default every node voltage.
     states : bool
         Add a panel with the diode states (dark: on), one cell per step.
     title : str, optional
         Figure title.
-    filename : str, optional
+    filename : str, path-like or binary file object, optional
         Save the figure there (PNG, 150 dpi) as well as returning it.
 
     Returns
@@ -93,13 +93,50 @@ def plot_sweep(
         Its axes, top to bottom: the signals, the source value (only for
         values that are not strictly monotone) and the diode states (with
         ``states`` and at least one diode).
+
+    Raises
+    ------
+    ProblemError
+        For a ``sweep`` that is not a :class:`DCSweep`, or a signal that is
+        not a node, a pair of nodes or a current of the sweep.
+    ParameterError
+        For ``signals`` that are neither one signal nor a sequence of them,
+        a ``states`` that is not a bool, a ``title`` that is not a str or
+        None, or a ``filename`` that is not a path or a file object.
+    MissingDependencyError
+        Without matplotlib.
     """
+    if not isinstance(sweep, DCSweep):
+        raise ProblemError(
+            f"sweep: expected a DCSweep (the result of Circuit.dc_sweep), got "
+            f"{type(sweep).__name__}"
+        )
+    states = bool(check_flag(states, "states"))
+    if signals is None:
+        specs = list(sweep.voltages)
+    elif isinstance(signals, str):  # one signal, not a sequence of one-letter names
+        specs = [signals]
+    else:
+        try:
+            specs = list(signals)
+        except TypeError:
+            raise ParameterError(
+                "signals: give a signal or a sequence of them (node names, (node, node) "
+                f"pairs, 'i(element)'), got {type(signals).__name__} {signals!r}"
+            ) from None
+    if title is not None and not isinstance(title, str):
+        raise ParameterError(f"title: must be a str or None, got {type(title).__name__}")
+    if not (
+        filename is None or isinstance(filename, (str, os.PathLike)) or hasattr(filename, "write")
+    ):
+        raise ParameterError(
+            "filename: give a path (str or path-like) or a binary file object, got "
+            f"{type(filename).__name__} {filename!r}"
+        )
     try:
         import matplotlib.pyplot as plt
     except ImportError:
         raise MissingDependencyError("matplotlib", "plot", "binlin.circuits.plot_sweep") from None
-    states = bool(check_flag(states, "states"))
-    specs = list(sweep.voltages) if signals is None else list(signals)
     diodes = list(sweep.diode_states) if states else []
     x, edges, by_step = _steps_on_axis(sweep.values)
     ratios = [3] + [1] * by_step + [1] * bool(diodes)

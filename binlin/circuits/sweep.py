@@ -18,18 +18,16 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass, field
-from typing import IO, TYPE_CHECKING, Any, overload
+from typing import IO, Any, overload
 
 import numpy as np
 
 from ..arrays import real_array
+from ..engine.driver import checked_method
 from ..engine.sequence import Sweep
 from ..errors import ParameterError, ProblemError
-from .circuit import NameMap, OperatingPoint
+from .circuit import Circuit, NameMap, OperatingPoint
 from .elements import CurrentSource, VoltageSource, check_flag
-
-if TYPE_CHECKING:
-    from .circuit import Circuit
 
 __all__ = ["DCSweep", "dc_sweep", "ProgressBar", "UNVERIFIED"]
 
@@ -264,17 +262,23 @@ def dc_sweep(
     Raises
     ------
     ProblemError
-        For a ``source`` that is not a voltage or current source of the
-        circuit.
+        For a ``circuit`` that is not a :class:`Circuit`, or a ``source``
+        that is not a voltage or current source of the circuit.
     ParameterError
         For ``values`` that are not a non-empty 1-D sequence of finite
-        numbers, ``warm_start``, ``progress`` or ``throw`` that is not a
-        bool (``progress`` may be None), an option the sweep sets itself, or
-        one :func:`binlin.solve` does not take.
+        numbers, a ``method`` that is not one of :data:`binlin.METHODS`,
+        ``warm_start``, ``progress`` or ``throw`` that is not a bool
+        (``progress`` may be None), an option the sweep sets itself, or one
+        :func:`binlin.solve` does not take.
     SolveError
         If a step has no verified operating point and ``throw`` is true
         (see :meth:`Circuit.operating_point`).
     """
+    if not isinstance(circuit, Circuit):
+        raise ProblemError(
+            f"circuit: expected a binlin.circuits.Circuit, got {type(circuit).__name__}"
+        )
+    method = checked_method(method)
     warm_start = bool(check_flag(warm_start, "warm_start"))
     progress = check_flag(
         progress, "progress", "a bar when stderr is a terminal and the sweep is long"
@@ -283,6 +287,14 @@ def dc_sweep(
     clash = sorted(set(options) & set(_STEP_ARGUMENTS))
     if clash:
         raise ParameterError(f"{clash[0]}: dc_sweep sets it itself: {_STEP_ARGUMENTS[clash[0]]}")
+    if source not in circuit:  # also for a source that is not a name at all
+        sources = [
+            e.name for e in circuit.elements if isinstance(e, (VoltageSource, CurrentSource))
+        ]
+        raise ProblemError(
+            f"source: {source!r} is not an element of the circuit; sweep one of its V or I "
+            f"sources ({', '.join(sources) or 'it has none'})"
+        )
     element = circuit[source]
     if not isinstance(element, (VoltageSource, CurrentSource)):
         raise ProblemError(

@@ -40,6 +40,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from ..arrays import checked_count
 from ..errors import ParameterError
 from .kernel import ACTIVE
 
@@ -195,13 +196,20 @@ class SafeguardedBlockPolicy(AbstractPolicy):
     ----------
     max_stall : int
         Block steps allowed without lowering the best count before a single
-        pivot (3, as in Judice and Pires 1994).
+        pivot (3, as in Judice and Pires 1994): an integer of at least 0.
+
+    Raises
+    ------
+    ParameterError
+        For a ``max_stall`` that is not an integer of at least 0, as
+        ``solve(max_stall=...)`` refuses it (a bool, ``1.5`` or ``"3"``
+        would otherwise be read as another count).
     """
 
     name = "safeguarded"
 
     def __init__(self, max_stall: int = 3) -> None:
-        self.max_stall = int(max_stall)
+        self.max_stall = checked_count(max_stall, 0, "max_stall")
         self.reset()
 
     def reset(self) -> None:
@@ -339,9 +347,9 @@ def make_policy(policy, max_stall: int = 3, method: str = "auto") -> AbstractPol
     """The policy object for ``solve(..., policy=policy, max_stall=...)``:
     ``None`` gives the method's default (``"damped"`` for ``"auto"`` and
     ``"factor"``, ``"safeguarded"`` for the paper's kernels)."""
-    stall_ok = isinstance(max_stall, (int, np.integer)) and not isinstance(max_stall, bool)
-    if not (stall_ok and max_stall >= 0):
-        raise ParameterError(f"max_stall: must be a non-negative integer, got {max_stall!r}")
+    # checked even for a policy object or a policy without a stall budget,
+    # as the constructors check it
+    checked_count(max_stall, 0, "max_stall")
     if policy is None:
         policy = _DEFAULT_POLICY.get(method, "damped")
     if isinstance(policy, AbstractPolicy):
