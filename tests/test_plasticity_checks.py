@@ -106,7 +106,7 @@ def test_the_forms_accept_a_list_of_loads(form):
         (..., np.zeros((2, 1)), r"P: expected shape \(2,\)"),
         (..., np.array([np.nan, 0.0]), "P: not finite at free degree of freedom 0"),
         (..., [0.0, np.inf], "P: not finite at free degree of freedom 1"),
-        (..., [True, False], "P: must be loads"),
+        (..., [True, False], "P: holds booleans"),
         (..., ["a", "b"], "P: cannot be read"),
     ],
 )
@@ -244,7 +244,7 @@ def _truss_with(**props):
         (lambda: _truss_with().load_path(LOAD, np.float64(-2.0)), "got -2.0"),
         (lambda: _truss_with(two_sided=[np.int64(2), 1, 1]), "got [2, 1, 1]"),
         (lambda: three_bar_truss(np.float64(2.0)), "got 2.0"),
-        (lambda: three_bar_truss(np.bool_(True)), "got the boolean True"),
+        (lambda: three_bar_truss(np.bool_(True)), "theta: holds booleans"),
         (lambda: three_bar_truss(TH, length=np.float64(-1.0)), "got -1.0"),
         (lambda: three_bar_elastic_forces(np.float64(np.inf), TH), "got inf"),
         (lambda: wire_net(nx=np.int64(1)), "got 1"),
@@ -260,3 +260,214 @@ def test_messages_show_numbers_as_written(call, shown):
         call()
     message = str(info.value)
     assert shown in message and "np." not in message
+
+
+@pytest.mark.parametrize("throw", ["False", "no", None, 0.0, 1, np.nan, np.array([]), object()])
+@pytest.mark.parametrize("max_iter", [None, 0])
+def test_throw_must_be_a_bool(throw, max_iter):
+    """``throw`` was read by truthiness: ``"False"`` raised, None and NaN
+    were taken silently, an empty array gave numpy's ValueError. It is
+    refused before anything is solved, whether the solve would succeed
+    (``max_iter=None``) or not (0)."""
+    t = three_bar_truss(np.radians(45.0))
+    with pytest.raises(binlin.ParameterError, match="^throw: expected True or False"):
+        t.solve({0: (0.0, -1.0)}, 5e4, max_iter=max_iter, throw=throw)
+
+
+@pytest.mark.parametrize("throw", [True, False, np.bool_(True), np.bool_(False)])
+def test_throw_of_a_bool_is_taken(throw):
+    res = three_bar_truss(TH).solve(LOAD, 1.0, throw=throw)
+    assert res.verified
+
+
+BAD_FACTORS = [True, np.bool_(False), -1, -1.0, None, "abc", np.nan, np.inf, np.complex128(1 + 1j)]
+BAD_FACTORS += [np.array([1.0]), [1.0]]
+
+
+@pytest.mark.parametrize("form", [box_form, multiplier_form])
+@pytest.mark.parametrize("factor", BAD_FACTORS, ids=repr)
+def test_the_forms_check_the_load_factor(form, factor):
+    """BoxForm.problem and MultiplierForm.problem took ``True`` as 1 and
+    ``-1`` as reversed loads, gave a bare TypeError for None, and blamed a
+    NaN on ``q``: ``factor`` is checked as Truss.solve checks it."""
+    t = three_bar_truss(TH)
+    with pytest.raises(binlin.ParameterError, match="^factor: must be a finite non-negative"):
+        form(t, t.load_vector(LOAD)).problem(factor)
+
+
+@pytest.mark.parametrize("factor", BAD_FACTORS, ids=repr)
+def test_multiplier_recover_checks_the_load_factor(factor):
+    t = three_bar_truss(TH)
+    form = multiplier_form(t, t.load_vector(LOAD))
+    z = binlin.solve(form.problem(1.0)).z
+    with pytest.raises(binlin.ParameterError, match="^factor: must be a finite non-negative"):
+        form.recover(t, z, factor)
+
+
+def test_the_forms_take_a_good_load_factor():
+    t = three_bar_truss(TH)
+    P = t.load_vector(LOAD)
+    for factor in (0, 2, np.float32(2.0), np.int64(2)):
+        assert np.array_equal(
+            box_form(t, P).problem(factor).q, float(factor) * box_form(t, P).q_load
+        )
+        m = multiplier_form(t, P)
+        assert np.array_equal(m.problem(factor).q, m.r - float(factor) * m.NQ)
+
+
+def _recover_args(kind):
+    """The three-bar truss, its form of ``kind`` at load factor 1e4 and that
+    form's recover with its solution's arrays as defaults."""
+    t = three_bar_truss(TH)
+    P = t.load_vector(LOAD)
+    if kind == "box":
+        form = box_form(t, P)
+        sol = binlin.solve(form.problem(1e4))
+        return t, lambda truss=t, z=sol.z, w=sol.w: form.recover(truss, z, w)
+    form = multiplier_form(t, P)
+    sol = binlin.solve(form.problem(1e4))
+    return t, lambda truss=t, z=sol.z: form.recover(truss, z, 1e4)
+
+
+@pytest.mark.parametrize("kind", ["box", "multiplier"])
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ({"truss": None}, "^truss: must be a binlin.plasticity.Truss, got NoneType"),
+        ({"truss": "t"}, "^truss: must be a binlin.plasticity.Truss, got str"),
+        ({"truss": wire_net()[0]}, "^truss: has 23 members and 18 free degrees of freedom; this"),
+        ({"z": None}, "^z: "),
+        ({"z": "abc"}, "^z: cannot be read"),
+        ({"z": np.zeros(11)}, r"^z: expected shape \("),
+        ({"z": [[0.0, 1.0], [2.0]]}, "^z: cannot be read"),
+        ({"z": np.full(5, np.nan)}, "^z: "),
+        ({"z": [True] * 5}, "^z: holds booleans"),
+    ],
+    ids=repr,
+)
+def test_recover_checks_its_arguments(kind, bad, match):
+    """recover took anything: ``truss=None`` gave AttributeError, ``z=None``
+    TypeError, a ``z`` of the wrong length was broadcast."""
+    _, recover = _recover_args(kind)
+    with pytest.raises(binlin.ProblemError, match=match):
+        recover(**bad)
+
+
+@pytest.mark.parametrize(
+    "w, match",
+    [
+        (None, "^w: "),
+        (np.zeros(3), r"^w: expected shape \(5,\), one row per LCP row"),
+        (np.full(5, np.inf), "^w: not finite at LCP row 0"),
+    ],
+    ids=repr,
+)
+def test_box_recover_checks_w(w, match):
+    _, recover = _recover_args("box")
+    with pytest.raises(binlin.ProblemError, match=match):
+        recover(w=w)
+
+
+@pytest.mark.parametrize("kind", ["box", "multiplier"])
+def test_recover_refuses_a_complex_z(kind):
+    """A complex ``z`` once gave complex member forces."""
+    _, recover = _recover_args(kind)
+    z = recover.__defaults__[1]
+    with pytest.raises(binlin.ProblemError, match="^z: has complex entries"):
+        recover(z=z + 1j)
+    # an imaginary part of zero is a real vector, as everywhere in binlin
+    np.testing.assert_array_equal(recover(z=z + 0j)[0], recover()[0])
+
+
+@pytest.mark.parametrize(
+    "method", [np.array(["events", "lp"]), np.array([]), None, ["lp"]], ids=repr
+)
+def test_collapse_factor_method_must_be_a_name(method):
+    """An array ``method`` gave numpy's "truth value of an array is
+    ambiguous"."""
+    with pytest.raises(binlin.ParameterError, match="^method: 'events' or 'lp', got"):
+        three_bar_truss(TH).collapse_factor(LOAD, method=method)
+
+
+@pytest.mark.parametrize("solution", [None, "sol", np.zeros(5), object()], ids=repr)
+def test_member_state_needs_a_solution(solution):
+    """``member_state(None)`` gave AttributeError."""
+    system = three_bar_truss(TH).system(LOAD, 1.0)
+    with pytest.raises(binlin.ProblemError, match="^solution: expected a binlin.Solution"):
+        system.member_state(solution)
+
+
+def test_member_state_needs_a_solution_of_its_system():
+    t = three_bar_truss(TH)
+    other = t.system(LOAD, 1.0, "multiplier").solve().solution  # 6 rows, not 5
+    with pytest.raises(binlin.ProblemError, match="^solution: has 6 rows"):
+        t.system(LOAD, 1.0).member_state(other)
+    elsewhere = t.system(LOAD, 2.0).solve().solution  # another q
+    with pytest.raises(binlin.ProblemError, match="^solution: is of another problem"):
+        t.system(LOAD, 1.0).member_state(elsewhere)
+
+
+def test_truss_system_formulation_defaults_to_box():
+    t = three_bar_truss(TH)
+    P = t.load_vector(LOAD)
+    assert TrussSystem(t, P, 1.0).formulation == "box"
+    assert TrussSystem(t, P, 1.0, None).formulation == "box"
+
+
+RAGGED = [[1.0, 2.0], [3.0]]
+
+
+@pytest.mark.parametrize("name", ["area", "E", "yield_stress", "hardening"])
+def test_a_ragged_member_property_is_a_problem_error(name):
+    """A ragged list reached numpy's asarray before binlin's validator:
+    "setting an array element with a sequence" (ValueError)."""
+    with pytest.raises(binlin.ProblemError, match=f"^{name}: cannot be read as numbers"):
+        _truss_with(**{name: RAGGED})
+    with pytest.raises(binlin.ProblemError, match=f"^{name}: cannot be read as numbers"):
+        three_bar_truss(TH, **{name: RAGGED})
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda t, P: TrussSystem(t, P, 1.0, "box"),
+        lambda t, P: box_form(t, P),
+        lambda t, P: multiplier_form(t, P),
+        lambda t, P: t.stiffness_solve(P),
+    ],
+)
+@pytest.mark.parametrize("P", [RAGGED, [[True], [1.0, 2.0]]], ids=["ragged", "ragged with a bool"])
+def test_ragged_loads_are_a_problem_error(call, P):
+    t = three_bar_truss(TH)
+    with pytest.raises(binlin.ProblemError, match="^[Pb]: "):
+        call(t, P)
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: _truss_with(area=[A, True, A]), "^area: holds booleans"),
+        (lambda: _truss_with(E=np.array([E, True, E], dtype=object)), "^E: holds booleans"),
+        (lambda: _truss_with(hardening=[0.0, False, 0.0]), "^hardening: holds booleans"),
+        (
+            lambda: three_bar_truss(TH).load_vector({0: (True, 0.0)}),
+            r"^loads\[0\]: holds booleans",
+        ),
+        (
+            lambda: Truss(NODES, [(0, 1), (0, True), (0, 3)], A, E, SY, {1: PIN, 2: PIN, 3: PIN}),
+            "^members: holds booleans",
+        ),
+        (
+            lambda: Truss(
+                [(0, 0), (True, 1), (0, 1), (1, 1)], MEMBERS, A, E, SY, {1: PIN, 2: PIN, 3: PIN}
+            ),
+            "^nodes: holds booleans",
+        ),
+        (lambda: three_bar_collapse_load([0.5, True], A, SY), "^theta: holds booleans"),
+    ],
+)
+def test_a_boolean_inside_a_list_is_not_a_number(call, match):
+    """numpy reads ``[A, True, A]`` as ``[A, 1.0, A]``: only a whole
+    boolean array was refused."""
+    with pytest.raises(binlin.BinlinError, match=match):
+        call()

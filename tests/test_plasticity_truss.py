@@ -365,7 +365,7 @@ def test_non_positive_properties_name_the_member(name, bad):
 
 @pytest.mark.parametrize("name", ["area", "E", "yield_stress"])
 def test_a_boolean_is_not_a_member_property(name):
-    with pytest.raises(binlin.ProblemError, match=rf"{name}: must be numbers"):
+    with pytest.raises(binlin.ProblemError, match=rf"^{name}: holds booleans"):
         _triangle({"area": A, "E": E, "yield_stress": SY, name: True})
 
 
@@ -983,3 +983,82 @@ def test_lengths_that_overflow_are_named():
     nodes = np.array([(0, 0), (-1, 1), (0, 1), (1, 1)]) * 1e160
     with pytest.raises(binlin.ProblemError, match=r"members\[0\].*overflows.*larger unit"):
         Truss(nodes, [(0, 1), (0, 2), (0, 3)], A, E, SY, {1: PIN, 2: PIN, 3: PIN})
+
+
+# -- warm starts from a member state -------------------------------------------------
+
+
+def _yielding_system(sign: float, formulation: str):
+    """The three-bar truss between first yield and collapse: the vertical
+    bar yields in tension (``sign`` 1) or in compression (-1)."""
+    th = np.deg2rad(35.0)
+    truss = three_bar_truss(th, L, A, E, SY)
+    loads = {0: (0.0, -sign)}
+    alpha = 0.5 * (three_bar_first_yield_load(th, A, SY) + three_bar_collapse_load(th, A, SY))
+    return truss, loads, alpha, truss.system(loads, alpha, formulation)
+
+
+@pytest.mark.parametrize("formulation", ["box", "multiplier"])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_warm_start_from_a_member_state(formulation, sign):
+    """initial_state's docstring said binlin.solve warm-starts from it, but
+    init reads an int8 array as row indices (``[1, 0, 0, 0, 0]`` meant rows
+    1 and 0): the start asked for was not the one taken. warm_start is the
+    ``init`` that carries it, bounds included (a boolean mask would put a
+    bar yielding in tension at its compressive bound)."""
+    truss, loads, alpha, system = _yielding_system(sign, formulation)
+    res = system.solve()
+    assert res.verified and res.yield_state.tolist() == [int(sign), 0, 0]
+    state = system.initial_state(res.yield_state)
+    np.testing.assert_array_equal(state, res.solution.state)
+    warm = system.warm_start(res.yield_state)
+    assert isinstance(warm, binlin.Solution) and warm.success and warm.iterations == 0
+    np.testing.assert_array_equal(warm.state, state)
+    again = binlin.solve(system, init=warm)
+    assert again.success and again.iterations == 0
+    np.testing.assert_allclose(again.z, res.solution.z, rtol=0, atol=1e-12)
+    via_truss = truss.solve(loads, alpha, formulation=formulation, init=warm)
+    assert via_truss.verified and via_truss.solution.iterations == 0
+    assert not via_truss.from_load_path
+    # a wrong member state is a start, not a solution: the solve corrects it
+    wrong = system.warm_start([0, 0, 0])
+    assert not wrong.success and wrong.state.tolist() == system.initial_state([0, 0, 0]).tolist()
+    fixed = binlin.solve(system, init=wrong)
+    assert fixed.success and fixed.iterations >= 1
+    np.testing.assert_array_equal(fixed.state, state)
+
+
+@pytest.mark.parametrize("formulation", ["box", "multiplier"])
+@pytest.mark.parametrize(
+    "members, match",
+    [
+        (np.array([5, 5, 0]), "^members: member 0 has state 5"),
+        ([0, 0.5, 0], "^members: member 1 has state 0.5"),
+        ([0, 0, np.nan], "^members: member 2 has state nan"),
+        (np.array([5, 5], dtype=np.int8), r"^members: expected 3 member states .*shape \(2,\)"),
+        ([], r"^members: expected 3 member states .*shape \(0,\)"),
+        (np.zeros((3, 1)), r"^members: expected 3 member states .*shape \(3, 1\)"),
+        (None, "^members: "),
+        ("abc", "^members: cannot be read"),
+        ([[1, 0], [0]], "^members: cannot be read"),
+        ([True, False, False], "^members: holds booleans"),
+        ([1 + 1j, 0, 0], "^members: has complex entries"),
+    ],
+    ids=repr,
+)
+def test_initial_state_checks_the_member_state(formulation, members, match):
+    """``initial_state([5, 5])`` returned ``[5 5 0 0]``, ``[]`` returned
+    ``[0 0]``, None gave numpy's concatenate ValueError."""
+    system = three_bar_truss(np.deg2rad(35.0)).system(LOAD, 1.0, formulation)
+    with pytest.raises(binlin.ProblemError, match=match):
+        system.initial_state(members)
+    with pytest.raises(binlin.ProblemError, match=match):
+        system.warm_start(members)
+
+
+@pytest.mark.parametrize("formulation", ["box", "multiplier"])
+def test_a_wire_does_not_yield_in_compression(formulation):
+    system = three_bar_truss(np.deg2rad(35.0), two_sided=False).system(LOAD, 1.0, formulation)
+    with pytest.raises(binlin.ProblemError, match="^members: member 2 is a wire"):
+        system.initial_state([1, 0, -1])
+    assert system.initial_state([1, 0, 0]).shape == (system.to_lcp().n,)

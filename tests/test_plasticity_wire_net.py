@@ -3,6 +3,8 @@ certified and cross-checked, and the load-path fallback of Truss.solve."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -152,3 +154,47 @@ def test_the_nets_system_beyond_collapse_is_collapse(net, formulation):
     assert res.collapsed and res.solution.status is binlin.Status.INFEASIBLE
     assert res.collapse_factor == pytest.approx(path.collapse_factor, rel=1e-12)
     assert np.all(np.isnan(res.member_forces)) and np.all(np.isnan(res.displacements))
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"span": np.array([4 + 4j, 3 + 3j])}, r"^span: give two plan dimensions in m \(real"),
+        ({"span": (np.complex128(4 + 4j), 3.0)}, r"^span: give two plan dimensions in m \(real"),
+        ({"span": (4.0, np.complex128(3.0))}, r"^span: give two plan dimensions in m \(real"),
+        ({"span": ("4", "3")}, r"^span: give two plan dimensions in m \(real"),
+        ({"area": np.complex128(5e-5 + 5e-5j)}, "^area: must be a positive finite number"),
+        ({"sag": np.complex128(0.6 + 0.6j)}, "^sag: must be a positive finite number"),
+        ({"area_spread": np.complex128(0.3 + 0.3j)}, r"^area_spread: must lie in \[0, 1\)"),
+        ({"area_spread": False}, r"^area_spread: must lie in \[0, 1\)"),
+    ],
+    ids=repr,
+)
+def test_complex_and_non_numeric_dimensions_are_refused(kwargs, match):
+    """``float()`` of a numpy complex scalar only warns and drops the
+    imaginary part: ``span=np.array([4+4j, 3+3j])`` built a 4 m x 3 m net."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a ComplexWarning is no answer
+        with pytest.raises(binlin.ParameterError, match=match):
+            wire_net(**kwargs)
+
+
+@pytest.mark.parametrize("area", [True, None, "abc", 0.0, -5e-5, np.nan, np.inf, [5e-5], {}])
+def test_the_nominal_area_is_checked(area):
+    """``area=True`` built wires of about 1 m^2 (``True * (1 + spread u)``),
+    None or a string gave a bare TypeError: Truss checks the scaled areas
+    only, after the multiplication."""
+    with pytest.raises(binlin.ParameterError, match="^area: must be a positive finite number"):
+        wire_net(area=area)
+
+
+def test_the_nominal_area_scales_the_wires():
+    rng = np.random.default_rng(3)
+    truss, _, _ = wire_net(area=np.float64(2e-5), area_spread=0.25, rng=rng)
+    assert np.all(np.abs(truss.area / 2e-5 - 1.0) <= 0.25)
+
+
+@pytest.mark.parametrize("name", ["E", "yield_stress", "hardening"])
+def test_ragged_wire_properties_are_a_problem_error(name):
+    with pytest.raises(binlin.ProblemError, match=f"^{name}: cannot be read as numbers"):
+        wire_net(**{name: [[1.0, 2.0], [3.0]]})

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..arrays import real_array
 from ..errors import ParameterError
-from .truss import Truss, _positive_number, _shown
+from .truss import Truss, _is_number, _positive_number, _shown
 
 __all__ = [
     "three_bar_truss",
@@ -46,9 +46,7 @@ def _angle(theta: Any) -> np.ndarray:
     inclined ones are horizontal and infinitely long, and beyond either the
     formulas describe another truss."""
     what = "an angle in rad, strictly between 0 and pi/2"
-    if isinstance(theta, (bool, np.bool_)):
-        raise ParameterError(f"theta: must be {what}, got the boolean {_shown(theta)}")
-    th = real_array(theta, "theta", what, error=ParameterError)
+    th = real_array(theta, "theta", what, error=ParameterError, booleans=False)
     if not np.all((th > 0.0) & (th < np.pi / 2)):
         raise ParameterError(
             "theta: the angle of the inclined members to the vertical must lie strictly "
@@ -130,8 +128,7 @@ def three_bar_truss(
 def _load(P: Any) -> float:
     """``P`` as a finite float (either sign: tension or compression); a
     boolean is refused."""
-    number = isinstance(P, (int, float, np.integer, np.floating))
-    if isinstance(P, (bool, np.bool_)) or not (number and np.isfinite(P)):
+    if not (_is_number(P) and np.isfinite(P)):
         raise ParameterError(f"P: must be a finite number of newtons, got {_shown(P)}")
     return float(P)
 

@@ -145,10 +145,15 @@ class BoxForm:
         Returns
         -------
         LCP
+
+        Raises
+        ------
+        ParameterError
+            For a ``factor`` that is not a finite non-negative number.
         """
         return LCP(
             self.operator,
-            factor * self.q_load,
+            _factor(factor) * self.q_load,
             free=self.free,
             lower=self.lower,
             upper=self.upper,
@@ -166,15 +171,25 @@ class BoxForm:
         ----------
         truss : Truss
             The truss this form was built from.
-        z, w : ndarray, shape (n,)
+        z, w : array_like, shape (n,)
             A solution pair of :meth:`problem`.
 
         Returns
         -------
         Q, p, u : ndarray
             Member forces, plastic elongations and free displacements.
+
+        Raises
+        ------
+        ProblemError
+            If ``truss`` is not a Truss of this form's members and free
+            degrees of freedom, or ``z`` or ``w`` is not a finite vector of
+            its ``n`` rows.
         """
         m, sQ, se = self.m, self.force_scale, self.length_scale
+        n = self.q_load.size
+        truss = _own_truss(truss, m, n - m)
+        z, w = _rows(z, n, "z", "LCP row"), _rows(w, n, "w", "LCP row")
         p = -se * w[:m]
         return sQ * z[:m] + truss.hardening_stiffness * p, p, se * z[m:]
 
@@ -226,8 +241,13 @@ class MultiplierForm:
         Returns
         -------
         LCP
+
+        Raises
+        ------
+        ParameterError
+            For a ``factor`` that is not a finite non-negative number.
         """
-        return LCP(self.M, self.r - factor * self.NQ, symmetric=True, name=name)
+        return LCP(self.M, self.r - _factor(factor) * self.NQ, symmetric=True, name=name)
 
     def recover(
         self, truss, z: np.ndarray, factor: float
@@ -239,16 +259,28 @@ class MultiplierForm:
         ----------
         truss : Truss
             The truss this form was built from.
-        z : ndarray, shape (k,)
+        z : array_like, shape (k,)
             The multipliers, a solution of :meth:`problem`.
         factor : float
-            The load factor of that problem.
+            The load factor of that problem, finite and non-negative.
 
         Returns
         -------
         Q, p, u : ndarray
             Member forces, plastic elongations and free displacements.
+
+        Raises
+        ------
+        ProblemError
+            If ``truss`` is not a Truss of this form's members and free
+            degrees of freedom, or ``z`` is not a finite vector of its ``k``
+            yield modes.
+        ParameterError
+            For a ``factor`` that is not a finite non-negative number.
         """
+        truss = _own_truss(truss, self.N.shape[0], self.u_E.size)
+        z = _rows(z, self.N.shape[1], "z", "yield mode")
+        factor = _factor(factor)
         p = self.N @ z
         Q = factor * self.Q_E - self.Z @ p
         # u = K^{-1} (alpha P + C' F^{-1} p): the plastic elongation as an imposed strain
@@ -274,13 +306,40 @@ def checked_load(truss: Any, P: Any) -> np.ndarray:
         not a vector of the truss's number of free degrees of freedom or
         has NaN or infinite entries.
     """
-    from .truss import Truss, _rows  # truss.py imports this module
+    truss = _own_truss(truss)
+    return _rows(P, truss.free_dofs.size, "P", "free degree of freedom")
+
+
+# the validators are truss.py's, imported when called: truss.py imports this module
+
+
+def _own_truss(truss: Any, members: int | None = None, dofs: int | None = None) -> Any:
+    """``truss``, checked to be a Truss (of ``members`` members and
+    ``dofs`` free degrees of freedom, where given: the truss of a form)."""
+    from .truss import Truss
 
     if not isinstance(truss, Truss):
         raise ProblemError(f"truss: must be a binlin.plasticity.Truss, got {type(truss).__name__}")
-    if np.asarray(P).dtype == bool:
-        raise ProblemError("P: must be loads (numbers, Truss.load_vector), not booleans")
-    return _rows(P, truss.free_dofs.size, "P", "free degree of freedom")
+    if members is not None and (truss.n_members, truss.free_dofs.size) != (members, dofs):
+        raise ProblemError(
+            f"truss: has {truss.n_members} members and {truss.free_dofs.size} free degrees of "
+            f"freedom; this form is of a truss of {members} and {dofs}"
+        )
+    return truss
+
+
+def _rows(x: Any, n: int, name: str, per: str) -> np.ndarray:
+    """``x`` as a finite vector of ``n`` entries, one per ``per``."""
+    from .truss import _rows
+
+    return _rows(x, n, name, per)
+
+
+def _factor(factor: Any) -> float:
+    """``factor`` as a load factor, checked as :meth:`Truss.solve` checks it."""
+    from .truss import Truss
+
+    return Truss._factor(factor)
 
 
 def box_form(truss: Any, P: Any) -> BoxForm:

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..arrays import generator
 from ..errors import ParameterError
-from .truss import Truss, _positive_number, _shown
+from .truss import Truss, _is_number, _positive_number, _shown
 
 __all__ = ["wire_net"]
 
@@ -48,7 +48,8 @@ def wire_net(
     sag : float
         Depth of the paraboloid at the centre (m), positive.
     area, E, yield_stress : float
-        Nominal wire properties (SI: steel wire rope by default).
+        Nominal wire properties (SI: steel wire rope by default), positive
+        and finite.
     area_spread : float
         Relative spread of the wire areas (uniform in
         ``area (1 +- area_spread)``), so that the wires do not yield in
@@ -69,25 +70,38 @@ def wire_net(
         in x from 0.5 to 1.5 (so the yielding spreads from one side).
     centre : int
         The interior node nearest the middle of the net.
+
+    Raises
+    ------
+    ParameterError
+        Naming the argument, for a bad ``nx``, ``ny``, ``span``, ``sag``,
+        ``area``, ``area_spread``, ``rng`` or ``hanger`` (a boolean, a
+        string or a complex number is not a dimension).
+    ProblemError
+        For an ``E``, ``yield_stress`` or ``hardening`` that :class:`Truss`
+        refuses.
     """
     for name, k in (("nx", nx), ("ny", ny)):
         if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 2:
             raise ParameterError(f"{name}: need an integer of at least 2 panels, got {_shown(k)}")
     try:
-        if any(isinstance(v, (bool, np.bool_)) for v in span):
-            raise TypeError("a boolean is not a dimension")
-        Lx, Ly = (float(v) for v in span)
-    except (TypeError, ValueError):
-        raise ParameterError(f"span: give two plan dimensions in m, got {_shown(span)}") from None
+        dims = tuple(span)
+    except TypeError:  # not a sequence
+        dims = ()
+    if len(dims) != 2 or not all(_is_number(v) for v in dims):
+        raise ParameterError(
+            f"span: give two plan dimensions in m (real numbers), got {_shown(span)}"
+        )
+    Lx, Ly = (float(v) for v in dims)
     if not (np.isfinite(Lx) and np.isfinite(Ly) and Lx > 0 and Ly > 0):
         raise ParameterError(f"span: both plan dimensions must be positive, got {_shown(span)}")
     # a flat net is a mechanism, and an anchor at or below its node leaves
     # the hanger of zero length or in compression under the downward loads
     sag = _positive_number(sag, "sag", "metres")
     hanger = _positive_number(hanger, "hanger", "metres")
-    if not isinstance(area_spread, (int, float, np.integer, np.floating)) or not (
-        0.0 <= area_spread < 1.0
-    ):
+    # checked here: Truss sees only the areas it is scaled into
+    area = _positive_number(area, "area", "m^2")
+    if not (_is_number(area_spread) and 0.0 <= area_spread < 1.0):
         raise ParameterError(f"area_spread: must lie in [0, 1), got {_shown(area_spread)}")
     rng = np.random.default_rng(0) if rng is None else generator(rng)
     xs, ys = np.linspace(0.0, 1.0, nx + 1), np.linspace(0.0, 1.0, ny + 1)

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from time import perf_counter
 from typing import Any
 
 import numpy as np
@@ -36,6 +37,7 @@ from ..engine.kernel import ACTIVE, LOWER, UPPER, SingularBlock
 from ..engine.linalg import Factor, factorize
 from ..engine.sparse import SparseFactor
 from ..errors import NumericalError, ParameterError, ProblemError, SolveError
+from ..flags import check_flag
 from ..problem import LCP
 from ..solution import DEFAULT_TOL, Solution, Status
 from ..system import BinarySystem, Branch
@@ -69,13 +71,19 @@ def _shown(value: Any) -> str:
     return repr(value)
 
 
+def _is_number(value: Any) -> bool:
+    """Whether ``value`` is one real number. A boolean is not (it would
+    count as 0 or 1), nor a string, nor a complex number: numpy's complex
+    scalars convert to float with only a warning, dropping the imaginary
+    part."""
+    real = isinstance(value, (int, float, np.integer, np.floating))
+    return real and not isinstance(value, (bool, np.bool_))
+
+
 def _per_member(value: Any, m: int, name: str, *, allow_zero: bool = False) -> np.ndarray:
     """A per-member property from a scalar or ``m`` values, each finite and
-    positive (non-negative with ``allow_zero``); booleans are refused (they
-    would count as 0 or 1)."""
-    if np.asarray(value).dtype == bool:
-        raise ProblemError(f"{name}: must be numbers (one per member or one for all), not booleans")
-    arr = real_array(value, name, f"a number or a sequence of {m} numbers, one per member")
+    positive (non-negative with ``allow_zero``)."""
+    arr = real_array(value, name, "numbers (one per member or one for all)", booleans=False)
     if arr.ndim == 0:
         arr = np.full(m, float(arr))
     if arr.shape != (m,):
@@ -96,8 +104,7 @@ def _per_member(value: Any, m: int, name: str, *, allow_zero: bool = False) -> n
 def _positive_number(value: Any, name: str, unit: str) -> float:
     """``value`` as a positive finite float of ``unit`` (a geometric
     parameter of the ready-made structures); a boolean is refused."""
-    number = isinstance(value, (int, float, np.integer, np.floating))
-    if isinstance(value, (bool, np.bool_)) or not (number and 0.0 < value < np.inf):
+    if not (_is_number(value) and 0.0 < value < np.inf):
         raise ParameterError(
             f"{name}: must be a positive finite number of {unit}, got {_shown(value)}"
         )
@@ -141,7 +148,7 @@ def _flags(value: Any, shapes: tuple[tuple[int, ...], ...], name: str, what: str
 def _rows(x: Any, n: int, name: str, per: str, columns: bool = False) -> np.ndarray:
     """``x`` as a float vector of ``n`` finite entries, one per ``per`` (with
     ``columns``, a matrix of ``n`` rows is accepted too)."""
-    arr = real_array(x, name, f"numbers, one per {per}")
+    arr = real_array(x, name, f"numbers, one per {per}", booleans=False)
     if not (arr.ndim == 1 or (columns and arr.ndim == 2)) or arr.shape[0] != n:
         shape = f"({n},) or ({n}, k)" if columns else f"({n},)"
         raise ProblemError(
@@ -359,9 +366,10 @@ class TrussSystem(BinarySystem):
         (:meth:`Truss.load_vector`), scaled by ``factor``.
     factor : float
         The load factor ``alpha``, finite and non-negative.
-    formulation : {"box", "multiplier"}
-        The box MLCP in member forces (three-branch zones), or Maier's LCP
-        in plastic multipliers (see :mod:`binlin.plasticity.formulation`);
+    formulation : {"box", "multiplier"}, optional
+        The box MLCP in member forces (three-branch zones; the default, also
+        for None, as in :meth:`Truss.system`), or Maier's LCP in plastic
+        multipliers (see :mod:`binlin.plasticity.formulation`);
         :meth:`branches` and :meth:`describe_branches` name the zones'
         branches of each.
 
@@ -392,7 +400,9 @@ class TrussSystem(BinarySystem):
     branch_names = ("yielding", "elastic")
     variable_names = ("plastic multiplier", "yield margin")
 
-    def __init__(self, truss: Truss, P: np.ndarray, factor: float, formulation: str) -> None:
+    def __init__(
+        self, truss: Truss, P: np.ndarray, factor: float, formulation: str | None = None
+    ) -> None:
         P = checked_load(truss, P)
         self.truss, self.P = truss, P
         self.factor = Truss._factor(factor)
@@ -465,7 +475,18 @@ class TrussSystem(BinarySystem):
         Returns
         -------
         ndarray of int8, shape (n_members,)
+
+        Raises
+        ------
+        ProblemError
+            If ``solution`` is not a Solution of this system's LCP (as for
+            :meth:`interpret`).
         """
+        if not isinstance(solution, Solution):
+            raise ProblemError(
+                f"solution: expected a binlin.Solution, got {type(solution).__name__}"
+            )
+        self._check_belongs(solution)
         m = self.truss.n_members
         if self.formulation == "box":
             return np.where(solution.state[:m] == ACTIVE, 0, solution.state[:m]).astype(np.int8)
@@ -473,31 +494,89 @@ class TrussSystem(BinarySystem):
         act = (solution.state == ACTIVE).astype(float)
         return np.sign(N @ act).astype(np.int8)
 
-    def initial_state(self, members: np.ndarray) -> np.ndarray:
-        """The LCP state for a given member state (for warm starts).
+    def initial_state(self, members: Any) -> np.ndarray:
+        """The LCP state of a member state: the ``state`` a
+        :class:`~binlin.Solution` of this system's LCP has on that branch
+        choice.
+
+        :func:`binlin.solve` does not take this array as ``init`` (it reads
+        an integer array as row indices, and a boolean mask cannot say at
+        which bound a row is): pass :meth:`warm_start` instead.
 
         Parameters
         ----------
-        members : ndarray of int8, shape (n_members,)
-            ``+1`` (yielding in tension), ``-1`` (in compression) or ``0``
-            (elastic) per member, as :meth:`member_state` gives.
+        members : array_like of int, shape (n_members,)
+            ``+1`` (yielding in tension), ``-1`` (in compression: bars only)
+            or ``0`` (elastic) per member, as :meth:`member_state` and
+            ``TrussResult.yield_state`` give.
 
         Returns
         -------
         ndarray of int8
-            One state (``ACTIVE``, ``LOWER``, ``UPPER``) per row of
-            :meth:`to_lcp`'s problem: a Solution's ``state``, from which
-            :func:`binlin.solve` warm-starts.
+            One state (``0`` active, ``-1`` at the lower bound, ``+1`` at
+            the upper one) per row of :meth:`to_lcp`'s problem.
+
+        Raises
+        ------
+        ProblemError
+            If ``members`` is not ``n_members`` values of ``+1``, ``-1`` and
+            ``0`` (booleans refused: ``yielded`` says yielding, not in which
+            sense), or gives ``-1`` to a wire.
         """
+        members = self._checked_members(members)
         if self.formulation == "box":
-            return np.concatenate([members, np.zeros(self.truss.C.shape[1], dtype=np.int8)]).astype(
-                np.int8
-            )
+            return np.concatenate([members, np.zeros(self.truss.C.shape[1], dtype=np.int8)])
         N = self.form.N  # type: ignore[union-attr]
         mode_member = np.abs(N).argmax(axis=0)
         sign = N[mode_member, np.arange(N.shape[1])]
         on = (members[mode_member] != 0) & (members[mode_member] == sign)
         return np.where(on, ACTIVE, LOWER).astype(np.int8)
+
+    def warm_start(self, members: Any) -> Solution:
+        """A start from a member state, for ``init`` of :func:`binlin.solve`
+        (this system or its :meth:`to_lcp`) and of :meth:`Truss.solve` (the
+        same truss and formulation, any loads).
+
+        Parameters
+        ----------
+        members : array_like of int, shape (n_members,)
+            As for :meth:`initial_state`.
+
+        Returns
+        -------
+        Solution
+            The LCP evaluated at that branch choice without iterating: its
+            ``state`` is :meth:`initial_state`, bounds included, and it is
+            successful (and the solve from it takes 0 iterations) when that
+            branch choice is this system's state.
+
+        Raises
+        ------
+        ProblemError
+            As for :meth:`initial_state`.
+        """
+        problem = self.to_lcp()
+        start = _carrier(problem, self.initial_state(members))
+        return engine_solve(problem, method="factor", init=start, max_iter=0)
+
+    def _checked_members(self, members: Any) -> np.ndarray:
+        """``members`` as the int8 member state :meth:`initial_state` takes."""
+        m, name = self.truss.n_members, "members"
+        what = f"{m} member states (+1, -1 or 0, as yield_state)"
+        arr = real_array(members, name, what, booleans=False)
+        if arr.shape != (m,):
+            raise ProblemError(f"{name}: expected {what}, got shape {arr.shape}")
+        bad = np.flatnonzero(~np.isin(arr, (-1.0, 0.0, 1.0)))
+        if bad.size:
+            i = int(bad[0])
+            raise ProblemError(f"{name}: member {i} has state {_shown(arr[i])}; expected {what}")
+        wire = np.flatnonzero((arr == LOWER) & ~self.truss.two_sided)
+        if wire.size:
+            raise ProblemError(
+                f"{name}: member {int(wire[0])} is a wire, which does not yield in "
+                "compression (-1); it is elastic (0) or yields in tension (+1)"
+            )
+        return arr.astype(np.int8)
 
 
 class Truss:
@@ -559,7 +638,9 @@ class Truss:
         two_sided: Any = True,
         hardening: Any = 0.0,
     ) -> None:
-        X = real_array(nodes, "nodes", "a sequence of coordinate tuples (2-D or 3-D)")
+        X = real_array(
+            nodes, "nodes", "a sequence of coordinate tuples (2-D or 3-D)", booleans=False
+        )
         if X.ndim != 2 or X.shape[1] not in (2, 3) or X.shape[0] < 2:
             raise ProblemError(f"nodes: expected shape (n_nodes >= 2, 2 or 3), got {X.shape}")
         bad = np.flatnonzero(~np.all(np.isfinite(X), axis=1))
@@ -634,10 +715,10 @@ class Truss:
     # -- validation --------------------------------------------------------
 
     def _check_members(self, members: Any) -> np.ndarray:
-        try:
-            arr = np.array(members)
-        except (TypeError, ValueError):
-            raise ProblemError("members: must be a sequence of (node, node) index pairs") from None
+        # read as numbers first: numpy reads [(0, True)] as node 1, and a
+        # ragged list raises its own ValueError
+        what = "a sequence of (node, node) index pairs"
+        arr = real_array(members, "members", what, booleans=False)
         if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] == 0:
             raise ProblemError(
                 f"members: expected a non-empty sequence of node index pairs, got shape {arr.shape}"
@@ -739,7 +820,8 @@ class Truss:
         full = np.zeros((self.n_nodes, self.dim))
         for key, force in loads.items():
             node = _index(key, self.n_nodes, "loads", "node")
-            f = real_array(force, f"loads[{node}]", f"a vector of {self.dim} numbers").ravel()
+            what = f"a vector of {self.dim} numbers"
+            f = real_array(force, f"loads[{node}]", what, booleans=False).ravel()
             if f.shape != (self.dim,) or not np.all(np.isfinite(f)):
                 raise ProblemError(
                     f"loads[{node}]: expected {self.dim} finite components, got {_shown(force)}"
@@ -792,12 +874,7 @@ class Truss:
     def _factor(factor: Any, name: str = "factor", allow_inf: bool = False) -> float:
         """A load factor: a non-negative number, finite unless ``allow_inf``;
         a boolean is refused (it would count as 0 or 1)."""
-        if (
-            not isinstance(factor, (int, float, np.integer, np.floating))
-            or isinstance(factor, (bool, np.bool_))
-            or not factor >= 0
-            or (not allow_inf and not np.isfinite(factor))
-        ):
+        if not _is_number(factor) or not factor >= 0 or (not allow_inf and not np.isfinite(factor)):
             what = (
                 "a non-negative number (inf: to collapse)"
                 if allow_inf
@@ -850,9 +927,11 @@ class Truss:
         init : optional
             The first solve's start, anything :func:`binlin.solve` takes
             (for instance the ``solution`` of an earlier result of the same
-            formulation and truss). Default: every member elastic for the
-            box form, binlin's estimate for the multiplier form. The
-            fallback starts from the load path's branch choice instead.
+            formulation and truss, or :meth:`TrussSystem.warm_start` of a
+            member state such as its ``yield_state``). Default: every
+            member elastic for the box form, binlin's estimate for the
+            multiplier form. The fallback starts from the load path's branch
+            choice instead.
         tol : float, optional
             Relative tolerance of the certificate (default ``1e-9``).
         max_iter : int, optional
@@ -860,7 +939,8 @@ class Truss:
         throw : bool
             Raise :class:`~binlin.SolveError` if the final outcome, after the
             fallback, is not a verified state. Collapse is a result, not a
-            failure: it is returned with ``throw=True`` too.
+            failure: it is returned with ``throw=True`` too. True or False
+            only (``"False"`` would be truthy), as for :func:`binlin.solve`.
         policy : str or AbstractPolicy, optional
             As for :func:`binlin.solve`.
         max_stall : int
@@ -878,7 +958,8 @@ class Truss:
         Raises
         ------
         ParameterError
-            For an option :func:`binlin.solve` refuses, or one that is not
+            For an option :func:`binlin.solve` refuses (a ``throw`` that is
+            not a bool too, before anything is solved), or one that is not
             an option of this method (naming it).
         SolveError
             With ``throw=True``, if no verified state was found below
@@ -889,6 +970,7 @@ class Truss:
                 f"{', '.join(sorted(unknown))}: not an option of Truss.solve; its options are "
                 "formulation, method, init, tol, max_iter, throw, policy and max_stall"
             )
+        raise_failure = check_flag(throw, "throw")
         options = {
             "method": method,
             "tol": tol,
@@ -903,16 +985,16 @@ class Truss:
         sol = engine_solve(problem, init=init, **options)
         result = system.interpret(sol)
         if not (result.verified or result.collapsed):
-            result = self._from_load_path(system, sol, options)
-        if throw and not (result.verified or result.collapsed):
+            result = self._from_load_path(system, options)
+        if raise_failure and not (result.verified or result.collapsed):
             raise SolveError(
                 f"Truss.solve failed: {result.status}: {result.message}", solution=result.solution
             )
         return result
 
-    def _from_load_path(self, system: TrussSystem, sol: Solution, options: dict) -> TrussResult:
+    def _from_load_path(self, system: TrussSystem, options: dict) -> TrussResult:
         """The state of ``system`` solved from the load path's branch choice,
-        or the collapse result; ``sol`` is the failed first attempt."""
+        or the collapse result."""
         # principal pivoting can meet a singular elastic set on its way (a
         # block step that yields several members at once), and beyond collapse
         # the multiplier LCP's M = N'ZN, singular but for rounding, can admit a
@@ -928,8 +1010,9 @@ class Truss:
             # a solution of 1e13 or none in floating point); solved at the
             # collapse factor itself
             system = TrussSystem(self, system.P, path.collapse_factor, system.formulation)
-        warm = _warm_start(sol, system.initial_state(path.states[-1]))
-        sol = engine_solve(system.to_lcp(), init=warm, **options)
+        problem = system.to_lcp()
+        warm = _carrier(problem, system.initial_state(path.states[-1]))
+        sol = engine_solve(problem, init=warm, **options)
         return dataclasses.replace(system.interpret(sol), from_load_path=True)
 
     def _path_to(self, system: TrussSystem) -> tuple[_Path, bool]:
@@ -1162,12 +1245,7 @@ class Truss:
         for alpha, members in zip(path.factors, path.states, strict=True):
             system = TrussSystem(self, P, alpha, "box")
             problem = system.to_lcp()
-            # any Solution of this problem serves as the carrier of the state:
-            # the start itself, evaluated without iterating
-            probe = engine_solve(
-                problem, method="factor", init=np.ones(problem.n, dtype=bool), max_iter=0
-            )
-            warm = _warm_start(probe, system.initial_state(members))
+            warm = _carrier(problem, system.initial_state(members))
             points.append(system.interpret(engine_solve(problem, method=method, init=warm)))
         return LoadPath(tuple(path.events), tuple(points), path.first_yield, path.collapse_factor)
 
@@ -1322,10 +1400,7 @@ class Truss:
         for delta in steps:
             system = TrussSystem(self, P, alpha * (1.0 + delta), "box")
             problem = system.to_lcp()
-            probe = engine_solve(
-                problem, method="factor", init=np.ones(problem.n, dtype=bool), max_iter=0
-            )
-            sol = engine_solve(problem, method=method, init=_warm_start(probe, prev))
+            sol = engine_solve(problem, method=method, init=_carrier(problem, prev))
             if not (sol.success and system.interpret(sol).verified):
                 continue
             state = sol.state.astype(np.int8)
@@ -1364,13 +1439,26 @@ class Truss:
             ``max alpha`` subject to ``C'Q = alpha P`` and the yield limits
             on ``Q``, by :func:`scipy.optimize.linprog` (HiGHS); perfectly
             plastic members only.
+
+        Returns
+        -------
+        float
+
+        Raises
+        ------
+        ProblemError
+            For bad ``loads``.
+        ParameterError
+            For a ``method`` other than these two (checked before any event
+            is computed), or ``"lp"`` with hardening.
         """
+        # a str first: a numpy array's == is elementwise, with no truth value
+        if not (isinstance(method, str) and method in ("events", "lp")):
+            raise ParameterError(f"method: 'events' or 'lp', got {_shown(method)}")
         P = self.load_vector(loads)
-        if method == "events":
-            return float(self._continuation(P, stop=np.inf).collapse_factor)
         if method == "lp":
             return self._limit_lp(P)
-        raise ParameterError(f"method: 'events' or 'lp', got {_shown(method)}")
+        return float(self._continuation(P, stop=np.inf).collapse_factor)
 
     def _limit_lp(self, P: np.ndarray) -> float:
         from scipy.optimize import linprog
@@ -1418,11 +1506,16 @@ def _read_only(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
-def _warm_start(template: Solution, state: np.ndarray) -> Solution:
-    """A Solution of the same problem carrying the branch choice ``state``:
-    :func:`binlin.solve` warm-starts from a Solution's ``state`` (bounds
-    included, which a boolean ``init`` mask cannot express)."""
-    return dataclasses.replace(template, state=np.asarray(state, dtype=np.int8))
+def _carrier(problem: LCP, state: np.ndarray) -> Solution:
+    """A Solution of ``problem`` that carries the branch choice ``state``
+    and nothing else (its ``z`` is zero, not the iterate of ``state``):
+    :func:`binlin.solve` warm-starts from a Solution's ``state``, bounds
+    included, which a boolean ``init`` mask cannot express."""
+    state = np.asarray(state, dtype=np.int8)
+    zero = np.zeros(problem.n)
+    return Solution.certified(
+        problem, Status.MAX_ITERATIONS, zero, state, (), 0, "factor", DEFAULT_TOL, perf_counter()
+    )
 
 
 def _affine(form: BoxForm, state):
