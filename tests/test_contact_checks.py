@@ -1,5 +1,6 @@
 """Input checks of the contact scenes: approach control with a datum that
-leaves W indefinite, empty scenes, and moduli out of the float range."""
+leaves W indefinite, empty scenes, moduli out of the float range, and what
+a number, a yes/no or named option and a zone mask may be."""
 
 import warnings
 
@@ -7,7 +8,23 @@ import numpy as np
 import pytest
 
 import binlin
-from binlin.contact import combined_modulus, influence_contact, line_contact, strip_kernel
+from binlin.contact import (
+    beam_matrix,
+    combined_modulus,
+    flamant_kernel,
+    flamant_line_force,
+    influence_contact,
+    johnson_datum,
+    johnson_strip,
+    line_contact,
+    simply_supported_beam,
+    strip_kernel,
+    uniform_spacing,
+)
+from binlin.contact.beam import RollStack, flattening_compliance, second_moment
+from binlin.contact.hertz import hertz_line, hertz_point
+from binlin.contact.influence import positive_definite_datum
+from binlin.contact.love import love_rectangle
 from binlin.contact.surface import surface_contact
 from binlin.contact.toeplitz import ToeplitzOperator
 
@@ -236,3 +253,197 @@ def test_contact_flags_take_only_a_bool(value):
     gap = (x[:9, None] ** 2 + y[None, :] ** 2) / 0.02
     with pytest.raises(binlin.ParameterError, match="dense: expected True or False"):
         surface_contact(x[:9], y, gap, E, LOAD, dense=value)
+
+
+# -- what a number, an option and a zone mask may be ---------------------------
+
+_X, _G, _DX = _band(41)
+_XS, _YS, _GS = _paraboloid()
+_W = ToeplitzOperator(strip_kernel(41, _DX, E))
+
+#: every entry point that reads a number through the shared validators of
+#: binlin.contact.checks: (function, argument, valid value, call with it replaced)
+_NUMBERS = [
+    ("line_contact", "load", LOAD, lambda v: line_contact(_X, _G, E, v).force),
+    ("line_contact", "E_star", E, lambda v: line_contact(_X, _G, v, LOAD).force),
+    ("line_contact", "approach", 2e-6, lambda v: line_contact(_X, _G, E, approach=v).force),
+    (
+        "line_contact",
+        "ref_radius",
+        0.01,
+        lambda v: line_contact(_X, _G, E, LOAD, ref_radius=v).approach,
+    ),
+    ("influence_contact", "load", LOAD, lambda v: influence_contact(_W, _G, v, dx=_DX).force),
+    ("influence_contact", "dx", _DX, lambda v: influence_contact(_W, _G, LOAD, dx=v).pressure),
+    (
+        "influence_contact",
+        "approach",
+        2e-6,
+        lambda v: influence_contact(_W, _G, approach=v, dx=_DX).force,
+    ),
+    ("surface_contact", "E_star", 2e11, lambda v: surface_contact(_XS, _YS, _GS, v, 1e-3).pressure),
+    ("surface_contact", "load", 1e-3, lambda v: surface_contact(_XS, _YS, _GS, 2e11, v).pressure),
+    (
+        "surface_contact",
+        "approach",
+        1e-6,
+        lambda v: surface_contact(_XS, _YS, _GS, 2e11, approach=v).pressure,
+    ),
+    ("combined_modulus", "E1", 2e11, lambda v: combined_modulus(v, 0.3)),
+    ("combined_modulus", "nu1", 0.3, lambda v: combined_modulus(2e11, v)),
+    ("combined_modulus", "E2", 2e11, lambda v: combined_modulus(2e11, 0.3, v, 0.3)),
+    ("strip_kernel", "dx", _DX, lambda v: strip_kernel(8, v, E)),
+    ("flamant_kernel", "E_star", E, lambda v: flamant_kernel(8, _DX, v)),
+    ("johnson_strip", "a", 1e-4, lambda v: johnson_strip(_X, v, E)),
+    ("johnson_strip", "p", 1e6, lambda v: johnson_strip(_X, 1e-4, E, v)),
+    ("johnson_datum", "ref_radius", 0.01, lambda v: johnson_datum(1e-4, v, 1e6, E)),
+    ("flamant_line_force", "P", 1.0, lambda v: flamant_line_force(_X + 2e-3, E, 0.01, v)),
+    ("simply_supported_beam", "length", 1.0, lambda v: simply_supported_beam(0.2, 0.5, v, 1e4)),
+    ("beam_matrix", "EI", 1e4, lambda v: beam_matrix([0.2, 0.5], 1.0, v)),
+    ("beam_matrix", "offset", 0.1, lambda v: beam_matrix([0.3, 0.6], 1.0, 1e4, v)),
+    ("hertz_line", "load", LOAD, lambda v: hertz_line(v, 0.01, E).a),
+    ("hertz_point", "radius", 0.01, lambda v: hertz_point(1.0, v, E).a),
+    ("love_rectangle", "E_star", E, lambda v: love_rectangle(0.0, 0.0, 1e-3, 1e-3, v)),
+    ("second_moment", "diameter", 0.45, lambda v: second_moment(v)),
+    ("flattening_compliance", "q0", 1e6, lambda v: flattening_compliance(0.2, 0.6, E, v)),
+    (
+        "RollStack",
+        "rolling_force",
+        10e6,
+        lambda v: RollStack(zones=20, rolling_force=v).strip_load(),
+    ),
+    ("RollStack.solve", "jack_force", 1e5, lambda v: RollStack(zones=20).solve(v).force),
+]
+_NUMBER_IDS = [f"{f}-{name}" for f, name, _, _ in _NUMBERS]
+
+
+@pytest.mark.parametrize(("function", "name", "valid", "call"), _NUMBERS, ids=_NUMBER_IDS)
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda v: np.complex128(v + 1j * v),  # an element of a complex array
+        lambda v: np.complex64(v) + np.complex64(1j * v),
+        lambda v: complex(v, v),
+        lambda v: np.array(v + 1j * v),  # 0-d
+        lambda v: complex(v, np.nan),
+    ],
+    ids=["complex128", "complex64", "complex", "0-d array", "nan imaginary"],
+)
+def test_a_complex_number_with_an_imaginary_part_is_refused_naming_the_argument(
+    function, name, valid, call, make
+):
+    # float() of a numpy complex drops the imaginary part with only a warning
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(binlin.ProblemError, match=f"{name}: .*non-zero imaginary part"):
+            call(make(valid))
+
+
+@pytest.mark.parametrize(("function", "name", "valid", "call"), _NUMBERS, ids=_NUMBER_IDS)
+def test_numbers_read_as_the_real_value(function, name, valid, call):
+    # a zero imaginary part, a 0-d array and a string are the same number
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        expected = call(valid)
+        for same in (np.complex128(valid), complex(valid, 0.0), np.array(valid), str(valid)):
+            np.testing.assert_array_equal(call(same), expected)
+
+
+@pytest.mark.parametrize(("function", "name", "valid", "call"), _NUMBERS, ids=_NUMBER_IDS)
+@pytest.mark.parametrize("flag", [True, np.True_, np.array(True)], ids=["bool", "np.bool", "0-d"])
+def test_a_boolean_is_refused_as_a_number(function, name, valid, call, flag):
+    with pytest.raises(binlin.ProblemError, match=f"{name}: must be .*, got the boolean"):
+        call(flag)
+
+
+_SCENES = {
+    "line_contact": lambda **kw: line_contact(_X, _G, E, LOAD, **kw),
+    "influence_contact": lambda **kw: influence_contact(_W, _G, LOAD, dx=_DX, **kw),
+}
+
+
+@pytest.mark.parametrize("scene", sorted(_SCENES))
+@pytest.mark.parametrize("value", ["False", "no", None, 0.0, np.nan, np.array([]), np.zeros(2)])
+def test_throw_takes_only_a_bool(scene, value):
+    # a truthy string such as "False" must not be read as True; refused even
+    # when the scene is solved
+    for max_iter in (None, 0):
+        with pytest.raises(binlin.ParameterError, match="throw: expected True or False"):
+            _SCENES[scene](throw=value, max_iter=max_iter)
+
+
+@pytest.mark.parametrize("scene", sorted(_SCENES))
+def test_throw_as_a_numpy_bool(scene):
+    assert not _SCENES[scene](throw=np.False_, max_iter=0).success
+    with pytest.raises(binlin.SolveError, match="contact scene not solved"):
+        _SCENES[scene](throw=np.True_, max_iter=0)
+    assert _SCENES[scene](throw=np.True_).success
+
+
+_WARM = {
+    **{name: (scene, 41, "ContactResult") for name, scene in _SCENES.items()},
+    "surface_contact": (
+        lambda **kw: surface_contact(_XS, _YS, _GS, 2e11, 1e-3, **kw),
+        "16 x 16",
+        "SurfaceContact",
+    ),
+}
+
+
+@pytest.mark.parametrize("scene", sorted(_WARM))
+@pytest.mark.parametrize(
+    "init",
+    [
+        [[True, False], [True]],  # ragged: numpy cannot make an array of it
+        [np.ones(41, bool), np.ones(3, bool)],
+        "garbage",
+        np.ones(5, bool),
+        np.ones((16, 16, 1), bool),
+        np.ones(41),
+    ],
+    ids=["ragged", "ragged arrays", "str", "short", "3-d", "floats"],
+)
+def test_init_must_be_a_boolean_zone_mask(scene, init):
+    solve, zones, result = _WARM[scene]
+    with pytest.raises(
+        binlin.ProblemError,
+        match=rf"init: give a boolean mask over the {zones} zones .* or a previous {result}; got",
+    ):
+        solve(init=init)
+
+
+@pytest.mark.parametrize("scene", sorted(_WARM))
+def test_a_mask_or_a_previous_result_warm_starts(scene):
+    solve = _WARM[scene][0]
+    first = solve()
+    for init in (first, first.in_contact, first.in_contact.tolist()):
+        again = solve(init=init)
+        assert again.success and np.array_equal(again.in_contact, first.in_contact)
+
+
+#: the string options of the contact functions: (option, error, call)
+_CHOICES = [
+    ("influence", binlin.ProblemError, lambda v: line_contact(_X, _G, E, LOAD, influence=v)),
+    ("operator", binlin.ProblemError, lambda v: line_contact(_X, _G, E, LOAD, operator=v)),
+    ("influence", binlin.ProblemError, lambda v: positive_definite_datum(41, _DX, None, v)),
+    ("method", binlin.ParameterError, lambda v: surface_contact(_XS, _YS, _GS, E, 1e-3, method=v)),
+]
+
+
+@pytest.mark.parametrize(("option", "error", "call"), _CHOICES, ids=[o for o, _, _ in _CHOICES])
+@pytest.mark.parametrize(
+    "value",
+    [np.array([]), np.array(["strip", "fft"]), np.array("fft"), ["fft"], None, 1, "zzz"],
+    ids=["empty array", "array", "0-d array", "list", "None", "int", "unknown"],
+)
+def test_a_string_option_must_be_one_of_its_names(option, error, call, value):
+    # a name held in a numpy array would be compared element-wise by `in`
+    with pytest.raises(error, match=f"{option}: unknown .*; choose '"):
+        call(value)
+
+
+@pytest.mark.parametrize("name", [None, 1, b"x", ["x"], np.array("x")])
+def test_uniform_spacing_needs_a_string_name(name):
+    with pytest.raises(binlin.ParameterError, match="name: the argument's name must be a string"):
+        uniform_spacing(_X, name)
+    assert uniform_spacing(_X, "z")[1] == pytest.approx(_DX)

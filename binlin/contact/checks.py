@@ -15,6 +15,7 @@ from ..errors import ParameterError, ProblemError
 
 __all__ = [
     "CONTROL_HINT",
+    "choice",
     "count",
     "finite",
     "finite_array",
@@ -23,6 +24,7 @@ __all__ = [
     "scales_in_range",
     "uniform_spacing",
     "UNIFORM_RTOL",
+    "zone_mask",
 ]
 
 #: largest relative deviation of the spacing for a grid to count as uniform
@@ -30,9 +32,23 @@ UNIFORM_RTOL = 1e-6
 
 
 def _number(value: Any, name: str, what: str, tail: str) -> float:
-    """``value`` as a float; a boolean is refused (it would count as 0 or 1)."""
+    """``value`` as a float (a number written as a string is read).
+
+    A boolean is refused: it would count as 0 or 1. So is a complex value
+    with a non-zero imaginary part, Python's or numpy's, as
+    :func:`~binlin.arrays.real_array` refuses complex arrays: ``float`` of a
+    numpy complex drops the imaginary part with only a warning."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]  # its numpy scalar, so that the checks below see its type
     if isinstance(value, (bool, np.bool_)):
         raise ProblemError(f"{name}: must be {what}, got the boolean {value!r}{tail}")
+    if isinstance(value, (complex, np.complexfloating)):
+        if value.imag != 0:
+            raise ProblemError(
+                f"{name}: must be {what}, got {value!r}, which has a non-zero imaginary "
+                f"part (binlin's models are real){tail}"
+            )
+        value = value.real
     try:
         return float(value)
     except (TypeError, ValueError):
@@ -77,6 +93,60 @@ def positive(value: Any, name: str, hint: str = "", allow_inf: bool = False) -> 
     if np.isnan(v) or v <= 0 or (np.isinf(v) and not allow_inf):
         raise ProblemError(f"{name}: must be positive and finite, got {value!r}{tail}")
     return v
+
+
+def choice(
+    value: Any, name: str, options: Sequence[str], error: type[Exception] = ProblemError
+) -> str:
+    """``value``, if it is one of the names ``options``.
+
+    Raises
+    ------
+    ProblemError (or ``error``)
+        Naming ``name`` and the options, for anything else (a name held in a
+        numpy array too: ``in`` would compare it element-wise).
+    """
+    if not isinstance(value, str) or value not in options:
+        *head, last = options
+        listed = f"{', '.join(map(repr, head))} or {last!r}" if head else repr(last)
+        raise error(f"{name}: unknown {value!r}; choose {listed}")
+    return value
+
+
+def zone_mask(value: Any, shape: tuple[int, ...], name: str, result: str) -> np.ndarray:
+    """``value`` as a boolean mask of ``shape`` over a scene's zones (a
+    first estimate of the contact, for a warm start).
+
+    Parameters
+    ----------
+    value : array_like
+        The mask.
+    shape : tuple of int
+        The scene's grid of zones.
+    name : str
+        The argument's name, for the message.
+    result : str
+        The result type that may be given instead, for the message.
+
+    Raises
+    ------
+    ProblemError
+        Naming ``name``, for anything but a boolean array of ``shape``
+        (ragged nested lists included).
+    """
+    try:
+        mask = np.asarray(value)
+    except (TypeError, ValueError):  # nested lists of unequal lengths
+        got = "nested sequences of unequal lengths"
+    else:
+        if mask.dtype == bool and mask.shape == shape:
+            return mask
+        got = f"{type(value).__name__} with dtype {mask.dtype}, shape {mask.shape}"
+    zones = " x ".join(str(k) for k in shape)
+    raise ProblemError(
+        f"{name}: give a boolean mask over the {zones} zones (shape {shape}) or a previous "
+        f"{result}; got {got}"
+    )
 
 
 #: what to change when a load or approach puts a scale out of range
@@ -173,7 +243,13 @@ def uniform_spacing(x: Any, name: str = "x") -> tuple[np.ndarray, float]:
     ProblemError
         If ``x`` is not a finite 1-D array of at least two increasing,
         uniformly spaced values (the influence matrix is Toeplitz only then).
+    ParameterError
+        If ``name`` is not a string.
     """
+    if not isinstance(name, str):
+        raise ParameterError(
+            f"name: the argument's name must be a string, got {type(name).__name__} {name!r}"
+        )
     arr = real_array(x, name)
     if arr.ndim != 1 or arr.size < 2:
         raise ProblemError(

@@ -55,7 +55,7 @@ import numpy as np
 import scipy.fft
 
 from ..errors import ProblemError
-from .checks import count, finite, finite_array, positive
+from .checks import choice, count, finite, finite_array, positive
 from .toeplitz import ToeplitzOperator
 
 __all__ = [
@@ -479,8 +479,7 @@ def positive_definite_datum(
     """
     n, dx = _grid_check(n, dx)
     kernels = {"strip": strip_kernel, "flamant": flamant_kernel}
-    if not isinstance(influence, str) or influence not in kernels:
-        raise ProblemError(f"influence: unknown {influence!r}; choose 'strip' or 'flamant'")
+    influence = choice(influence, "influence", tuple(kernels))
     R = positive(n * dx if ref_radius is None else ref_radius, "ref_radius")
     c = kernels[influence](n, dx, 2.0 / np.pi, R)  # E* = 2 / pi: kappa = 1
     if not c[0] > 0.0:

@@ -68,11 +68,13 @@ from ..problem import LCP
 from ..solution import IterationRecord, Solution, Status, certify
 from .checks import (
     CONTROL_HINT,
+    choice,
     finite,
     finite_array,
     positive,
     scales_in_range,
     uniform_spacing,
+    zone_mask,
 )
 from .influence import flamant_kernel, positive_definite_datum, strip_kernel
 from .toeplitz import ToeplitzOperator
@@ -333,11 +335,7 @@ def _init_rows(init: Any, n: int, keep: np.ndarray) -> Any:
             )
         mask = init.in_contact
     else:
-        mask = np.asarray(init)
-    if mask.dtype != bool or mask.shape != (n,):
-        raise ProblemError(
-            f"init: give a boolean mask over the {n} zones or a previous ContactResult"
-        )
+        mask = zone_mask(init, (n,), "init", "ContactResult")
     return np.flatnonzero(mask[keep])
 
 
@@ -395,15 +393,17 @@ def influence_contact(
     ProblemError
         For a ``W`` with no zones, not symmetric or with a non-positive
         diagonal, ``gap`` or ``x`` not of length ``n`` or not finite, a
-        non-positive load or ``dx``, or both or neither of ``load`` and
-        ``approach``.
+        non-positive load or ``dx`` (a boolean or a complex number with a
+        non-zero imaginary part included), both or neither of ``load`` and
+        ``approach``, or an ``init`` that is neither a boolean mask over the
+        zones nor a previous :class:`ContactResult`.
     ParameterError
-        For bad solver options or a ``reduce`` that is not a bool, or when
-        a scale of the scene or of what it
-        reports (zone force and length, displacement and approach, stored
-        energy ``F x D``, pressure) leaves the floating-point range; it
-        names the input contributing most to it: ``load`` or ``approach``,
-        ``W``, ``gap`` or ``dx``.
+        For bad solver options, a ``reduce`` or ``throw`` that is not a
+        bool, or when a scale of the scene or of what it reports (zone
+        force and length, displacement and approach, stored energy
+        ``F x D``, pressure) leaves the floating-point range; it names the
+        input contributing most to it: ``load`` or ``approach``, ``W``,
+        ``gap`` or ``dx``.
     """
     t0 = time.perf_counter()
     try:
@@ -556,6 +556,7 @@ def _scene(
     n = op.n
     # checked even when no zone can close and nothing is solved
     tol_eff, _ = checked_options(method, tol, max_iter, policy)
+    throw = bool(check_flag(throw, "throw"))
     keep = _closable(op, v, F, Dp, bool(check_flag(reduce, "reduce")))
     m = keep.size
     init_rows = _init_rows(init, n, keep)  # checked even when no zone can close
@@ -759,18 +760,21 @@ def line_contact(
     ------
     ProblemError
         For a non-uniform or non-increasing grid, a non-positive modulus or
-        load, NaN in the profile, or ``gap`` not shaped like ``x``; for a
+        load (a boolean or a complex number with a non-zero imaginary part
+        included), NaN in the profile, ``gap`` not shaped like ``x``, an
+        unknown ``influence`` or ``operator``, or an ``init`` that is neither
+        a boolean zone mask nor a previous result; for a
         modulus so small that the influence function overflows; for a
         ``ref_radius`` under which a zone moves away from its own load, or,
         under approach control, one for which ``W`` is not positive definite
         (a prescribed approach then has more than one answer).
     ParameterError
-        For bad solver options or a ``reduce`` that is not a bool, or when
-        a scale of the scene or of what it
-        reports (zone force and length, displacement and approach, stored
-        energy, pressure) leaves the floating-point range; it names the
-        input contributing most to it: ``load`` or ``approach``,
-        ``E_star``, ``gap`` or ``x``.
+        For bad solver options, a ``reduce`` or ``throw`` that is not a
+        bool, or when a scale of the scene or of what it reports (zone
+        force and length, displacement and approach, stored energy,
+        pressure) leaves the floating-point range; it names the input
+        contributing most to it: ``load`` or ``approach``, ``E_star``,
+        ``gap`` or ``x``.
 
     Examples
     --------
@@ -788,10 +792,8 @@ def line_contact(
     if ref_radius is not None:
         ref_radius = positive(ref_radius, "ref_radius", "give a distance in m")
     kernels = {"strip": strip_kernel, "flamant": flamant_kernel}
-    if not isinstance(influence, str) or influence not in kernels:
-        raise ProblemError(f"influence: unknown {influence!r}; choose 'strip' or 'flamant'")
-    if not isinstance(operator, str) or operator not in ("toeplitz", "dense"):
-        raise ProblemError(f"operator: unknown {operator!r}; choose 'toeplitz' or 'dense'")
+    influence = choice(influence, "influence", tuple(kernels))
+    operator = choice(operator, "operator", ("toeplitz", "dense"))
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
         column = kernels[influence](xs.size, dx, E_star, ref_radius)
     if not np.all(np.isfinite(column)):

@@ -100,12 +100,14 @@ from ..solution import IterationRecord, Solution, Status, checked_tol
 from .block_toeplitz import BlockToeplitzOperator
 from .checks import (
     CONTROL_HINT,
+    choice,
     count,
     finite,
     finite_array,
     positive,
     scales_in_range,
     uniform_spacing,
+    zone_mask,
 )
 from .love import love_rectangle
 from .scene import reversal_energy_fell
@@ -689,9 +691,11 @@ def surface_contact(
     ------
     ProblemError
         For a non-uniform or too short grid, a gap of the wrong shape or
-        with NaN, a non-positive modulus or load, both or neither of
-        ``load`` and ``approach``. (An approach that closes no zone gives
-        the contact-free answer.)
+        with NaN, a non-positive modulus or load (a boolean or a complex
+        number with a non-zero imaginary part included), both or neither of
+        ``load`` and ``approach``, or an ``init`` that is neither a boolean
+        mask shaped like ``gap`` nor a previous result on the same grid. (An
+        approach that closes no zone gives the contact-free answer.)
     ParameterError
         For an unknown method, a bad tolerance or iteration limit, a
         ``dense`` that is not a bool, or a
@@ -737,8 +741,7 @@ def surface_contact(
     limit = checked_max_iter(max_iter)
     dense = bool(check_flag(dense, "dense"))
     max_iter = _MAX_ITER if limit is None else int(limit)
-    if method not in ("fft", "engine"):
-        raise ParameterError(f"method: unknown method {method!r}; choose 'fft' or 'engine'")
+    method = choice(method, "method", ("fft", "engine"), ParameterError)
 
     nx, ny = g.shape
     dA, h = dx * dy, float(np.sqrt(dx * dy))
@@ -823,18 +826,16 @@ def surface_contact(
         if init is None:
             est, score, guess = _estimate(level, tol)
         else:
-            est = init.in_contact if isinstance(init, SurfaceContact) else np.asarray(init)
-            if isinstance(init, SurfaceContact) and est.shape != g.shape:
-                raise ProblemError(
-                    f"init: the previous SurfaceContact's grid is {est.shape}, this one {g.shape}"
-                )
-            if est.shape != g.shape or est.dtype != bool:
-                raise ProblemError(
-                    f"init: expected a bool mask of shape {g.shape} or a SurfaceContact"
-                )
             if isinstance(init, SurfaceContact):
+                est = init.in_contact
+                if est.shape != g.shape:
+                    raise ProblemError(
+                        f"init: the previous SurfaceContact's grid is {est.shape}, "
+                        f"this one {g.shape}"
+                    )
                 score = guess = init.pressure / P
             else:
+                est = zone_mask(init, g.shape, "init", "SurfaceContact")
                 score = -q_grid
         est = est & cand
 
