@@ -141,6 +141,26 @@ def test_greedy_start_completes_the_block_with_a_row_and_a_column_of_two_zones()
     np.testing.assert_allclose(sol.z, z, atol=1e-12)
 
 
+def test_greedy_start_with_dependent_equality_rows_stops_at_the_cheap_rule(monkeypatch):
+    # two identical equality rows: no block holding them is regular, so the
+    # passes over every zone, a rank of the whole block each, are not run
+    rng = np.random.default_rng(3)
+    nf, nc = 6, 30
+    G = rng.standard_normal((nf, nf))
+    C = rng.standard_normal((nf, nc))
+    M = np.block([[G @ G.T, C], [-C.T, np.eye(nc)]])
+    M[1], M[:, 1] = M[0], M[:, 0]
+    q = rng.standard_normal(nf + nc)
+    red = lemke_module._reduce(binlin.LCP(M, q, free=range(nf)))
+    ranks = []
+    real_rank = np.linalg.matrix_rank
+    monkeypatch.setattr(np.linalg, "matrix_rank", lambda A: ranks.append(A.shape) or real_rank(A))
+    basic = lemke_module._greedy_start(red)
+    np.testing.assert_array_equal(basic, lemke_module._rows_rank_start(red))
+    # the cheap rule's ranks (each of nf rows) twice, and three more
+    assert sum(1 for shape in ranks if shape[0] != nf) <= 3 + 1
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_greedy_start_completes_the_whole_starting_block(seed):
     # the bordered form M = [[A, b], [c', 0]] with b_0 = 0 and q_0 the

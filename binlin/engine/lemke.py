@@ -498,7 +498,16 @@ def _greedy_start(red: _Reduction) -> np.ndarray:
     row and the column that complete the block can come from two zones
     (``M(F, a)`` and ``M(b, F)`` the only couplings, ``M_ab != 0``); a zone
     whose row or column of ``M`` is empty, which makes every block holding
-    it singular, is never taken."""
+    it singular, is never taken. Each test is a rank of the whole block, so
+    the cheaper rule of :func:`_rows_rank_start` is tried first, and these
+    passes run only when its block is singular."""
+    quick = _rows_rank_start(red)
+    B = np.flatnonzero(quick)
+    if not B.size or np.linalg.matrix_rank(red.M[np.ix_(B, B)]) == B.size:
+        return quick
+    F = np.flatnonzero(red.free)
+    if min(np.linalg.matrix_rank(red.M[F]), np.linalg.matrix_rank(red.M[:, F])) < F.size:
+        return quick  # dependent equality rows or columns: every block holding F is singular
     basic = red.free.copy()
     B = np.flatnonzero(basic)
     rank = np.linalg.matrix_rank(red.M[np.ix_(B, B)]) if B.size else 0
@@ -515,6 +524,26 @@ def _greedy_start(red: _Reduction) -> np.ndarray:
             r = np.linalg.matrix_rank(red.M[np.ix_(cols, cols)])
             if r >= rank + gain:
                 basic[k], B, rank = True, cols, r
+    return basic
+
+
+def _rows_rank_start(red: _Reduction) -> np.ndarray:
+    """Zones added to the equality rows, smallest ``q`` first, while they
+    raise the rank of the equality rows' columns ``M(F, B)``, until it is
+    full: ranks of ``|F|`` rows only, cheap, and enough unless a zone
+    couples to the equality rows on one side only."""
+    F = np.flatnonzero(red.free)
+    basic = red.free.copy()
+    rank = np.linalg.matrix_rank(red.M[np.ix_(F, F)]) if F.size else 0
+    for k in np.argsort(red.q, kind="stable"):
+        if rank >= F.size:
+            break
+        if basic[k]:
+            continue
+        cols = np.flatnonzero(basic | (np.arange(basic.size) == k))
+        r = np.linalg.matrix_rank(red.M[np.ix_(F, cols)])
+        if r > rank:
+            basic[k], rank = True, r
     return basic
 
 
