@@ -501,8 +501,9 @@ class Solution(ReadOnlyArrays):
         ``iterations + 1``; Lemke's method records two per pivot.
     method : str
         The method that produced this solution (for ``"auto"``, the one that
-        succeeded: ``"factor"``, ``"lemke"``, or ``"exhaustive"`` for a small
-        problem solved by trying every branch choice).
+        succeeded: ``"factor"``, ``"lemke"``, ``"exhaustive"`` for a small
+        problem solved by trying every branch choice, or ``"components"`` for
+        a reducible one solved component by component).
     seconds : float
         Wall time of the solve, verification included.
     certificate : Certificate

@@ -10,10 +10,12 @@ import scipy.sparse as sp
 
 import binlin
 import binlin.io
+from binlin import testing
 from binlin.engine.driver import LEMKE_MAX_N
 from binlin.engine.factor import solve_active_set
 from binlin.engine.initial import default_state
 from binlin.engine.kernel import SingularBlock
+from binlin.engine.reducible import components
 
 
 def test_lemke_refused_beyond_its_dense_tableau():
@@ -236,3 +238,27 @@ def test_solve_by_blocks_solves_each_block_from_what_it_reads_only():
     # a sparse M, through its sparse blocks
     z = solve_by_blocks(binlin.LCP(sp.csr_matrix(M), q), np.zeros(4, dtype=np.int8))
     np.testing.assert_array_equal(z, np.array([1.0, 0.0, 2.0, 0.0])[perm])
+
+
+@pytest.mark.parametrize("sparse", [False, True])
+@pytest.mark.parametrize("seed", range(4))
+def test_a_reducible_problem_is_solved_component_by_component(seed, sparse):
+    # a triangular P-matrix, rows symmetrically permuted: with no pivot
+    # allowed the whole problem fails, each 1 x 1 component's first estimate
+    # is its answer, and the answer is certified on the whole problem
+    rng = np.random.default_rng(seed)
+    base = testing.random_p_triangular(30, rng)
+    perm = rng.permutation(30)
+    M = base.operator.to_dense()[np.ix_(perm, perm)]
+    p = binlin.LCP(sp.csr_matrix(M) if sparse else M, base.q[perm])
+    sol = binlin.solve(p, max_iter=0)
+    assert sol.success and sol.method == "components" and sol.iterations == 0
+    exact = binlin.solve(p)
+    np.testing.assert_allclose(sol.z, exact.z, rtol=0, atol=1e-12 * np.abs(exact.z).max())
+
+
+def test_components_in_order_read_only_what_comes_before():
+    M = np.array([[2.0, 0.0, 1.0], [1.0, 3.0, 0.0], [0.0, 0.0, 1.0]])
+    parts = components(binlin.LCP(M, [1.0, 1.0, 1.0]))
+    assert [p.tolist() for p in parts] == [[2], [0], [1]]
+    assert components(binlin.LCP(np.ones((3, 3)), [1.0, 1.0, 1.0])) is None

@@ -183,8 +183,13 @@ def test_free_rows_as_nested_lists_floats_and_strings(free, match):
 def test_max_iter_zero_is_allowed_and_honest():
     sol = binlin.solve_lcp(2 * I3, [-1.0, 1.0, -1.0], max_iter=0)
     assert sol.success and sol.iterations == 0  # the default start is already right
-    sol = binlin.solve_lcp(2 * I3, [-1.0, 1.0, -1.0], max_iter=0, init=[1])
+    # a wrong start and no pivot allowed: no answer ...
+    M = 2 * I3 + np.diag([1.0, 1.0], 1) + np.diag([1.0, 1.0], -1)
+    sol = binlin.solve_lcp(M, [-1.0, 1.0, -1.0], max_iter=0, init=[1])
     assert not sol.success and sol.status is binlin.Status.MAX_ITERATIONS
+    # ... but for a reducible M, whose 1 x 1 components' own starts are right
+    sol = binlin.solve_lcp(2 * I3, [-1.0, 1.0, -1.0], max_iter=0, init=[1])
+    assert sol.success and sol.method == "components" and sol.iterations == 0
 
 
 def test_valid_forms_of_input():

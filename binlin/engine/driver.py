@@ -65,6 +65,7 @@ from .factor import FactorKernel, solve_active_set, solve_by_blocks
 from .initial import bound_state, default_state, regular_state, state_from_init
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
 from .policies import AbstractPolicy, make_policy
+from .reducible import component_problem, components
 from .redundant import without_dependent_rows
 from .resolve import ResolveKernel
 from .schur import SchurKernel
@@ -838,6 +839,8 @@ def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched)
                 )  # fmt: skip
     if not sol.success and problem.free.any():
         sol = _solve_without_dependent_rows(problem, sol, opts)
+    if method == "auto" and not sol.success and sol.infeasibility is None:
+        sol = _solve_by_components(problem, sol, opts)
     # the last resort, after the dependent rows (whose answer names them),
     # and after the Farkas search, cheap at this size (a 12-zone problem
     # with a zero row: 2048 singular choices, 4.4 s, then a certificate);
@@ -850,6 +853,39 @@ def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched)
         if sol.infeasibility is None:
             sol = _exhaustive(problem, sol, tol, t_start)
     return sol
+
+
+def _solve_by_components(problem: LCP, sol: Solution, opts: _Options) -> Solution:
+    """``sol``, a failed solve, or, for a reducible ``M``, the problem
+    solved component by component (:mod:`binlin.engine.reducible`), each
+    component by :func:`solve` as a problem of its own, if the answer
+    passes the certificate of the whole problem. A given ``max_iter``
+    bounds the components' iterations together."""
+    parts = components(problem)
+    if parts is None:
+        return sol
+    z = np.zeros(problem.n)
+    state = np.full(problem.n, LOWER, dtype=np.int8)
+    done = np.zeros(0, dtype=np.int64)
+    its = 0
+    for rows in parts:
+        sub = component_problem(problem, rows, z, done)
+        left = None if opts.max_iter is None else opts.max_iter - its
+        inner = _solve_checked(
+            sub,
+            None,
+            opts if left is None else replace(opts, max_iter=left, n_iter=left),
+            _Searched(),
+        )
+        if not inner.success:
+            return sol
+        z[rows], state[rows] = inner.z, inner.state
+        done = np.concatenate([done, rows])
+        its += inner.iterations
+    out = Solution.certified(
+        problem, Status.SOLVED, z, state, (), its, "components", opts.tol, opts.t_start
+    )
+    return out if out.success else sol
 
 
 def _certified_pivot(

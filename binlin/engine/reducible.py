@@ -1,0 +1,89 @@
+r"""Reducible problems: an ``M`` that a symmetric permutation makes block
+triangular.
+
+Row ``i`` reads variable ``j`` where ``M_ij != 0``. The strongly connected
+components of that graph split the rows into blocks ``S_1, ..., S_k``,
+ordered so that each reads only itself and the blocks before it:
+``w_S = M_SS z_S + (q_S + M_{S,R} z_R)`` with ``R`` the rows solved before.
+Each block is then an LCP of its own, solved in that order, with its ``q``
+updated by the blocks before it. This is how a block-triangular P-matrix
+problem is solved when principal pivoting on the whole problem is not
+finished within its budget (Murty's least-index pivots, which the
+safeguard falls back to, can take ``2^n`` steps on a triangular matrix).
+
+The decomposition is exact for the solution it finds: the blocks' answers
+together are certified on the whole problem. It is not a proof of anything
+when a block fails: where a block has several solutions, another choice in
+it could change what the blocks after it see. So it is a last resort that
+can only turn a failure into a certified success.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from ..problem import LCP
+
+__all__ = ["DENSE_MAX", "components", "component_problem"]
+
+#: a dense (or lazy) ``M`` is read for its pattern up to this many rows
+DENSE_MAX = 4096
+
+
+def components(problem: LCP) -> list[np.ndarray] | None:
+    """The rows of each strongly connected component of ``M``'s graph, in
+    an order where each reads only itself and the components before it;
+    None for a single component, or a dense ``M`` above ``DENSE_MAX`` rows."""
+    op, n = problem.operator, problem.n
+    if op.sparse:
+        pattern = sp.csr_matrix(op.sparse_block(np.arange(n), np.arange(n)))
+        pattern.eliminate_zeros()
+    elif n <= DENSE_MAX:
+        pattern = sp.csr_matrix(op.to_dense() != 0)
+    else:
+        return None
+    count, label = connected_components(pattern, directed=True, connection="strong")
+    if count == 1:
+        return None
+    edges = pattern.tocoo()
+    reads, read = label[edges.row], label[edges.col]
+    pairs = np.unique(np.stack([reads, read])[:, reads != read], axis=1)
+    waiting = np.bincount(pairs[0], minlength=count)  # components each still waits for
+    readers = sp.csr_matrix(
+        (np.ones(pairs.shape[1], dtype=bool), (pairs[1], pairs[0])), shape=(count, count)
+    )
+    members = np.argsort(label, kind="stable")
+    starts = np.searchsorted(label[members], np.arange(count + 1))
+    order: list[np.ndarray] = []
+    ready = list(np.flatnonzero(waiting == 0))
+    while ready:
+        c = ready.pop()
+        order.append(members[starts[c] : starts[c + 1]])
+        after = readers.indices[readers.indptr[c] : readers.indptr[c + 1]]
+        waiting[after] -= 1
+        ready.extend(after[waiting[after] == 0])
+    return order
+
+
+def component_problem(problem: LCP, rows: np.ndarray, z: np.ndarray, done: np.ndarray) -> LCP:
+    """The LCP of the component ``rows`` once the rows ``done`` are solved
+    with the values ``z`` there: ``M(rows, rows)``, and ``q`` with what the
+    component reads of them."""
+    op = problem.operator
+    q = problem.q[rows].copy()
+    if done.size:
+        if op.sparse:
+            q += op.sparse_block(rows, done) @ z[done]
+        else:
+            q += op.block(rows, done) @ z[done]
+    block = op.sparse_block(rows, rows) if op.sparse else op.block(rows, rows)
+    return LCP(
+        block,
+        q,
+        free=problem.free[rows],
+        lower=problem.lower[rows],
+        upper=problem.upper[rows],
+        name=f"{problem.name or 'problem'}: component of {rows.size} rows",
+    )
