@@ -32,13 +32,14 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components, maximum_bipartite_matching
+from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from ..errors import ProblemError
 from ..scale import row_scales
 from .fresh import FreshFactor
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock, nonbasic_values
 from .linalg import factorize
+from .reducible import ordered_components
 from .sparse import SparseFactor
 from .updating import ActiveSetFactor
 
@@ -223,33 +224,17 @@ def solve_by_blocks(problem, state: np.ndarray) -> np.ndarray | None:
         return None
     # row i of the permuted pattern reads the variable of column match[k] for
     # each of its entries k: the variable that row k determines
-    permuted = sp.csr_matrix(pattern[:, match])
-    count, label = connected_components(permuted, directed=True, connection="strong")
-    if count == 1:
+    order = ordered_components(sp.csr_matrix(pattern[:, match]))
+    if order is None:
         return None
-    edges = permuted.tocoo()
-    reads, read = label[edges.row], label[edges.col]
-    pairs = np.unique(np.stack([reads, read])[:, reads != read], axis=1)
-    waiting = np.bincount(pairs[0], minlength=count)  # blocks each has still to wait for
-    readers = sp.csr_matrix(
-        (np.ones(pairs.shape[1], dtype=bool), (pairs[1], pairs[0])), shape=(count, count)
-    )
-    members = np.argsort(label, kind="stable")
-    starts = np.searchsorted(label[members], np.arange(count + 1))
     z = nonbasic_values(problem, state)
     rhs = -(problem.q + op.matvec(z) if np.any(z) else problem.q)[A]
     zA = np.zeros(A.size)
-    ready = list(np.flatnonzero(waiting == 0))
     try:
-        while ready:
-            b = ready.pop()
-            rows = members[starts[b] : starts[b + 1]]
+        for rows in order:
             cols = match[rows]
             # the blocks not solved yet read as 0 in zA
             zA[cols] = factorize(_dense(B[rows][:, cols])).solve(rhs[rows] - B[rows] @ zA)
-            after = readers.indices[readers.indptr[b] : readers.indptr[b + 1]]
-            waiting[after] -= 1
-            ready.extend(after[waiting[after] == 0])
     except SingularBlock:
         return None
     z[A] = zA

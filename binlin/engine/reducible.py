@@ -26,7 +26,7 @@ from scipy.sparse.csgraph import connected_components
 
 from ..problem import LCP
 
-__all__ = ["DENSE_MAX", "components", "component_problem"]
+__all__ = ["DENSE_MAX", "components", "component_problem", "ordered_components"]
 
 #: a dense (or lazy) ``M`` is read for its pattern up to this many rows
 DENSE_MAX = 4096
@@ -44,6 +44,14 @@ def components(problem: LCP) -> list[np.ndarray] | None:
         pattern = sp.csr_matrix(op.to_dense() != 0)
     else:
         return None
+    return ordered_components(pattern)
+
+
+def ordered_components(pattern: sp.csr_matrix) -> list[np.ndarray] | None:
+    """The rows of each strongly connected component of the graph of the
+    square ``pattern`` (row ``i`` reads ``j`` where it holds an entry), in
+    an order where each reads only itself and the components before it;
+    None for a single component."""
     count, label = connected_components(pattern, directed=True, connection="strong")
     if count == 1:
         return None
