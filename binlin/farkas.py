@@ -99,7 +99,10 @@ class Infeasibility(ReadOnlyArrays):
     read_only: ClassVar[tuple[str, ...]] = ("y",)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "y", frozen(self.y))
+        y = real_array(self.y, "y", "a vector of multipliers", copy=False)
+        if y.ndim != 1:
+            raise ProblemError(f"y: expected a vector of multipliers, got shape {y.shape}")
+        object.__setattr__(self, "y", frozen(y))
 
     @property
     def ok(self) -> bool:

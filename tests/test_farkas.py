@@ -37,6 +37,8 @@ def test_a_certificate_s_multipliers_stay_read_only_through_pickling():
         assert c.ok and not c.y.flags.writeable
         with pytest.raises(ValueError):
             c.y.setflags(write=True)
+    with pytest.raises(ProblemError, match="y: "):
+        farkas.Infeasibility(y=None, value=-1.0, violation=0.0, tol=1e-9)
 
 
 @pytest.mark.parametrize("method", binlin.METHODS)
