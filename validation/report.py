@@ -284,18 +284,23 @@ def _policy_cell(rec: dict[str, Any] | None, notes: _Notes) -> str:
     return f"{rec['steps']} steps, {rec['rises']} rises"
 
 
-def _violated(case: dict[str, Any]) -> bool:
-    """A covered case whose energy rose, under the default or either pure
-    policy, where the paper's own iteration does not (binlin's doing)."""
+def _any_run(case: dict[str, Any], verdict: str) -> bool:
+    """Whether the energy analysis of the default solve or of either pure
+    policy says ``verdict`` (:func:`validation.suite.energy_analysis`)."""
     runs = [case["energy"], *case.get("energy_by_policy", {}).values()]
-    return any(r.get("theorem_violated") for r in runs)
+    return any(r.get(verdict) for r in runs)
+
+
+def _violated(case: dict[str, Any]) -> bool:
+    """A covered case whose energy rose where the paper's own iteration
+    does not (binlin's doing)."""
+    return _any_run(case, "theorem_violated")
 
 
 def _counterexample(case: dict[str, Any]) -> bool:
     """A covered case whose energy rose where the paper's own iteration,
-    replayed, rises too (:func:`validation.suite.energy_analysis`)."""
-    runs = [case["energy"], *case.get("energy_by_policy", {}).values()]
-    return any(r.get("counterexample") for r in runs)
+    replayed, rises too."""
+    return _any_run(case, "counterexample")
 
 
 def _suite_md(suite: dict[str, Any]) -> list[str]:

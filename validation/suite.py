@@ -131,18 +131,17 @@ def _replayed_rises(solution: binlin.Solution, rise_at: list[int]) -> list[int]:
     state = np.full(problem.n, LOWER, dtype=np.int8)
     state[free] = ACTIVE
     state[trace[0].toggled] = ACTIVE
-    energies = []
+    z, w = solve_active_set(problem, state)
+    energies = [float(problem.q[free] @ z[free])]
     wrong_sign = []
-    for k, record in enumerate(trace):
-        if k:
-            t = record.toggled
-            z, w = solve_active_set(problem, state)
-            leaving = state[t] == ACTIVE
-            # a zone reversed at a tie (zero z or w to rounding) is not a wrong step
-            tie = 1e-12 * max(float(np.abs(z).max()), float(np.abs(w).max()), np.finfo(float).tiny)
-            wrong_sign.append(bool(np.all(np.where(leaving, z[t], w[t]) < tie)))
-            state[t] = np.where(leaving, LOWER, ACTIVE)
-        z, _ = solve_active_set(problem, state)
+    for record in trace[1:]:
+        t = record.toggled
+        leaving = state[t] == ACTIVE
+        # a zone reversed at a tie (zero z or w to rounding) is not a wrong step
+        tie = 1e-12 * max(float(np.abs(z).max()), float(np.abs(w).max()), np.finfo(float).tiny)
+        wrong_sign.append(bool(np.all(np.where(leaving, z[t], w[t]) < tie)))
+        state[t] = np.where(leaving, LOWER, ACTIVE)
+        z, w = solve_active_set(problem, state)  # the next step's iterate before it
         energies.append(float(problem.q[free] @ z[free]))
     U = np.array(energies)
     recorded = np.array([r.energy for r in trace], float)

@@ -80,13 +80,11 @@ def component_problem(problem: LCP, rows: np.ndarray, z: np.ndarray, done: np.nd
     with the values ``z`` there: ``M(rows, rows)``, and ``q`` with what the
     component reads of them."""
     op = problem.operator
+    part = op.sparse_block if op.sparse else op.block
     q = problem.q[rows].copy()
     if done.size:
-        if op.sparse:
-            q += op.sparse_block(rows, done) @ z[done]
-        else:
-            q += op.block(rows, done) @ z[done]
-    block = op.sparse_block(rows, rows) if op.sparse else op.block(rows, rows)
+        q += part(rows, done) @ z[done]
+    block = part(rows, rows)
     return LCP(
         block,
         q,
