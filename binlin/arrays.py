@@ -33,6 +33,21 @@ def checked_count(
 ) -> int:
     """``value`` as an int, if it is an integer of at least ``minimum``.
 
+    Parameters
+    ----------
+    value : object
+        The count given.
+    minimum : int
+        The least count allowed.
+    name : str
+        The argument's name, for the message.
+    error : type, optional
+        The binlin error raised.
+
+    Returns
+    -------
+    int
+
     Raises
     ------
     ParameterError (or ``error``)
@@ -68,6 +83,21 @@ def real_number(
     first). A complex number with a zero imaginary part is its real part,
     as in :func:`real_array`. The value is not checked to be finite.
 
+    Parameters
+    ----------
+    value : object
+        The number given.
+    name : str
+        The argument's name, for the message.
+    what : str
+        What the argument must be, for the message.
+    error : type, optional
+        The binlin error raised.
+
+    Returns
+    -------
+    float
+
     Raises
     ------
     ProblemError (or ``error``)
@@ -93,6 +123,17 @@ def checked_real(
 ) -> None:
     """Refuse a ``value`` that is not a finite real in ``[low, high]``
     (``(low, high]`` with ``open_low``).
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the message.
+    value : object
+        The number given (a bool is not one).
+    low, high : float
+        The range's ends.
+    open_low : bool
+        Exclude ``low`` itself.
 
     Raises
     ------

@@ -34,8 +34,19 @@ DENSE_MAX = 4096
 
 def components(problem: LCP) -> list[np.ndarray] | None:
     """The rows of each strongly connected component of ``M``'s graph, in
-    an order where each reads only itself and the components before it;
-    None for a single component, or a dense ``M`` above ``DENSE_MAX`` rows."""
+    an order where each reads only itself and the components before it.
+
+    Parameters
+    ----------
+    problem : LCP
+
+    Returns
+    -------
+    list of ndarray or None
+        The components' rows in order; None for a single component, or a
+        dense (or lazy) ``M`` above ``DENSE_MAX`` rows, whose pattern is not
+        read.
+    """
     op, n = problem.operator, problem.n
     if op.sparse:
         pattern = sp.csr_matrix(op.sparse_block(np.arange(n), np.arange(n)))
@@ -48,10 +59,20 @@ def components(problem: LCP) -> list[np.ndarray] | None:
 
 
 def ordered_components(pattern: sp.csr_matrix) -> list[np.ndarray] | None:
-    """The rows of each strongly connected component of the graph of the
-    square ``pattern`` (row ``i`` reads ``j`` where it holds an entry), in
-    an order where each reads only itself and the components before it;
-    None for a single component."""
+    """The rows of each strongly connected component of the graph of a
+    square pattern, in an order where each reads only itself and the
+    components before it.
+
+    Parameters
+    ----------
+    pattern : scipy.sparse.csr_matrix, shape (n, n)
+        Row ``i`` reads ``j`` where it holds an entry ``(i, j)``.
+
+    Returns
+    -------
+    list of ndarray or None
+        The components' rows in order; None for a single component.
+    """
     count, label = connected_components(pattern, directed=True, connection="strong")
     if count == 1:
         return None
@@ -76,9 +97,24 @@ def ordered_components(pattern: sp.csr_matrix) -> list[np.ndarray] | None:
 
 
 def component_problem(problem: LCP, rows: np.ndarray, z: np.ndarray, done: np.ndarray) -> LCP:
-    """The LCP of the component ``rows`` once the rows ``done`` are solved
-    with the values ``z`` there: ``M(rows, rows)``, and ``q`` with what the
-    component reads of them."""
+    """The LCP of a component once the components before it are solved.
+
+    Parameters
+    ----------
+    problem : LCP
+    rows : ndarray of int
+        The component's rows (from :func:`components`).
+    z : ndarray, shape (n,)
+        The values found so far (read on ``done`` only).
+    done : ndarray of int
+        The rows of the components solved before.
+
+    Returns
+    -------
+    LCP
+        ``M(rows, rows)``, ``q(rows) + M(rows, done) z(done)``, and the
+        rows' equality flags and bounds.
+    """
     op = problem.operator
     part = op.sparse_block if op.sparse else op.block
     q = problem.q[rows].copy()
