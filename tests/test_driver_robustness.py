@@ -15,7 +15,7 @@ from binlin.engine.driver import LEMKE_MAX_N
 from binlin.engine.factor import solve_active_set
 from binlin.engine.initial import default_state
 from binlin.engine.kernel import SingularBlock
-from binlin.engine.reducible import components
+from binlin.engine.reducible import Elimination, components, triangular_components
 
 
 def test_lemke_refused_beyond_its_dense_tableau():
@@ -255,6 +255,67 @@ def test_a_reducible_problem_is_solved_component_by_component(seed, sparse):
     assert sol.success and sol.method == "components" and sol.iterations == 0
     exact = binlin.solve(p)
     np.testing.assert_allclose(sol.z, exact.z, rtol=0, atol=1e-12 * np.abs(exact.z).max())
+
+
+def _block_triangular(n: int, rng: np.random.Generator, coupled: bool) -> np.ndarray:
+    """A P-matrix: SPD diagonal blocks of one or two rows, below them (if
+    ``coupled``) sparse entries larger than the blocks' own, rows and
+    columns symmetrically permuted."""
+    M = np.zeros((n, n))
+    i = 0
+    while i < n:
+        k = min(n - i, int(rng.integers(1, 3)))
+        R = rng.standard_normal((k, k))
+        M[i : i + k, i : i + k] = R @ R.T + k * np.eye(k)
+        if coupled and i:
+            cols = rng.choice(i, size=min(i, 2), replace=False)
+            M[np.ix_(range(i, i + k), cols)] = 3.0 * rng.standard_normal((k, cols.size))
+        i += k
+    perm = rng.permutation(n)
+    return M[np.ix_(perm, perm)]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_auto_solves_a_one_way_coupled_sparse_problem_by_its_components_first(seed):
+    # the one-way coupling on which pivoting over the whole problem can take
+    # exponentially many steps: auto goes to the components without trying
+    rng = np.random.default_rng(seed)
+    pl = testing.planted(
+        sp.csr_matrix(_block_triangular(80, rng, coupled=True)),
+        rng,
+        free=rng.random(80) < 0.2,
+    )
+    sol = binlin.solve(pl.problem)
+    assert sol.success and sol.method == "components"
+    assert sol.iterations <= 80  # a few per component
+    np.testing.assert_allclose(sol.z, pl.z, rtol=0, atol=1e-9 * np.abs(pl.z).max())
+
+
+def test_side_by_side_components_and_dense_matrices_are_pivoted_whole():
+    rng = np.random.default_rng(5)
+    M = _block_triangular(40, rng, coupled=False)
+    for A in (sp.csr_matrix(M), _block_triangular(40, rng, coupled=True)):
+        p = testing.planted(A, rng).problem
+        assert triangular_components(p) is None
+        assert binlin.solve(p).method == "factor"
+
+
+def test_the_elimination_moves_solved_components_into_q():
+    rng = np.random.default_rng(2)
+    M = _block_triangular(30, rng, coupled=True)
+    q = rng.standard_normal(30)
+    for A in (M, sp.csr_matrix(M)):
+        p = binlin.LCP(A, q)
+        parts = components(p)
+        elimination, z, done = Elimination(p), np.zeros(30), []
+        for rows in parts:
+            sub = elimination.problem(rows)
+            expected = q[rows] + M[np.ix_(rows, done)] @ z[done]
+            np.testing.assert_allclose(sub.q, expected, rtol=1e-13, atol=1e-13)
+            np.testing.assert_array_equal(sub.operator.to_dense(), M[np.ix_(rows, rows)])
+            z[rows] = rng.standard_normal(rows.size)
+            elimination.solved(rows, z[rows])
+            done += rows.tolist()
 
 
 def test_components_in_order_read_only_what_comes_before():

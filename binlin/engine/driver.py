@@ -65,7 +65,7 @@ from .factor import FactorKernel, solve_active_set, solve_by_blocks
 from .initial import bound_state, default_state, regular_state, state_from_init
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
 from .policies import AbstractPolicy, make_policy
-from .reducible import component_problem, components
+from .reducible import Elimination, components, triangular_components
 from .redundant import without_dependent_rows
 from .resolve import ResolveKernel
 from .schur import SchurKernel
@@ -798,6 +798,16 @@ def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched)
     method, tol, max_iter, n_iter, pol, t_start = (
         opts.method, opts.tol, opts.max_iter, opts.n_iter, opts.pol, opts.t_start,
     )  # fmt: skip
+    first = None
+    if method == "auto" and init is None:
+        # one-way coupled components first: on them principal pivoting over
+        # the whole problem can be exponential (a sparse block-triangular
+        # MLCP of 762 rows used its 15,240 iterations, 75 s, in vain)
+        parts = triangular_components(problem)
+        if parts is not None:
+            first = _solve_by_components(problem, None, opts, parts)
+            if first is not None and first.success:
+                return first
     if method == "lemke":
         if init is not None:
             state_from_init(problem, init)  # checked as for any method; Lemke starts on its own
@@ -839,8 +849,9 @@ def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched)
                 )  # fmt: skip
     if not sol.success and problem.free.any():
         sol = _solve_without_dependent_rows(problem, sol, opts)
-    if method == "auto" and not sol.success and sol.infeasibility is None:
-        sol = _solve_by_components(problem, sol, opts)
+    if method == "auto" and not sol.success and sol.infeasibility is None and first is None:
+        found = _solve_by_components(problem, sol, opts)
+        sol = sol if found is None else found
     # the last resort, after the dependent rows (whose answer names them),
     # and after the Farkas search, cheap at this size (a 12-zone problem
     # with a zero row: 2048 singular choices, 4.4 s, then a certificate);
@@ -855,24 +866,26 @@ def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched)
     return sol
 
 
-def _solve_by_components(problem: LCP, sol: Solution, opts: _Options) -> Solution:
-    """``sol``, a failed solve, or, for a reducible ``M``, the problem
-    solved component by component (:mod:`binlin.engine.reducible`), each
-    component by :func:`solve` as a problem of its own, if the answer
-    passes the certificate of the whole problem. A given ``max_iter``
-    bounds the components' iterations together."""
-    parts = components(problem)
+def _solve_by_components(
+    problem: LCP, sol: Solution | None, opts: _Options, parts: list[np.ndarray] | None = None
+) -> Solution | None:
+    """``sol`` (a failed solve, or None where none was made yet) or, for a
+    reducible ``M``, the problem solved component by component
+    (:mod:`binlin.engine.reducible`; ``parts`` its components in order, if
+    already found), each component by :func:`solve` as a problem of its
+    own, if the answer passes the certificate of the whole problem. A given
+    ``max_iter`` bounds the components' iterations together."""
+    parts = components(problem) if parts is None else parts
     if parts is None:
         return sol
     z = np.zeros(problem.n)
     state = np.full(problem.n, LOWER, dtype=np.int8)
-    done = np.zeros(0, dtype=np.int64)
+    elimination = Elimination(problem)
     its = 0
     for rows in parts:
-        sub = component_problem(problem, rows, z, done)
         left = None if opts.max_iter is None else opts.max_iter - its
         inner = _solve_checked(
-            sub,
+            elimination.problem(rows),
             None,
             opts if left is None else replace(opts, max_iter=left, n_iter=left),
             _Searched(),
@@ -880,12 +893,12 @@ def _solve_by_components(problem: LCP, sol: Solution, opts: _Options) -> Solutio
         if not inner.success:
             return sol
         z[rows], state[rows] = inner.z, inner.state
-        done = np.concatenate([done, rows])
+        elimination.solved(rows, inner.z)
         its += inner.iterations
     out = Solution.certified(
         problem, Status.SOLVED, z, state, (), its, "components", opts.tol, opts.t_start
     )
-    return out if out.success else sol
+    return out if out.success or sol is None else sol
 
 
 def _certified_pivot(
