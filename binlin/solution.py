@@ -691,16 +691,21 @@ class Solution(ReadOnlyArrays):
         """The stored energy (eq. 26) at each iteration, NaN where undefined."""
         return np.array([np.nan if r.energy is None else r.energy for r in self.trace])
 
+    @property
+    def verdict(self) -> str:
+        """What the result is worth, in words: ``"verified"`` (the
+        certificate holds), ``"proved: no solution"`` (a checked Farkas
+        certificate or a complete enumeration) or ``"NOT verified"``."""
+        if self.success:
+            return "verified"
+        if self.infeasibility is not None or self.exhausted:
+            return "proved: no solution"
+        return "NOT verified"
+
     def summary(self) -> str:
         """A short multi-line report: status, iterations, residuals."""
-        if self.success:
-            verdict = "verified"
-        elif self.infeasibility is not None or self.exhausted:
-            verdict = "proved: no solution"
-        else:
-            verdict = "NOT verified"
         return (
-            f"status: {self.status.value} ({verdict})\n"
+            f"status: {self.status.value} ({self.verdict})\n"
             f"method: {self.method}, iterations: {self.iterations}, seconds: {self.seconds:.4g}\n"
             f"active rows: {int(self.active.sum())} of {self.active.size}\n"
             f"residuals: {self.certificate}"

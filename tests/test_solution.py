@@ -313,6 +313,21 @@ def test_summary_says_a_proved_infeasibility_is_proved():
     failed = binlin.solve_lcp(M2, Q2, init=[], max_iter=0, method="factor")
     assert failed.status is binlin.Status.MAX_ITERATIONS
     assert failed.summary().startswith("status: max_iterations (NOT verified)")
+    assert [x.verdict for x in (sol, tried, failed, binlin.solve_lcp(M2, Q2))] == [
+        "proved: no solution",
+        "proved: no solution",
+        "NOT verified",
+        "verified",
+    ]
+    # a contact result says the same, but for its own checks on a certified
+    # solution (force balance, the zones not modelled)
+    from binlin.contact.scene import result_verdict
+
+    good = binlin.solve_lcp(M2, Q2)
+    assert result_verdict(True, good) == "verified"
+    assert result_verdict(False, good) == "NOT verified"
+    assert result_verdict(False, sol) == "proved: no solution"
+    assert result_verdict(False, failed) == "NOT verified"
 
 
 def test_check_lcp_refuses_data_an_lcp_would_ignore_and_matrix_shaped_z():

@@ -79,11 +79,37 @@ from .checks import (
 from .influence import flamant_kernel, positive_definite_datum, strip_kernel
 from .toeplitz import ToeplitzOperator
 
-__all__ = ["ContactResult", "line_contact", "influence_contact", "reversal_energy_fell"]
+__all__ = [
+    "ContactResult",
+    "influence_contact",
+    "line_contact",
+    "result_verdict",
+    "reversal_energy_fell",
+]
 
 #: relative deviation of the spacing allowed before a grid counts as non-uniform
 #: relative slack on the exclusion bound, against rounding in W and v
 _BOUND_SLACK = 1e-9
+
+
+def result_verdict(success: bool, solution: Solution) -> str:
+    """A contact result's verdict in words: the engine's
+    (:attr:`binlin.Solution.verdict`), but ``"NOT verified"`` where the
+    contact's own checks (force balance, the zones not modelled) fail on a
+    certified solution.
+
+    Parameters
+    ----------
+    success : bool
+        The result's success: the solution's and the contact checks'.
+    solution : Solution
+        The engine's solution behind it.
+
+    Returns
+    -------
+    str
+    """
+    return "NOT verified" if solution.success and not success else solution.verdict
 
 
 @dataclass(frozen=True)
@@ -199,7 +225,7 @@ class ContactResult:
         else:
             fell = "yes" if self.energy_fell else "NO"
         return (
-            f"{'verified' if self.success else 'NOT verified'} ({self.status.value}); "
+            f"{result_verdict(self.success, self.solution)} ({self.status.value}); "
             f"{int(self.in_contact.sum())} of {self.n_zones} zones in contact "
             f"({len(self.contact_regions)} region(s), width {self.contact_width:.4g} m); "
             f"modelled {self.n_modelled} zones\n"

@@ -110,7 +110,7 @@ from .checks import (
     zone_mask,
 )
 from .love import love_rectangle
-from .scene import reversal_energy_fell
+from .scene import result_verdict, reversal_energy_fell
 
 __all__ = ["surface_contact", "SurfaceContact", "love_kernel", "deformation_bound"]
 
@@ -320,7 +320,7 @@ class SurfaceContact:
         return (
             f"surface contact on {self.gap.shape[0]} x {self.gap.shape[1]} zones "
             f"({int(self.modelled.sum())} modelled, {self.n_contact} in contact): "
-            f"{'verified' if self.success else 'NOT verified'}\n"
+            f"{result_verdict(self.success, self.solution)}\n"
             f"load {self.load:.6g} N, total force {self.total_force:.6g} N, "
             f"approach {self.approach:.6g} m, contact area {self.contact_area:.6g} m^2, "
             f"peak pressure {self.pressure.max():.6g} Pa\n"
