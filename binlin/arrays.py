@@ -103,9 +103,11 @@ def real_number(
     ProblemError (or ``error``)
         Naming ``name`` and saying it must be ``what``.
     """
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]  # its numpy scalar, so that the checks below see its type
     if isinstance(value, (bool, np.bool_)):
         raise error(f"{name}: must be {what}, got the boolean {value!r}")
-    if isinstance(value, (str, bytes, bytearray)):
+    if isinstance(value, (str, bytes, bytearray, np.str_, np.bytes_)):
         raise error(f"{name}: must be {what}, got {type(value).__name__} {value!r}")
     try:
         x = complex(value)  # numbers of any kind, numpy's and 0-d arrays included
@@ -114,7 +116,10 @@ def real_number(
     except OverflowError:  # an int beyond the float range
         raise error(f"{name}: must be {what} within the float range, got {value!r}") from None
     if x.imag != 0:
-        raise error(f"{name}: must be {what} (binlin's models are real), got {value!r}")
+        raise error(
+            f"{name}: must be {what} (binlin's models are real), got {value!r}, "
+            "which has a non-zero imaginary part"
+        )
     return x.real
 
 

@@ -161,7 +161,7 @@ def test_the_nets_system_beyond_collapse_is_collapse(net, formulation):
     [
         ({"span": np.array([4 + 4j, 3 + 3j])}, r"^span: give two plan dimensions in m \(real"),
         ({"span": (np.complex128(4 + 4j), 3.0)}, r"^span: give two plan dimensions in m \(real"),
-        ({"span": (4.0, np.complex128(3.0))}, r"^span: give two plan dimensions in m \(real"),
+        ({"span": (4.0, np.array(3 + 3j))}, r"^span: give two plan dimensions in m \(real"),
         ({"span": ("4", "3")}, r"^span: give two plan dimensions in m \(real"),
         ({"area": np.complex128(5e-5 + 5e-5j)}, "^area: must be a positive finite number"),
         ({"sag": np.complex128(0.6 + 0.6j)}, "^sag: must be a positive finite number"),
@@ -177,6 +177,14 @@ def test_complex_and_non_numeric_dimensions_are_refused(kwargs, match):
         warnings.simplefilter("error")  # a ComplexWarning is no answer
         with pytest.raises(binlin.ParameterError, match=match):
             wire_net(**kwargs)
+
+
+def test_numbers_of_any_real_kind_are_read_as_elsewhere_in_binlin():
+    # as binlin.arrays.real_number reads them: a complex with a zero
+    # imaginary part is its real part, a 0-d array its value
+    plain = wire_net(span=(4.0, 3.0), sag=0.6, area_spread=0.3)
+    other = wire_net(span=(np.array(4.0), np.complex128(3.0)), sag=np.array(0.6), area_spread=0.3)
+    np.testing.assert_array_equal(plain[0].nodes, other[0].nodes)
 
 
 @pytest.mark.parametrize("area", [True, None, "abc", 0.0, -5e-5, np.nan, np.inf, [5e-5], {}])

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..arrays import real_array
+from ..arrays import real_array, real_number
 from ..errors import ParameterError, ProblemError
 
 __all__ = [
@@ -32,27 +32,18 @@ UNIFORM_RTOL = 1e-6
 
 
 def _number(value: Any, name: str, what: str, tail: str) -> float:
-    """``value`` as a float (a number written as a string is read).
-
-    A boolean is refused: it would count as 0 or 1. So is a complex value
-    with a non-zero imaginary part, Python's or numpy's, as
-    :func:`~binlin.arrays.real_array` refuses complex arrays: ``float`` of a
-    numpy complex drops the imaginary part with only a warning."""
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        value = value[()]  # its numpy scalar, so that the checks below see its type
-    if isinstance(value, (bool, np.bool_)):
-        raise ProblemError(f"{name}: must be {what}, got the boolean {value!r}{tail}")
-    if isinstance(value, (complex, np.complexfloating)):
-        if value.imag != 0:
-            raise ProblemError(
-                f"{name}: must be {what}, got {value!r}, which has a non-zero imaginary "
-                f"part (binlin's models are real){tail}"
-            )
-        value = value.real
+    """``value`` as a float: one real number, as
+    :func:`~binlin.arrays.real_number` reads it (no booleans, no non-zero
+    imaginary parts), or a number written as a string."""
+    if isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            raise ProblemError(f"{name}: must be {what}, got {value!r}{tail}") from None
     try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ProblemError(f"{name}: must be {what}, got {value!r}{tail}") from None
+        return real_number(value, name, what)
+    except ProblemError as exc:
+        raise ProblemError(f"{exc}{tail}") from None
 
 
 def finite(value: Any, name: str, hint: str = "") -> float:

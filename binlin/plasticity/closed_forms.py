@@ -27,7 +27,7 @@ import numpy as np
 
 from ..arrays import real_array
 from ..errors import ParameterError
-from .truss import Truss, _is_number, _positive_number, _shown
+from .truss import Truss, _positive_number, _real, _shown
 
 __all__ = [
     "three_bar_truss",
@@ -128,9 +128,10 @@ def three_bar_truss(
 def _load(P: Any) -> float:
     """``P`` as a finite float (either sign: tension or compression); a
     boolean is refused."""
-    if not (_is_number(P) and np.isfinite(P)):
+    x = _real(P)
+    if x is None or not np.isfinite(x):
         raise ParameterError(f"P: must be a finite number of newtons, got {_shown(P)}")
-    return float(P)
+    return x
 
 
 def _result(names: str, formula: Callable[[], Any]) -> Any:

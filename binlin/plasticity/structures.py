@@ -19,7 +19,7 @@ import numpy as np
 
 from ..arrays import generator
 from ..errors import ParameterError
-from .truss import Truss, _is_number, _positive_number, _shown
+from .truss import Truss, _positive_number, _real, _shown
 
 __all__ = ["wire_net"]
 
@@ -88,11 +88,12 @@ def wire_net(
         dims = tuple(span)
     except TypeError:  # not a sequence
         dims = ()
-    if len(dims) != 2 or not all(_is_number(v) for v in dims):
+    reals = [x for x in map(_real, dims) if x is not None]
+    if len(dims) != 2 or len(reals) != 2:
         raise ParameterError(
             f"span: give two plan dimensions in m (real numbers), got {_shown(span)}"
         )
-    Lx, Ly = (float(v) for v in dims)
+    Lx, Ly = reals
     if not (np.isfinite(Lx) and np.isfinite(Ly) and Lx > 0 and Ly > 0):
         raise ParameterError(f"span: both plan dimensions must be positive, got {_shown(span)}")
     # a flat net is a mechanism, and an anchor at or below its node leaves
@@ -101,7 +102,8 @@ def wire_net(
     hanger = _positive_number(hanger, "hanger", "metres")
     # checked here: Truss sees only the areas it is scaled into
     area = _positive_number(area, "area", "m^2")
-    if not (_is_number(area_spread) and 0.0 <= area_spread < 1.0):
+    spread = _real(area_spread)
+    if spread is None or not 0.0 <= spread < 1.0:
         raise ParameterError(f"area_spread: must lie in [0, 1), got {_shown(area_spread)}")
     rng = np.random.default_rng(0) if rng is None else generator(rng)
     xs, ys = np.linspace(0.0, 1.0, nx + 1), np.linspace(0.0, 1.0, ny + 1)
@@ -135,7 +137,7 @@ def wire_net(
         supports[len(nodes)] = (True, True, True)
         members.append((node, len(nodes)))
         nodes.append((x, y, hanger))
-    areas = area * (1.0 + area_spread * rng.uniform(-1.0, 1.0, len(members)))
+    areas = area * (1.0 + spread * rng.uniform(-1.0, 1.0, len(members)))
     truss = Truss(
         nodes, members, areas, E, yield_stress, supports, two_sided=False, hardening=hardening
     )

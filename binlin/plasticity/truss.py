@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from ..arrays import real_array
+from ..arrays import real_array, real_number
 from ..engine.driver import checked_method
 from ..engine.driver import solve as engine_solve
 from ..engine.factor import FactorKernel
@@ -71,13 +71,14 @@ def _shown(value: Any) -> str:
     return repr(value)
 
 
-def _is_number(value: Any) -> bool:
-    """Whether ``value`` is one real number. A boolean is not (it would
-    count as 0 or 1), nor a string, nor a complex number: numpy's complex
-    scalars convert to float with only a warning, dropping the imaginary
-    part."""
-    real = isinstance(value, (int, float, np.integer, np.floating))
-    return real and not isinstance(value, (bool, np.bool_))
+def _real(value: Any) -> float | None:
+    """``value`` as a float if it is one real number
+    (:func:`~binlin.arrays.real_number`: no boolean, which would count as 0
+    or 1, no string, no non-zero imaginary part), else None."""
+    try:
+        return real_number(value, "value")
+    except ProblemError:
+        return None
 
 
 def _per_member(value: Any, m: int, name: str, *, allow_zero: bool = False) -> np.ndarray:
@@ -104,11 +105,12 @@ def _per_member(value: Any, m: int, name: str, *, allow_zero: bool = False) -> n
 def _positive_number(value: Any, name: str, unit: str) -> float:
     """``value`` as a positive finite float of ``unit`` (a geometric
     parameter of the ready-made structures); a boolean is refused."""
-    if not (_is_number(value) and 0.0 < value < np.inf):
+    x = _real(value)
+    if x is None or not 0.0 < x < np.inf:
         raise ParameterError(
             f"{name}: must be a positive finite number of {unit}, got {_shown(value)}"
         )
-    return float(value)
+    return x
 
 
 def _index(value: Any, count: int, name: str, what: str) -> int:
@@ -874,14 +876,15 @@ class Truss:
     def _factor(factor: Any, name: str = "factor", allow_inf: bool = False) -> float:
         """A load factor: a non-negative number, finite unless ``allow_inf``;
         a boolean is refused (it would count as 0 or 1)."""
-        if not _is_number(factor) or not factor >= 0 or (not allow_inf and not np.isfinite(factor)):
+        x = _real(factor)
+        if x is None or not x >= 0 or (not allow_inf and not np.isfinite(x)):
             what = (
                 "a non-negative number (inf: to collapse)"
                 if allow_inf
                 else ("a finite non-negative number")
             )
             raise ParameterError(f"{name}: must be {what}, got {_shown(factor)}")
-        return float(factor)
+        return x
 
     def solve(
         self,
