@@ -695,3 +695,72 @@ def test_mis_specified_is_the_exact_componentwise_rule(
     assert problem.operator.known_norm_inf() is not None
     idx, _ = mis_specified(problem, state, z, w, tol)
     np.testing.assert_array_equal(idx, expected)
+
+
+@pytest.mark.parametrize("free", [False, True])
+def test_schur_puts_a_box_zone_at_an_exact_zero_inside_its_box(free):
+    # z = (0, 0, -1, 0), every row a tie: zone 1, active with box [-1, 1],
+    # came out of eq. 48 at 3e-16 (the stored inverse's rounding on its
+    # row), which row 3 (q_3 = 0) read as a wrong sign, reversed forever
+    M = np.array([[1, 0, 3, 0], [-2, 3, 0, -2], [0, 0, 3, 0], [0, -2, 0, 3]], dtype=float)
+    q = np.array([3.0, 0.0, 3.0, 0.0])
+    lower, upper = np.array([0.0, -1.0, -1.0, 0.0]), np.array([1.0, 1.0, 0.0, 2.0])
+    p = binlin.LCP(M, q, free=[False, free, False, False], lower=lower, upper=upper)
+    sol = binlin.solve(p, method="schur")
+    assert sol.success, sol.summary()
+    np.testing.assert_array_equal(sol.z, [0.0, 0.0, -1.0, 0.0])
+
+
+#: block-triangular P-matrices with ties and box bounds through zero, found
+#: among 3000 random ones of 4-12 zones, on which schur ended at
+#: MAX_ITERATIONS: a zone whose exact value is its bound -0.0, or 0 inside
+#: its box, came out of eq. 48 at 2e-16, which a row reading it with q_i = 0
+#: took for a wrong sign
+_SCHUR_TIES = {
+    "bound -0.0 (n = 10)": (
+        [
+            [1, 0, 3, 0, 0, 2, 0, 0, 0, 0],
+            [-2, 3, 0, 0, 0, -2, -2, 0, 0, 0],
+            [0, 0, 3, 0, 0, 0, 0, 0, 0, 0],
+            [0, 0, 1, 2, 0, 0, 2, 0, 0, 0],
+            [0, 0, 0, 0, 3, -2, 0, 0, 0, 0],
+            [0, 0, 0, 0, 0, 3, 0, 0, 0, 0],
+            [0, -2, 0, 0, 0, 0, 3, 0, 0, 0],
+            [0, 0, 0, 0, 0, 0, 0, 1, 0, 0],
+            [-3, 0, 0, 0, 1, 0, 0, -3, 2, 0],
+            [0, 0, 3, 0, 0, 0, 0, 0, -2, 2],
+        ],
+        [3, 0, 3, -1, 0, 0, 0, 0, -2, 0],
+        [-0.0, -1, -1, -1, -0.0, -0.0, -0.0, -1, -1, -1],
+        [1, 1, 0, 1, np.inf, 2, 2, 1, 0, 0],
+    ),
+    "interior zero (n = 12)": (
+        [
+            [2, 0, -3, 0, 0, 0, 0, 0, 0, -1, -2, 0],
+            [0, 2, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0],
+            [0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0],
+            [0, 0, 1, 3, 0, 0, -1, 0, 3, 0, 0, 0],
+            [0, 0, 3, -1, 3, 0, -1, -1, 0, 0, 0, 0],
+            [0, 1, 1, 0, 0, 3, 0, 0, 0, 3, -2, 0],
+            [0, 0, 0, -1, 0, 0, 2, 0, 0, 0, 0, 0],
+            [-1, 0, 0, 0, -1, 0, 0, 2, 0, 0, 1, 0],
+            [0, 0, 1, 0, 0, 0, 0, 0, 2, 0, 0, 0],
+            [0, 0, -3, 0, 0, 0, 0, 0, 3, 3, 3, 0],
+            [0, 0, -2, 0, 0, 0, 0, 0, 0, 0, 2, 0],
+            [0, 0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 3],
+        ],
+        [1, 0, 0, 0, -3, -2, 0, 0, 0, 1, -2, 0],
+        [-0.0, -0.0, -0.0, -1, -1, -0.0, -1, -1, -1, -1, -1, -0.0],
+        [np.inf, 1, np.inf, 1, 0, np.inf, 1, 0, np.inf, 1, 1, 2],
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(_SCHUR_TIES))
+def test_schur_solves_block_triangular_box_problems_with_ties(name):
+    M, q, lower, upper = (np.array(a, dtype=float) for a in _SCHUR_TIES[name])
+    p = binlin.LCP(M, q, lower=lower, upper=upper)
+    ref = binlin.solve(p, method="resolve")
+    sol = binlin.solve(p, method="schur")
+    assert ref.success and sol.success, sol.summary()
+    np.testing.assert_allclose(sol.z, ref.z, rtol=0, atol=1e-14)  # a P-matrix: one solution

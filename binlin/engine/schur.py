@@ -28,11 +28,17 @@ carries rounding on the scale of ``zhat`` and of ``S(alpha_c, alpha_c)^-1``,
 not of the row's own terms, and a tie (an exact ``w_i = 0``: ``M = [[9, 2],
 [2, 2]]``, ``q = (0, 2)`` at ``z = 0``, where eq. 48 gives ``w_0 = -6e-16``)
 then read as a wrong sign on the row's scale and reversed the zone forever.
-Likewise an active zone whose ``z`` of eq. 48 lies within the rounding of
-that formula's terms (``ZERO_IN_NAME`` units of ``|zhat| + |S(:, alpha_c)|
-|w(alpha_c)|``) of a bound is put at the bound: the cancellation leaves
-``2e-32`` on a degenerate zone whose exact value is 0, and its rows, read on
-their own terms, showed other zones a wrong sign of that size.
+Likewise an active zone whose ``z`` of eq. 48 lies within that formula's
+rounding of a bound, or of zero inside its box, is put there. The stored
+inverse is known to rounding on the scale of each row's largest entry (an
+entry that is exactly 0 holds ``1e-16`` of it), so row ``i`` of
+``zhat + S w`` is known to about ``eps max_j |S_ij| (|q|_1 + |w|_1)``
+(``ZERO_IN_NAME`` units of it): the cancellation leaves ``2e-32`` on a
+degenerate zone whose exact value is 0, or ``2e-16`` on a box zone whose
+exact value 0 is its bound or inside its box, and its rows, read on their
+own terms, showed other zones a wrong sign of that size, reversed forever
+(0 of 3000 small block-triangular box problems with ties fail where
+``resolve`` succeeds, against 2 before and 26 before any snapping).
 """
 
 from __future__ import annotations
@@ -58,8 +64,10 @@ class SchurKernel(AbstractKernel):
         p = self.problem
         full = factorize(p.operator.to_dense())
         self.Sinv = full.inverse()  # eq. 45: the stored full-contact inverse
-        self.Sinv_max = float(np.abs(self.Sinv).max())
         self.zhat = self.Sinv @ (-p.q)
+        # the scales of eq. 48's rounding (module docstring)
+        self.Sinv_rows = np.abs(self.Sinv).max(axis=1)
+        self.q_sum = float(np.abs(p.q).sum())
 
     def _flip(self, idx: np.ndarray, old: np.ndarray) -> None:
         pass  # eq. 48 is evaluated afresh from the stored inverse
@@ -69,6 +77,7 @@ class SchurKernel(AbstractKernel):
         ac = np.flatnonzero(self.state != ACTIVE)
         b = nonbasic_values(p, self.state)
         z = self.zhat.copy()
+        w_sum = 0.0
         if ac.size:
             w48 = np.zeros(p.n)
             w48[ac] = _equilibrated_solve(
@@ -76,19 +85,17 @@ class SchurKernel(AbstractKernel):
             )
             z += self.Sinv @ w48  # zero on alpha: S(:, alpha_c) w(alpha_c) without a copy
             z[ac] = b[ac]
-            # an active zone within the rounding of eq. 48's terms of a bound
-            # is at it, to this formula's precision (the terms computed for
-            # the zones within their bound max|S| sum|w| of one)
-            A = np.flatnonzero((self.state == ACTIVE) & ~p.free)
-            dist = np.minimum(np.abs(z[A] - p.lower[A]), np.abs(z[A] - p.upper[A]))
-            wide = np.abs(self.zhat[A]) + self.Sinv_max * float(np.abs(w48).sum())
-            A = A[dist <= ZERO_IN_NAME * _EPS * wide]
-            if A.size:
-                terms = np.abs(self.zhat[A]) + np.abs(self.Sinv[np.ix_(A, ac)]) @ np.abs(w48[ac])
-                noise = ZERO_IN_NAME * _EPS * terms
-                for bound in (p.lower[A], p.upper[A]):
-                    at = np.abs(z[A] - bound) <= noise
-                    z[A[at]] = bound[at]
+            w_sum = float(np.abs(w48).sum())
+        # an active zone within the rounding of eq. 48 of a bound, or of zero
+        # inside its box, is at it, to this formula's precision: an exact 0
+        # left at 3e-16 showed a neighbouring row with q_i = 0 a wrong sign
+        # of that size, reversed forever
+        A = np.flatnonzero((self.state == ACTIVE) & ~p.free)
+        noise = ZERO_IN_NAME * _EPS * self.Sinv_rows[A] * (self.q_sum + w_sum)
+        zero = np.where((p.lower[A] <= 0.0) & (p.upper[A] >= 0.0), 0.0, p.lower[A])
+        for target in (p.lower[A], p.upper[A], zero):
+            at = np.abs(z[A] - target) <= noise
+            z[A[at]] = target[at]
         w = p.operator.matvec(z) + p.q
         w[self.state == ACTIVE] = 0.0
         return z, w
