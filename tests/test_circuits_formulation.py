@@ -548,9 +548,55 @@ def test_random_network_with_every_node_pinned_or_none(ideal, n_vsources) -> Non
 def test_operating_point_maps_fold_case_and_name_what_is_known() -> None:
     op = lib.half_wave_rectifier().operating_point()
     assert op.voltages["OUT"] == op.voltages["out"] and "Out" in op.voltages
-    with pytest.raises(KeyError, match=r"'nowhere' is not one of the names here \(0, in, out\)"):
+    with pytest.raises(
+        KeyError, match=r"^'nowhere' is not one of the names here: '0', 'in', 'out'$"
+    ):
         op.voltages["nowhere"]
     assert op.currents.get("nothing", 1.5) == 1.5
+
+
+_NUMBERED = "numbered nodes\nV1 1 0 4\nR1 1 2 1k\nR2 2 0 1k\nD1 2 3 DM\nR3 3 0 1k\n.model DM D\n"
+
+
+def test_result_maps_take_nodes_as_the_netlist_writes_them() -> None:
+    """op.voltages[0] raised "KeyError: '0 is not one of the names here (0,
+    in, out)'": ground refused under the number a netlist writes, by a
+    message listing it as a name."""
+    op = Circuit.from_netlist(_NUMBERED).operating_point()
+    assert op.voltages[0] == op.voltages["0"] == op.voltages["GND"] == 0.0
+    # the ideal diode conducts: R2 and R3 in parallel under R1
+    expected = pytest.approx((4.0, 4.0 / 3.0, 4.0 / 3.0), rel=1e-12)
+    assert (op.voltages[1], op.voltages[np.int64(2)], op.voltages[3]) == expected
+    assert 0 in op.voltages and 3 in op.voltages and 4 not in op.voltages
+    assert op.voltages.get(3) == op.voltages["3"] and op.voltages.get(4, -1.0) == -1.0
+
+
+@pytest.mark.parametrize("key", [4, slice(0, 2), None, 1.0, ("1", "2"), True, [1], "n9"])
+def test_result_maps_name_a_key_that_is_no_name(key) -> None:
+    """A slice raised a bare "TypeError: unhashable type: 'slice'"; the
+    names were listed unquoted, so "0" read as the number refused."""
+    from binlin.circuits import UnknownNameError
+
+    op = Circuit.from_netlist(_NUMBERED).operating_point()
+    with pytest.raises(UnknownNameError) as info:
+        op.voltages[key]
+    assert isinstance(info.value, ProblemError) and isinstance(info.value, KeyError)
+    assert str(info.value).startswith(f"{key!r} is not ")
+    assert str(info.value).endswith(": '0', '1', '2', '3'")
+    assert key not in op.voltages and op.voltages.get(key, "none") == "none"
+
+
+@pytest.mark.parametrize("zero", [0.0, -0.0, "0", "-0"])
+def test_no_signed_zeros_in_the_results(zero) -> None:
+    """A 0 V source showed as v(in) = -0.0 (z solves M z = -q)."""
+    c = Circuit.from_netlist(
+        "V1 in 0 0\nR1 in out 1k\nD1 out 0 DM\nI1 0 out 0\n.model DM D(VF=0.7)\n"
+    )
+    c.set_value("V1", zero)
+    c.set_value("I1", zero)
+    op = c.operating_point()
+    values = [*op.voltages.values(), *op.currents.values()]
+    assert values == [0.0] * len(values) and not np.signbit(values).any()
 
 
 def test_interpret_refuses_a_solution_of_another_problem():

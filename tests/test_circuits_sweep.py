@@ -115,6 +115,87 @@ def test_sweep_bad_input() -> None:
         c.dc_sweep("V1", [1.0, np.nan])
 
 
+@pytest.mark.parametrize(
+    ("source", "text", "numbers"),
+    [
+        ("V1", ["1k", "2", "-3.5V", "10m"], [1e3, 2.0, -3.5, 1e-2]),
+        ("V1", np.array(["5", "2.2meg"]), [5.0, 2.2e6]),
+        ("V1", ["1", 2, np.float32(0.5), np.complex128(3.0)], [1.0, 2.0, 0.5, 3.0]),
+        ("I1", ("2m", "-4u", 0), [2e-3, -4e-6, 0.0]),
+    ],
+)
+def test_sweep_reads_values_as_set_value_does(source, text, numbers) -> None:
+    """dc_sweep("V1", ["1k", "2"]) was refused with "could not convert string
+    to float: np.str_('1k')" although set_value reads "1k"."""
+    c = Circuit.from_netlist("V1 in 0 1\nR1 in a 1k\nI1 0 a 1m\nD1 a 0 DM\n.model DM D(VF=0.7)\n")
+    sweep = c.dc_sweep(source, text)
+    np.testing.assert_array_equal(sweep.values, numbers)
+    for x, point in zip(text, sweep.points, strict=True):
+        c.set_value(source, x)
+        assert point.voltages == c.operating_point().voltages
+
+
+@pytest.mark.parametrize(
+    ("values", "match"),
+    [
+        ([1.0, True], r"values\[1\]: V1: voltage: must be a number, got the boolean True"),
+        (["1k", "one"], r"values\[1\]: V1: cannot read voltage 'one' as a number"),
+        ([b"1"], r"values\[0\]: V1: voltage must be a number or text"),
+        ([1 + 1j], r"values\[0\]: V1: voltage: .*non-zero imaginary part"),
+        ([1.0, np.nan], r"values\[1\]: V1: voltage must be finite, got nan"),
+        (["1", "1e999"], r"values\[1\]: V1: voltage must be finite, got inf"),
+        ([[1.0, 2.0], [3.0]], r"values\[0\]: V1: voltage: must be a number, got \[1.0, 2.0\]"),
+        ([np.ones((2, 2)), np.ones((2, 3))], r"values: cannot be read as a sequence"),
+        ([], r"values: need at least one value"),
+    ],
+)
+def test_sweep_names_the_value_it_refuses(values, match) -> None:
+    """A boolean value was read as 1 (set_value refuses it)."""
+    with pytest.raises(ParameterError, match=f"^{match}"):
+        lib.half_wave_rectifier().dc_sweep("V1", values)
+
+
+def test_sweep_maps_are_keyed_by_name() -> None:
+    """sweep.voltages[:3], as if a 2-D array of steps, raised a bare
+    "TypeError: unhashable type: 'slice'"."""
+    from binlin.circuits import UnknownNameError
+
+    sweep = lib.half_wave_rectifier().dc_sweep("V1", [-1.0, 0.0, 1.0, 2.0])
+    np.testing.assert_array_equal(sweep.voltages["in"], sweep.values)
+    np.testing.assert_array_equal(sweep.voltages[0], np.zeros(4))  # ground, as in a netlist
+    for table in (sweep.voltages, sweep.currents, sweep.diode_states):
+        with pytest.raises(
+            UnknownNameError,
+            match=r"^slice\(None, 3, None\) is not a name.*"
+            r"the names here: .*take steps from it .* or from the sweep \(sweep\[i:j\]\)$",
+        ):
+            table[:3]
+    with pytest.raises(
+        UnknownNameError, match=r"^'nope' is not one of the names here: '0', 'in', 'out'$"
+    ):
+        sweep.voltages["nope"]
+
+
+def test_sweep_has_no_signed_zeros() -> None:
+    """A step at 0 V showed v(in) = -0.0: array([-0., 1., 2.])."""
+    c = Circuit.from_netlist("V1 in 0 5\nR1 in out 1k\nD1 out 0 DM\n.model DM D(VF=0.7)\n")
+    sweep = c.dc_sweep("V1", [0.0, 1.0, 2.0])
+    for table in (sweep.voltages, sweep.currents):
+        for name, x in table.items():
+            assert (x[0] == 0.0) and not np.signbit(x[x == 0.0]).any(), name
+
+
+def test_sweep_repr_is_short() -> None:
+    """A 201-step sweep's repr printed all 201 values over 23 lines."""
+    long = lib.half_wave_rectifier().dc_sweep("V1", np.linspace(-10, 10, 201))
+    assert repr(long) == (
+        "DCSweep(source='V1', values=[-10. ,  -9.9,  -9.8, ...,   9.8,   9.9,  10. ], "
+        "steps=201, unverified=0)"
+    )
+    short = lib.half_wave_rectifier().dc_sweep("V1", [0.0, 1.5, 3.0])
+    assert repr(short) == "DCSweep(source='V1', values=[0. , 1.5, 3. ], steps=3, unverified=0)"
+
+
 @pytest.mark.parametrize("values", [[[1.0, 2.0], [3.0, 4.0]], 3.0, np.ones((3, 1))])
 def test_sweep_values_must_be_one_dimensional(values) -> None:
     """A 2-D values was flattened into one sweep in silence."""

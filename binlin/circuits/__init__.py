@@ -13,7 +13,7 @@ or parse a SPICE-subset netlist::
 See ``docs/circuits.md`` for the netlist format and the formulation.
 """
 
-from .circuit import Circuit, NameMap, OperatingPoint
+from .circuit import Circuit, NameMap, OperatingPoint, UnknownNameError
 from .elements import CurrentSource, Diode, DiodeModel, Resistor, VoltageSource
 from .netlist import parse_netlist, parse_value
 from .plot import plot_sweep
@@ -23,6 +23,7 @@ __all__ = [
     "Circuit",
     "OperatingPoint",
     "NameMap",
+    "UnknownNameError",
     "DCSweep",
     "dc_sweep",
     "parse_netlist",

@@ -50,7 +50,7 @@ from .mna import (
 if TYPE_CHECKING:
     from .sweep import DCSweep
 
-__all__ = ["Circuit", "OperatingPoint", "NameMap", "DENSE_MAX"]
+__all__ = ["Circuit", "OperatingPoint", "NameMap", "UnknownNameError", "DENSE_MAX"]
 
 #: circuits with at most this many MLCP rows hand the engine a dense M
 DENSE_MAX = 400
@@ -58,29 +58,57 @@ DENSE_MAX = 400
 _EPS = float(np.finfo(np.float64).eps)
 
 
+class UnknownNameError(ProblemError, KeyError):
+    """A key that is none of the names a :class:`NameMap` holds.
+
+    A :class:`~binlin.ProblemError` (binlin's own) and a :class:`KeyError`
+    (what a dict raises, so ``try: m[k] except KeyError`` still works); the
+    message names the key and the names there are.
+    """
+
+    # KeyError's str is the repr of its argument (a key): this one is a message
+    __str__ = BaseException.__str__
+
+
 class NameMap(dict):
     """A dict keyed by element or node names as written, looked up
     case-insensitively as SPICE names are (``op.voltages["OUT"]`` finds
     ``out``): in ASCII letters only (:func:`~binlin.circuits.elements.fold`),
     so ``ß`` does not find ``ss``. The ground aliases are one name
-    (``op.voltages["gnd"]`` finds ``"0"``), as they are one node.
+    (``op.voltages["gnd"]`` finds ``"0"``), as they are one node. An integer
+    is the name a netlist writes with its digits: ``op.voltages[0]`` is
+    ground, ``op.voltages[3]`` the node ``3``.
 
     Storing under a name already present in another spelling (``GND``
     beside ``gnd``, ``OUT`` beside ``out``) replaces that entry's value and
-    keeps its first spelling, so no name is listed twice.
+    keeps its first spelling, so no name is listed twice. Looking up a key
+    that is none of the names (a missing name, or no name at all: a slice,
+    a float, None) raises :class:`UnknownNameError`, naming the key and the
+    names there are.
     """
+
+    #: what a message about a key that is no name adds (a sweep's maps point to its steps)
+    key_hint: ClassVar[str] = ""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__()
         self.update(*args, **kwargs)
 
     def _fold(self, key: Any) -> Any:
+        if isinstance(key, (int, np.integer)) and not isinstance(key, bool):
+            key = str(key)  # a netlist's node 0 or 3, written as the number
         if isinstance(key, str) and not dict.__contains__(self, key):
             folded = node_key(key)
             for k in self:
                 if isinstance(k, str) and node_key(k) == folded:
                     return k
         return key
+
+    def _has(self, key: Any) -> bool:
+        try:
+            return dict.__contains__(self, key)
+        except TypeError:  # unhashable (a slice, a list): no name
+            return False
 
     def __setitem__(self, key: Any, value: Any) -> None:
         dict.__setitem__(self, self._fold(key), value)
@@ -115,20 +143,26 @@ class NameMap(dict):
 
     def __getitem__(self, key: Any) -> Any:
         k = self._fold(key)
-        if not dict.__contains__(self, k):
-            known = ", ".join(map(str, list(self)[:12])) + (", ..." if len(self) > 12 else "")
-            raise KeyError(f"{key!r} is not one of the names here ({known})")
+        if not self._has(k):
+            names = ", ".join(map(repr, list(self)[:12])) + (", ..." if len(self) > 12 else "")
+            what = (
+                "is not one of the names here"
+                if isinstance(k, str)
+                else "is not a name (a str, or an int: a numbered node); the names here"
+            )
+            hint = "" if isinstance(k, str) else self.key_hint
+            raise UnknownNameError(f"{key!r} {what}: {names or 'none'}{hint}")
         return dict.__getitem__(self, k)
 
     def __contains__(self, key: object) -> bool:
-        return dict.__contains__(self, self._fold(key))
+        return self._has(self._fold(key))
 
     def get(self, key: Any, default: Any = None) -> Any:
         """The value of ``key`` looked up case-insensitively, as ``[]`` does.
 
         Parameters
         ----------
-        key : str
+        key : str or int
             An element or node name.
         default : object, optional
             Returned when no name matches (default None).
@@ -137,7 +171,8 @@ class NameMap(dict):
         -------
         object
         """
-        return dict.get(self, self._fold(key), default)
+        k = self._fold(key)
+        return dict.__getitem__(self, k) if self._has(k) else default
 
 
 @dataclass(frozen=True)
@@ -490,9 +525,8 @@ class Circuit(BinarySystem):
         old = self[name]
         if isinstance(old, Diode):
             raise ProblemError(f"{name}: a diode has no single value; rebuild it with add_diode")
-        checked = type(old)(old.name, old.n1, old.n2, cast(float, value))
-        # the element, its nodes included, is still the one its line declared
-        new = dataclasses.replace(checked, line=old.line)
+        # the element, its nodes and line included, is still the one its line declared
+        new = dataclasses.replace(old, value=old.read_value(value))
         self._elements[self._elements.index(old)] = new
         self._names[fold(name)] = new
         self._invalidate()
@@ -570,7 +604,9 @@ class Circuit(BinarySystem):
         mna = self.mna
         if q is None:
             q = mna.q
-        z = solution.z
+        # z solves M z = -q, so a zero q (a 0 V source) gives -0.0: a signed
+        # zero is no voltage or current of the circuit, so none is reported
+        z = solution.z + 0.0
         N, m = mna.n_nodes, len(mna.voltage_sources)
         v = dict(zip((fold(n) for n in mna.nodes), z[:N].tolist(), strict=True))
         voltages = NameMap({"0": 0.0})
@@ -592,7 +628,7 @@ class Circuit(BinarySystem):
             elif isinstance(e, VoltageSource):
                 currents[e.name] = j[e.name]
             elif isinstance(e, CurrentSource):
-                currents[e.name] = value_of(e, overrides)
+                currents[e.name] = value_of(e, overrides) + 0.0
             else:
                 currents[e.name] = i[e.name]
         # a diode in the active branch that carries no current sits at its
@@ -852,7 +888,9 @@ class Circuit(BinarySystem):
         source : str
             Name of a voltage or current source.
         values : array_like, 1-D
-            The source values (volts or amperes), in sweep order.
+            The source values (volts or amperes), in sweep order: numbers or
+            netlist text (``"2m"``), each read as :meth:`Circuit.set_value` reads
+            the source's value.
         method : str
             Passed to :func:`binlin.solve`; with ``"auto"`` (default) the
             steps share one factor kernel (:class:`binlin.Sweep`).
@@ -886,11 +924,11 @@ class Circuit(BinarySystem):
             For a ``source`` that is not a voltage or current source of this
             circuit.
         ParameterError
-            For ``values`` that are not a non-empty 1-D sequence of finite
-            numbers, a ``method`` that is not one of :data:`binlin.METHODS`,
-            a flag that is not a bool (``progress`` may be None),
-            ``init`` or ``problem``, or an option :func:`binlin.solve` does
-            not take.
+            For ``values`` that are not a non-empty 1-D sequence of values
+            the source takes (``values[k]: ...`` names the first that is
+            not), a ``method`` that is not one of :data:`binlin.METHODS`, a
+            flag that is not a bool (``progress`` may be None), ``init`` or
+            ``problem``, or an option :func:`binlin.solve` does not take.
         SolveError
             If a step has no verified operating point and ``throw`` is true.
         """

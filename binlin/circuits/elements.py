@@ -218,11 +218,38 @@ class Element:
                 f"{self.letter!r} (SPICE's element letter)"
             )
         _nodes(self)
-        object.__setattr__(self, "value", _finite(self.value, self.quantity, self.line, self.name))
+        object.__setattr__(self, "value", self._read(self.value, self.line))
 
     @property
     def nodes(self) -> tuple[str, str]:
         return (self.n1, self.n2)
+
+    def _read(self, value: float | str, line: int | None) -> float:
+        """``value`` as this element's kind holds one (a subclass adds its
+        own checks), errors prefixed with ``line`` and the name."""
+        return _finite(value, self.quantity, line, self.name)
+
+    def read_value(self, value: float | str) -> float:
+        """``value`` read and checked as this element's constructor reads
+        one (a number, or netlist text such as ``"1k"``): the one reader of
+        :meth:`Circuit.set_value` and :meth:`Circuit.dc_sweep`.
+
+        Parameters
+        ----------
+        value : float or str
+            A resistance (ohm), voltage (V) or current (A), as the element is.
+
+        Returns
+        -------
+        float
+
+        Raises
+        ------
+        ProblemError
+            Naming the element but not its line (the value is the caller's,
+            not the netlist's), for a value the element refuses.
+        """
+        return self._read(value, None)
 
 
 @dataclass(frozen=True)
@@ -262,23 +289,24 @@ class Resistor(Element):
     letter = "R"
     quantity = "resistance"
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.value <= 0:
+    def _read(self, value: float | str, line: int | None) -> float:
+        r = super()._read(value, line)
+        if r <= 0:
             raise ProblemError(
-                f"{where(self.line, self.name)}resistance must be > 0 ohm, got {self.value} "
+                f"{where(line, self.name)}resistance must be > 0 ohm, got {r} "
                 "(a passive linear part keeps the operating point unique; use a 0 V source "
                 "for a short)"
             )
         # the formulation holds the conductance 1/R: with R and 1/R both
         # normal floats neither overflows nor loses its precision to underflow
-        if not _TINY <= self.value <= 1.0 / _TINY:
+        if not _TINY <= r <= 1.0 / _TINY:
             raise ProblemError(
-                f"{where(self.line, self.name)}resistance {self.value!r} ohm is out of range: "
+                f"{where(line, self.name)}resistance {r!r} ohm is out of range: "
                 "it and its conductance 1/R must be normal floating-point numbers; give a "
                 f"resistance between {_TINY:.3g} and {1.0 / _TINY:.3g} ohm (use a 0 V source "
                 "for a short)"
             )
+        return r
 
     @property
     def resistance(self) -> float:

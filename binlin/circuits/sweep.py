@@ -22,14 +22,13 @@ from typing import IO, Any, overload
 
 import numpy as np
 
-from ..arrays import real_array
 from ..engine.driver import checked_method
 from ..engine.sequence import Sweep
 from ..errors import ParameterError, ProblemError
 from .circuit import Circuit, NameMap, OperatingPoint
 from .elements import CurrentSource, VoltageSource, check_flag
 
-__all__ = ["DCSweep", "dc_sweep", "ProgressBar", "UNVERIFIED"]
+__all__ = ["DCSweep", "SweepMap", "dc_sweep", "ProgressBar", "UNVERIFIED"]
 
 #: sweeps at least this long show a progress bar by default when stderr is a terminal
 PROGRESS_MIN_STEPS = 100
@@ -76,6 +75,18 @@ class ProgressBar:
 UNVERIFIED = "unverified"
 
 
+class SweepMap(NameMap):
+    """A :class:`~binlin.circuits.NameMap` from each node or element name to
+    an array over a sweep's steps (:attr:`DCSweep.voltages`, ...). It is
+    keyed by name only: the steps are taken from the sweep itself
+    (``sweep[k]``, ``sweep[i:j]``) or from each array."""
+
+    key_hint = (
+        "; each name's value is an array over the steps: take steps from it "
+        "(sweep.voltages[name][i:j]) or from the sweep (sweep[i:j])"
+    )
+
+
 @dataclass(frozen=True)
 class DCSweep:
     """The result of :func:`dc_sweep`: one :class:`OperatingPoint` per value.
@@ -105,8 +116,12 @@ class DCSweep:
 
     def __repr__(self) -> str:
         unverified = int(np.count_nonzero(~self.success))
+        # a long sweep shows its first and last values, as numpy summarises
+        values = np.array2string(
+            self.values, separator=", ", threshold=8, edgeitems=3, max_line_width=sys.maxsize
+        )
         return (
-            f"DCSweep(source={self.source!r}, values={self.values!r}, steps={len(self)}, "
+            f"DCSweep(source={self.source!r}, values={values}, steps={len(self)}, "
             f"unverified={unverified})"
         )
 
@@ -156,12 +171,12 @@ class DCSweep:
         the sweep ran with ``throw=False``)."""
         return np.array([p.success for p in self.points], dtype=bool)
 
-    def _stack(self, attr: str, missing: Any) -> NameMap:
+    def _stack(self, attr: str, missing: Any) -> SweepMap:
         # an unverified step's iterate is not an operating point: it must not
         # show as one on a curve, so it is stacked as ``missing``
         ok = self.success
         names = getattr(self.points[0], attr)
-        return NameMap(
+        return SweepMap(
             {
                 name: np.array(
                     [
@@ -174,20 +189,21 @@ class DCSweep:
         )
 
     @property
-    def voltages(self) -> NameMap:
-        """Node name -> array of voltages over the sweep (NaN at a step
-        without a verified operating point)."""
+    def voltages(self) -> SweepMap:
+        """Node name -> array of voltages over the steps (NaN at a step
+        without a verified operating point): ``sweep.voltages["out"][k]``
+        is ``v(out)`` at step ``k``."""
         return self._stack("voltages", np.nan)
 
     @property
-    def currents(self) -> NameMap:
-        """Element name -> array of currents over the sweep (NaN at a step
+    def currents(self) -> SweepMap:
+        """Element name -> array of currents over the steps (NaN at a step
         without a verified operating point)."""
         return self._stack("currents", np.nan)
 
     @property
-    def diode_states(self) -> NameMap:
-        """Diode name -> array of ``"on"`` / ``"off"`` over the sweep
+    def diode_states(self) -> SweepMap:
+        """Diode name -> array of ``"on"`` / ``"off"`` over the steps
         (``"unverified"`` at a step without a verified operating point)."""
         return self._stack("diode_states", UNVERIFIED)
 
@@ -208,6 +224,31 @@ class DCSweep:
         from .plot import plot_sweep
 
         return plot_sweep(self, **options)
+
+
+def _source_values(element: VoltageSource | CurrentSource, values: Any) -> np.ndarray:
+    """``values`` as floats, each read as ``set_value`` reads the source's
+    value (numbers or netlist text such as ``"2m"``; no booleans, finite)."""
+    try:
+        raw = np.asarray(values, dtype=object)
+    except ValueError as exc:  # numpy refuses some nested shapes
+        raise ParameterError(
+            f"values: cannot be read as a sequence of source values ({exc})"
+        ) from None
+    if raw.ndim != 1:
+        raise ParameterError(
+            f"values: expected a 1-D sequence of source values, got shape {raw.shape} "
+            "(one sweep per call: give each sweep its own values)"
+        )
+    if raw.size == 0:
+        raise ParameterError("values: need at least one value")
+    xs = np.empty(raw.size)
+    for k, x in enumerate(raw):
+        try:
+            xs[k] = element.read_value(x)
+        except ProblemError as exc:
+            raise ParameterError(f"values[{k}]: {exc}") from None
+    return xs
 
 
 def dc_sweep(
@@ -231,7 +272,9 @@ def dc_sweep(
     source : str
         Name of a voltage or current source.
     values : array_like, 1-D
-        The source values (volts or amperes), in sweep order.
+        The source values (volts or amperes), in sweep order: numbers or
+        netlist text (``"2m"``), each read as :meth:`Circuit.set_value` reads
+        the source's value.
     method : str
         Passed to :func:`binlin.solve`; with ``"auto"`` (default) the steps
         share one factor kernel (:class:`binlin.Sweep`), so a step whose
@@ -265,8 +308,9 @@ def dc_sweep(
         For a ``circuit`` that is not a :class:`Circuit`, or a ``source``
         that is not a voltage or current source of the circuit.
     ParameterError
-        For ``values`` that are not a non-empty 1-D sequence of finite
-        numbers, a ``method`` that is not one of :data:`binlin.METHODS`,
+        For ``values`` that are not a non-empty 1-D sequence of values
+        the source takes (``values[k]: ...`` names the first that is not),
+        a ``method`` that is not one of :data:`binlin.METHODS`,
         ``warm_start``, ``progress`` or ``throw`` that is not a bool
         (``progress`` may be None), an option the sweep sets itself, or one
         :func:`binlin.solve` does not take.
@@ -300,16 +344,7 @@ def dc_sweep(
         raise ProblemError(
             f"source: {source!r} is a {type(element).__name__}; sweep a V or I source"
         )
-    xs = real_array(
-        values, "values", "a sequence of numbers (the source values)", error=ParameterError
-    )
-    if xs.ndim != 1:
-        raise ParameterError(
-            f"values: expected a 1-D sequence of source values, got shape {xs.shape} "
-            "(one sweep per call: give each sweep its own values)"
-        )
-    if xs.size == 0 or not np.all(np.isfinite(xs)):
-        raise ParameterError("values: need at least one value, all finite")
+    xs = _source_values(element, values)
     problem = circuit.to_lcp()
     show = (
         progress
