@@ -359,6 +359,7 @@ def test_a_boolean_is_refused_as_a_number(function, name, valid, call, flag):
 _SCENES = {
     "line_contact": lambda **kw: line_contact(_X, _G, E, LOAD, **kw),
     "influence_contact": lambda **kw: influence_contact(_W, _G, LOAD, dx=_DX, **kw),
+    "surface_contact": lambda **kw: surface_contact(_XS, _YS, _GS, 2e11, 1e-3, **kw),
 }
 
 
@@ -372,21 +373,28 @@ def test_throw_takes_only_a_bool(scene, value):
             _SCENES[scene](throw=value, max_iter=max_iter)
 
 
+#: options under which each scene is left unsolved: no iteration from a
+#: start that is wrong (the 16 x 16 paraboloid's first estimate is right)
+_UNSOLVED = {
+    "line_contact": {"max_iter": 0},
+    "influence_contact": {"max_iter": 0},
+    "surface_contact": {"max_iter": 0, "init": np.zeros(_GS.shape, bool)},
+}
+
+
 @pytest.mark.parametrize("scene", sorted(_SCENES))
 def test_throw_as_a_numpy_bool(scene):
-    assert not _SCENES[scene](throw=np.False_, max_iter=0).success
-    with pytest.raises(binlin.SolveError, match="contact scene not solved"):
-        _SCENES[scene](throw=np.True_, max_iter=0)
+    assert not _SCENES[scene](throw=np.False_, **_UNSOLVED[scene]).success
+    with pytest.raises(binlin.SolveError, match="contact scene not solved") as err:
+        _SCENES[scene](throw=np.True_, **_UNSOLVED[scene])
+    assert err.value.solution is not None and not err.value.solution.success
     assert _SCENES[scene](throw=np.True_).success
 
 
 _WARM = {
-    **{name: (scene, 41, "ContactResult") for name, scene in _SCENES.items()},
-    "surface_contact": (
-        lambda **kw: surface_contact(_XS, _YS, _GS, 2e11, 1e-3, **kw),
-        "16 x 16",
-        "SurfaceContact",
-    ),
+    "line_contact": (_SCENES["line_contact"], 41, "ContactResult"),
+    "influence_contact": (_SCENES["influence_contact"], 41, "ContactResult"),
+    "surface_contact": (_SCENES["surface_contact"], "16 x 16", "SurfaceContact"),
 }
 
 
@@ -419,6 +427,42 @@ def test_a_mask_or_a_previous_result_warm_starts(scene):
     for init in (first, first.in_contact, first.in_contact.tolist()):
         again = solve(init=init)
         assert again.success and np.array_equal(again.in_contact, first.in_contact)
+
+
+@pytest.mark.parametrize("scene", sorted(_SCENES))
+@pytest.mark.parametrize("method", ["auto", "factor", "lemke"])
+@pytest.mark.parametrize("policy", [None, "block", "safeguarded"])
+def test_every_scene_takes_the_solver_options_of_binlin_solve(scene, method, policy):
+    # the same options with the same meaning in 2-D and 3-D
+    res = _SCENES[scene](method=method, policy=policy, tol=1e-10, max_iter=500, throw=True)
+    assert res.success
+    assert res.solution.method.startswith(method if method != "auto" else "")
+
+
+@pytest.mark.parametrize("scene", sorted(_SCENES))
+@pytest.mark.parametrize(
+    ("option", "match"),
+    [
+        ({"method": "fast"}, "method: unknown 'fast'|method: unknown method 'fast'"),
+        ({"policy": "greedy"}, "policy: unknown policy 'greedy'"),
+        ({"policy": 3}, "policy: give a policy name"),
+        ({"tol": -1.0}, "tol"),
+        ({"max_iter": 2.5}, "max_iter: must be a non-negative integer"),
+    ],
+)
+def test_every_scene_checks_the_solver_options_alike(scene, option, match):
+    with pytest.raises(binlin.ParameterError, match=match):
+        _SCENES[scene](**option)
+
+
+@pytest.mark.parametrize("scene", sorted(_SCENES))
+def test_an_unknown_keyword_is_refused_listing_the_options(scene):
+    with pytest.raises(
+        binlin.ParameterError,
+        match=rf"max_stall, thorw: not an option of {scene}; its options are approach, .*"
+        r"method, init, tol, max_iter, policy and throw$",
+    ):
+        _SCENES[scene](thorw=True, max_stall=3)
 
 
 #: the string options of the contact functions: (option, error, call)

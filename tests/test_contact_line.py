@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from binlin import ParameterError, ProblemError, Solution
 from binlin.contact import influence_contact, line_contact, strip_kernel
 from binlin.contact.hertz import hertz_line
+from binlin.contact.toeplitz import ToeplitzOperator
 
 R, E_STAR, P = 0.01, 1.0e11, 1.0e5
 
@@ -313,3 +314,74 @@ def test_numbers_given_as_strings_are_read_and_kept_as_floats():
     ref = line_contact(x, x**2 / (2 * R), 1e11, 1e5)
     assert r.load == 1e5 and isinstance(r.load, float)
     np.testing.assert_array_equal(r.force, ref.force)
+
+
+def _unverified_fields_are_nan(r, prescribed_approach=None):
+    """The physical fields of a result that is not verified report no state."""
+    assert not r.success and not r.solution.success
+    for name in ("force", "pressure", "gap", "displacement"):
+        assert np.isnan(getattr(r, name)).all(), name
+    for name in ("total_force", "contact_width", "stored_energy", "peak_pressure"):
+        assert np.isnan(getattr(r, name)), name
+    if prescribed_approach is None:
+        assert np.isnan(r.approach)
+    else:
+        assert r.approach == prescribed_approach  # the input, not an answer
+    assert not r.in_contact.any() and r.contact_regions == [] and not r.reaches_grid_edge
+    assert np.isfinite(r.solution.z).all()  # the last iterate, kept for inspection
+    text = r.summary()
+    assert text.startswith("NOT verified (max_iterations); no contact state reported")
+    assert "energy fell" not in text and "zones in contact" not in text
+
+
+@pytest.mark.parametrize("control", ["load", "approach"])
+@pytest.mark.parametrize("max_iter", [0, 1])
+def test_an_unverified_result_reports_no_state(control, max_iter):
+    _, x, v = _cylinder(10.3)
+    ref = line_contact(x, v, E_STAR, P)
+    given = {"load": P} if control == "load" else {"approach": ref.approach}
+    # from a start far from the answer, so that max_iter stops the pivoting
+    start = np.zeros(x.size, bool)
+    start[x.size // 2] = True
+    r = line_contact(x, v, E_STAR, **given, max_iter=max_iter, init=start)
+    _unverified_fields_are_nan(r, None if control == "load" else ref.approach)
+    # a warm start from it continues from its last iterate, to the answer
+    again = line_contact(x, v, E_STAR, **given, init=r)
+    assert again.success
+    np.testing.assert_allclose(again.force, ref.force, rtol=0, atol=1e-9 * ref.force.max())
+
+
+def test_an_unverified_influence_scene_reports_no_state():
+    _, x, v = _cylinder(10.3)
+    dx = x[1] - x[0]
+    r = influence_contact(
+        ToeplitzOperator(strip_kernel(x.size, dx, E_STAR)), v, P, dx=dx, max_iter=0
+    )
+    _unverified_fields_are_nan(r)
+
+
+@pytest.mark.parametrize(
+    ("load", "shift", "edge"),
+    [
+        (1e5, 0.0, False),  # a Hertz band well inside the grid
+        (1e7, 0.0, True),  # every zone: the half-width is twice the grid's half-span
+        (1e5, 0.45e-3, True),  # a cylinder whose band crosses the first zone
+    ],
+)
+def test_a_contact_that_reaches_the_edge_of_the_grid_is_flagged(load, shift, edge):
+    x = np.linspace(-0.5e-3, 0.5e-3, 201)
+    v = (x + shift) ** 2 / (2 * R)
+    r = line_contact(x, v, 1.15e11, load)
+    assert r.success and r.half_space
+    assert r.reaches_grid_edge is edge
+    if shift:  # only the first zone's end
+        assert r.in_contact[0] and not r.in_contact[-1]
+    else:
+        assert r.in_contact.all() == edge
+    assert ("the grid may be too small for the load" in r.summary()) is edge
+    # the same W through influence_contact may be the whole body (a roll
+    # barrel): the edge is flagged, no truncation is suggested
+    dx = x[1] - x[0]
+    w = influence_contact(ToeplitzOperator(strip_kernel(x.size, dx, 1.15e11)), v, load, dx=dx)
+    assert w.success and not w.half_space and w.reaches_grid_edge is edge
+    assert "grid may be too small" not in w.summary()

@@ -490,7 +490,102 @@ def test_surface_energy_fell_is_none_where_section_5_does_not_apply(monkeypatch)
     from binlin.engine import driver
 
     real_solve = driver.solve
-    monkeypatch.setattr(driver, "solve", lambda p, **kw: real_solve(p, **kw, method="lemke"))
+    monkeypatch.setattr(driver, "solve", lambda p, **kw: real_solve(p, **{**kw, "method": "lemke"}))
     res = surface_contact(x, y, gap, 2e11, 3e-3, init=np.zeros(gap.shape, dtype=bool))
     assert res.success and res.solution.method.startswith("lemke")
     assert res.energy_fell is None
+
+
+@pytest.mark.parametrize("method", ["fft", "engine", "auto", "factor"])
+@pytest.mark.parametrize("start", ["estimate", "one zone"])
+@pytest.mark.parametrize("max_iter", [None, 0, 1, 3])
+def test_a_given_max_iter_bounds_every_stage(monkeypatch, method, start, max_iter):
+    # the coarse grids' estimate, the kernel-level iteration and binlin.solve
+    # (from the start, or as the fallback of a stalled iteration) each get it
+    import binlin.contact.surface as surface
+    from binlin.engine import driver
+
+    x, gap, E_star, P, _, _ = _sphere(64)
+    calls = []
+    real_iterate, real_solve = surface._iterate, driver.solve
+
+    def iterate(level, active, score, tol, limit, *args):
+        calls.append(("coarse" if level.nx < 64 else "fine", limit))
+        return real_iterate(level, active, score, tol, limit, *args)
+
+    def solve(problem, **kw):
+        calls.append(("engine", kw["max_iter"]))
+        return real_solve(problem, **kw)
+
+    monkeypatch.setattr(surface, "_iterate", iterate)
+    monkeypatch.setattr(driver, "solve", solve)
+    init = None
+    if start == "one zone":
+        init = np.zeros(gap.shape, bool)
+        init[32, 32] = True  # far from the answer's 120 zones: the fft stage stalls
+    res = surface_contact(x, x, gap, E_star, P, method=method, init=init, max_iter=max_iter)
+    expected = {
+        "coarse": 50 if max_iter is None else max_iter,
+        "fine": 200 if max_iter is None else max_iter,
+        "engine": max_iter,
+    }
+    assert calls and all(limit == expected[stage] for stage, limit in calls), calls
+    if method != "fft":
+        assert [stage for stage, _ in calls].count("engine") == 1
+    if max_iter is not None:
+        assert res.solution.iterations <= max_iter
+    if max_iter is None or max_iter == 3:
+        assert res.success  # unbounded, or enough from the coarse estimate
+    if max_iter == 0 and start == "one zone":
+        assert not res.success and res.solution.status is binlin.Status.MAX_ITERATIONS
+
+
+@pytest.mark.parametrize("method", ["fft", "engine"])
+@pytest.mark.parametrize("control", ["load", "approach"])
+def test_an_unverified_surface_result_reports_no_state(method, control):
+    x, gap, E_star, P, _, _ = _sphere(32)
+    ref = surface_contact(x, x, gap, E_star, P)
+    given = {"load": P} if control == "load" else {"approach": ref.approach}
+    start = np.zeros(gap.shape, bool)
+    start[16, 16] = True
+    r = surface_contact(x, x, gap, E_star, **given, method=method, init=start, max_iter=0)
+    assert not r.success and not r.solution.success
+    for name in ("pressure", "gap", "displacement", "force"):
+        assert np.isnan(getattr(r, name)).all(), name
+    for name in ("total_force", "contact_area", "stored_energy"):
+        assert np.isnan(getattr(r, name)), name
+    if control == "load":
+        assert np.isnan(r.approach) and r.load == P
+    else:
+        assert r.approach == ref.approach and np.isnan(r.load)  # the force it needs: unknown
+    assert r.n_contact == 0 and not r.reaches_grid_edge
+    assert np.isfinite(r.solution.z).all() and not r.verification["ok"]
+    text = r.summary()
+    assert "NOT verified" in text and "no contact state reported" in text
+    assert "contact area" not in text
+    # the last iterate warm-starts a solve that reaches the answer
+    again = surface_contact(x, x, gap, E_star, **given, method=method, init=r)
+    assert again.success
+    np.testing.assert_array_equal(again.in_contact, ref.in_contact)
+    np.testing.assert_allclose(again.pressure, ref.pressure, rtol=0, atol=1e-8 * ref.pressure.max())
+
+
+@pytest.mark.parametrize(
+    ("load", "on_first_row", "edge"),
+    [
+        (20.0, False, False),  # a Hertz disc well inside the grid
+        (1e4, False, True),  # every zone
+        (20.0, True, True),  # a sphere centred on the first row: its disc is cut
+    ],
+)
+def test_a_surface_contact_that_reaches_the_edge_of_the_grid_is_flagged(load, on_first_row, edge):
+    x = np.linspace(-0.5e-3, 0.5e-3, 32)
+    x0 = x[0] if on_first_row else 0.0
+    gap = ((x[:, None] - x0) ** 2 + x[None, :] ** 2) / (2 * 0.01)
+    r = surface_contact(x, x, gap, 1.15e11, load)
+    assert r.success and r.reaches_grid_edge is edge
+    if on_first_row:
+        assert r.in_contact[0].any() and not r.in_contact[-1].any()
+    else:
+        assert r.in_contact.all() == edge
+    assert ("the grid may be too small for the load" in r.summary()) is edge

@@ -5,7 +5,8 @@ scene's internal scales out of the floating-point range)."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import inspect
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -19,6 +20,7 @@ __all__ = [
     "count",
     "finite",
     "finite_array",
+    "no_unknown_options",
     "positive",
     "representable_scales",
     "scales_in_range",
@@ -102,6 +104,26 @@ def choice(
         listed = f"{', '.join(map(repr, head))} or {last!r}" if head else repr(last)
         raise error(f"{name}: unknown {value!r}; choose {listed}")
     return value
+
+
+def no_unknown_options(unknown: dict[str, Any], function: Callable[..., Any]) -> None:
+    """Refuse the keywords ``unknown`` that ``function`` (a scene's entry
+    point, which gathers them in ``**unknown``) does not take, as
+    :func:`binlin.solve` refuses them.
+
+    Raises
+    ------
+    ParameterError
+        Naming the unknown keywords and listing ``function``'s keyword-only
+        options (read from its signature, so the list cannot fall behind).
+    """
+    if unknown:
+        params = inspect.signature(function).parameters.values()
+        *head, last = [p.name for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY]
+        raise ParameterError(
+            f"{', '.join(sorted(unknown))}: not an option of {function.__name__}; its options "
+            f"are {', '.join(head)} and {last}"
+        )
 
 
 def zone_mask(value: Any, shape: tuple[int, ...], name: str, result: str) -> np.ndarray:

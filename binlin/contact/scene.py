@@ -71,6 +71,7 @@ from .checks import (
     choice,
     finite,
     finite_array,
+    no_unknown_options,
     positive,
     scales_in_range,
     uniform_spacing,
@@ -87,9 +88,13 @@ __all__ = [
     "reversal_energy_fell",
 ]
 
-#: relative deviation of the spacing allowed before a grid counts as non-uniform
 #: relative slack on the exclusion bound, against rounding in W and v
 _BOUND_SLACK = 1e-9
+#: the summaries' note on a half-space's contact that reaches the edge of the grid
+EDGE_NOTE = (
+    "contact reaches the edge of the grid, where the model ends: it may extend beyond it "
+    "(the grid may be too small for the load); extend the grid"
+)
 
 
 def result_verdict(success: bool, solution: Solution) -> str:
@@ -116,6 +121,16 @@ def result_verdict(success: bool, solution: Solution) -> str:
 class ContactResult:
     """The outcome of a contact scene, in SI units.
 
+    A result that is not verified (``success`` False) reports no contact
+    state, as a truss reports none it could not verify (and as
+    ``docs/new_system.md`` asks of every system): ``force``, ``pressure``,
+    ``gap``, ``displacement``, ``total_force``, ``contact_width``,
+    ``stored_energy`` and, under load control, ``approach`` are NaN,
+    ``in_contact`` is all False and ``contact_regions`` is empty. The
+    engine's last iterate stays in ``solution`` for inspection (scaled:
+    ``force_scale``, ``length_scale``), and ``init=`` given the result
+    continues from it.
+
     Attributes
     ----------
     x : ndarray
@@ -133,7 +148,7 @@ class ContactResult:
         ``D`` (m); in plane strain it depends on the datum of the influence
         function (``ref_radius``), the forces do not.
     in_contact : ndarray of bool
-        Zones in contact.
+        Zones in contact (none when not verified).
     total_force : float
         ``sum(force)``; equals the load (checked: ``force_balance_error``).
     load : float or None
@@ -142,6 +157,12 @@ class ContactResult:
         ``dx`` times the number of zones in contact (m).
     contact_regions : list of (float, float)
         ``(x_start, x_end)`` of each separate run of contact, zone edges (m).
+    half_space : bool
+        The zones are a window of an elastic half-plane (:func:`line_contact`),
+        so nothing beyond the grid is modelled and a contact that reaches its
+        edge may be cut off by it (:attr:`reaches_grid_edge`); False for a
+        ``W`` given to :func:`influence_contact`, whose zones may be the
+        whole body (a roll barrel).
     stored_energy : float
         Elastic strain energy ``f' u / 2`` (J/m for a line contact), which
         equals ``(F D - f'v) / 2`` (``u = D - v`` where ``f > 0``). Like
@@ -152,7 +173,9 @@ class ContactResult:
         datum-free. (A beam or three-dimensional ``W`` has no such datum.)
     energy_history : ndarray
         The paper's ``U = F x D`` (eq. 26) at each iteration (empty under
-        approach control, where there is no equality row).
+        approach control, where there is no equality row); a record of the
+        iterations made, kept when the result is not verified, as is
+        ``energy_fell``.
     energy_fell : bool or None
         Whether ``U`` decreased strictly at every reversal iteration of the
         paper's method (vacuously True when the first estimate was already
@@ -177,7 +200,9 @@ class ContactResult:
     force_scale, length_scale : float
         ``F_s`` and ``L_s`` of the internal scaling.
     force_balance_error : float
-        ``|sum f - F| / F`` (0 under approach control).
+        ``|sum f - F| / F`` (0 under approach control), of the last iterate
+        when the result is not verified: one of the checks behind
+        ``success``.
     """
 
     x: np.ndarray
@@ -191,6 +216,7 @@ class ContactResult:
     load: float | None
     contact_width: float
     contact_regions: list[tuple[float, float]]
+    half_space: bool
     stored_energy: float
     energy_history: np.ndarray
     energy_fell: bool | None
@@ -214,8 +240,32 @@ class ContactResult:
         """Iterations of the pivot engine."""
         return self.solution.iterations
 
+    @property
+    def reaches_grid_edge(self) -> bool:
+        """Whether the first or the last zone is in contact: the contact
+        reaches the edge of the modelled grid (every zone in contact
+        included). For a window of a half-plane (:attr:`half_space`) the
+        contact may then extend beyond the grid, which may be too small for
+        the load; :meth:`summary` says so."""
+        return bool(self.in_contact[0] or self.in_contact[-1])
+
     def summary(self) -> str:
-        """A few lines: status, contact, force balance, energy."""
+        """A few lines: the verdict and, for a verified result, the contact,
+        force balance and energy, with a note when a half-plane's contact
+        reaches the edge of the grid; for one not verified, that no state is
+        reported and why."""
+        verdict = f"{result_verdict(self.success, self.solution)} ({self.status.value})"
+        if not self.success:
+            why = (
+                f"the force balance failed (error {self.force_balance_error:.1e})"
+                if self.solution.success
+                else self.solution.message
+            )
+            return (
+                f"{verdict}; no contact state reported (its fields are NaN; the last iterate, "
+                f"in scaled units, is in .solution); modelled {self.n_modelled} of "
+                f"{self.n_zones} zones, {self.iterations} iterations\n{why}"
+            )
         if self.energy_fell is None:
             fell = (
                 "n/a (approach control)"
@@ -224,8 +274,9 @@ class ContactResult:
             )
         else:
             fell = "yes" if self.energy_fell else "NO"
+        edge = f"\n{EDGE_NOTE}" if self.half_space and self.reaches_grid_edge else ""
         return (
-            f"{result_verdict(self.success, self.solution)} ({self.status.value}); "
+            f"{verdict}; "
             f"{int(self.in_contact.sum())} of {self.n_zones} zones in contact "
             f"({len(self.contact_regions)} region(s), width {self.contact_width:.4g} m); "
             f"modelled {self.n_modelled} zones\n"
@@ -233,6 +284,7 @@ class ContactResult:
             f"(balance error {self.force_balance_error:.1e}), "
             f"peak pressure {self.peak_pressure:.6g}; "
             f"{self.iterations} iterations, energy fell every iteration: {fell}"
+            f"{edge}"
         )
 
 
@@ -359,7 +411,9 @@ def _init_rows(init: Any, n: int, keep: np.ndarray) -> Any:
             raise ProblemError(
                 f"init: the previous ContactResult has {init.n_zones} zones, this scene {n}"
             )
-        mask = init.in_contact
+        # its solution's branch choice: in_contact of a verified result, and
+        # the last iterate of one that is not (which reports no contact)
+        mask = init.solution.active[:n]
     else:
         mask = zone_mask(init, (n,), "init", "ContactResult")
     return np.flatnonzero(mask[keep])
@@ -380,6 +434,7 @@ def influence_contact(
     max_iter: int | None = None,
     policy: str | None = None,
     throw: bool = False,
+    **unknown: Any,
 ) -> ContactResult:
     """Solve a contact scene for any weighting-function matrix ``W``.
 
@@ -408,7 +463,12 @@ def influence_contact(
     method, init, tol, max_iter, policy, throw
         As for :func:`binlin.solve`; ``init`` is a boolean mask over the
         zones assumed in contact, or a previous :class:`ContactResult`
-        (warm start).
+        (warm start from its solution's branch choice, also when it was not
+        verified). With ``throw`` a result that is not verified raises
+        :class:`~binlin.SolveError` instead.
+    **unknown
+        Refused with a :class:`~binlin.ParameterError` naming them and
+        listing the options, as by :func:`binlin.solve`.
 
     Returns
     -------
@@ -424,14 +484,18 @@ def influence_contact(
         ``approach``, or an ``init`` that is neither a boolean mask over the
         zones nor a previous :class:`ContactResult`.
     ParameterError
-        For bad solver options, a ``reduce`` or ``throw`` that is not a
-        bool, or when a scale of the scene or of what it reports (zone
-        force and length, displacement and approach, stored energy
-        ``F x D``, pressure) leaves the floating-point range; it names the
-        input contributing most to it: ``load`` or ``approach``, ``W``,
-        ``gap`` or ``dx``.
+        For bad solver options or an unknown keyword, a ``reduce`` or
+        ``throw`` that is not a bool, or when a scale of the scene or of
+        what it reports (zone force and length, displacement and approach,
+        stored energy ``F x D``, pressure) leaves the floating-point range;
+        it names the input contributing most to it: ``load`` or
+        ``approach``, ``W``, ``gap`` or ``dx``.
+    SolveError
+        With ``throw``, when the result is not verified; the Solution is
+        its ``solution``.
     """
     t0 = time.perf_counter()
+    no_unknown_options(unknown, influence_contact)
     try:
         op = as_operator(W)
     except ProblemError as exc:  # as_operator names its argument M; here it is W
@@ -460,6 +524,7 @@ def influence_contact(
         ("W (its largest diagonal entry)", w_max, 1.0, "give W in m per unit zone force"),
         ("dx", dx, "give the zone width in m"),
         t0,
+        half_space=False,
         reduce=reduce,
         method=method,
         init=init,
@@ -567,6 +632,7 @@ def _scene(
     width: tuple[str, float, str],
     t0: float,
     *,
+    half_space: bool,
     reduce: bool,
     method: str,
     init: Any,
@@ -578,7 +644,8 @@ def _scene(
     """The scene of :func:`influence_contact` for checked inputs (``w_max``:
     the largest diagonal entry of ``op``, positive); ``modulus`` and
     ``width`` name the inputs that set the scale of ``W`` and the zone width
-    (see :func:`_check_scales`)."""
+    (see :func:`_check_scales`); ``half_space``: the zones are a window of
+    a half-plane (:attr:`ContactResult.half_space`)."""
     n = op.n
     # checked even when no zone can close and nothing is solved
     tol_eff, _ = checked_options(method, tol, max_iter, policy)
@@ -680,14 +747,18 @@ def _scene(
         )
 
     f = sol.z[:n] * Fs
-    D = float(-sol.z[n] * Ls + v0) if F is not None else D_given
-    u = (Ws.matvec(sol.z[:n])) * Ls
-    d = sol.w[:n] * Ls
-    in_contact = sol.active[:n].copy()
-    total = float(f.sum())
-    balance = abs(total - F) / F if F is not None else 0.0
-    energy = (sol.energy_history * Fs * Ls + F * v0) if F is not None else np.empty(0)
+    balance = abs(float(f.sum()) - F) / F if F is not None else 0.0
     success = bool(sol.success and balance <= max(tol_eff, 1e-12) * 10)
+    if success:
+        D = float(-sol.z[n] * Ls + v0) if F is not None else D_given
+        u = (Ws.matvec(sol.z[:n])) * Ls
+        d = sol.w[:n] * Ls
+        in_contact = sol.active[:n].copy()
+    else:  # no state is reported (the iterate stays in sol)
+        f, u, d = (np.full(n, np.nan) for _ in range(3))
+        D = np.nan if F is not None else D_given
+        in_contact = np.zeros(n, bool)
+    energy = (sol.energy_history * Fs * Ls + F * v0) if F is not None else np.empty(0)
     result = ContactResult(
         x=xs,
         force=f,
@@ -696,10 +767,11 @@ def _scene(
         displacement=u,
         approach=D,
         in_contact=in_contact,
-        total_force=total,
+        total_force=float(f.sum()),
         load=F,
-        contact_width=float(in_contact.sum() * dx),
+        contact_width=float(in_contact.sum() * dx) if success else np.nan,
         contact_regions=_regions(xs, dx, in_contact),
+        half_space=half_space,
         stored_energy=float(0.5 * f @ u),
         energy_history=energy,
         energy_fell=reversal_energy_fell(sol.trace),
@@ -739,6 +811,7 @@ def line_contact(
     max_iter: int | None = None,
     policy: str | None = None,
     throw: bool = False,
+    **unknown: Any,
 ) -> ContactResult:
     r"""Frictionless plane-strain line contact of a body on a flat.
 
@@ -762,7 +835,8 @@ def line_contact(
         at the zone centres (:func:`~binlin.contact.flamant_kernel`).
     ref_radius : float, optional
         Datum of the plane-strain displacement (m): zero displacement at this
-        distance from a load; default the span of the grid. Changes ``D``
+        distance from a load; default the span of the grid, ``n dx`` (the
+        zones' extent edge to edge, ``x[-1] - x[0] + dx``). Changes ``D``
         (and ``displacement``, ``stored_energy``), not the forces. Under
         approach control it must make ``W`` positive definite, i.e. exceed
         the grid's logarithmic capacity (just under a quarter of the span):
@@ -774,13 +848,21 @@ def line_contact(
         Leave out zones that cannot close under the load (rigorous bound, see
         :mod:`binlin.contact.scene`); the answer is verified on every zone.
     method, init, tol, max_iter, policy, throw
-        As for :func:`binlin.solve` (``init``: zone mask or previous result).
+        As for :func:`binlin.solve`, and as for
+        :func:`~binlin.contact.surface_contact` (``init``: zone mask or
+        previous result; ``throw``: raise :class:`~binlin.SolveError` for a
+        result that is not verified).
+    **unknown
+        Refused with a :class:`~binlin.ParameterError` naming them and
+        listing the options, as by :func:`binlin.solve`.
 
     Returns
     -------
     ContactResult
         ``pressure`` (Pa), ``approach`` (m), ``in_contact``, ``solution`` and
-        the other fields listed there.
+        the other fields listed there (NaN when the result is not verified);
+        ``reaches_grid_edge`` tells whether the contact reaches the first or
+        last zone, where the grid may be too small for the load.
 
     Raises
     ------
@@ -795,12 +877,15 @@ def line_contact(
         under approach control, one for which ``W`` is not positive definite
         (a prescribed approach then has more than one answer).
     ParameterError
-        For bad solver options, a ``reduce`` or ``throw`` that is not a
-        bool, or when a scale of the scene or of what it reports (zone
-        force and length, displacement and approach, stored energy,
-        pressure) leaves the floating-point range; it names the input
-        contributing most to it: ``load`` or ``approach``, ``E_star``,
-        ``gap`` or ``x``.
+        For bad solver options or an unknown keyword, a ``reduce`` or
+        ``throw`` that is not a bool, or when a scale of the scene or of
+        what it reports (zone force and length, displacement and approach,
+        stored energy, pressure) leaves the floating-point range; it names
+        the input contributing most to it: ``load`` or ``approach``,
+        ``E_star``, ``gap`` or ``x``.
+    SolveError
+        With ``throw``, when the result is not verified; the Solution is
+        its ``solution``.
 
     Examples
     --------
@@ -812,6 +897,7 @@ def line_contact(
     (True, 100000)
     """
     t0 = time.perf_counter()
+    no_unknown_options(unknown, line_contact)
     xs, dx = uniform_spacing(x)
     v = _finite_vector(gap, xs.size, "gap")
     E_star = positive(E_star, "E_star", "give the effective modulus in Pa (combined_modulus)")
@@ -863,6 +949,7 @@ def line_contact(
         ("E_star", E_star, -1.0, "give the modulus in Pa, on the scale of the load and the gaps"),
         ("x (its zone width)", dx, "give the zone centres in m"),
         t0,
+        half_space=True,
         reduce=reduce,
         method=method,
         init=init,

@@ -90,13 +90,14 @@ import numpy as np
 from scipy.linalg import blas, lapack
 
 from ..arrays import real_array
-from ..engine.driver import checked_max_iter
+from ..engine.driver import METHODS, checked_options
+from ..engine.policies import AbstractPolicy
 from ..engine.threads import parallel, serial
-from ..errors import ParameterError, ProblemError
+from ..errors import ParameterError, ProblemError, SolveError
 from ..flags import check_flag
 from ..operators import BorderedOperator, DenseOperator
 from ..problem import LCP
-from ..solution import IterationRecord, Solution, Status, checked_tol
+from ..solution import IterationRecord, Solution, Status
 from .block_toeplitz import BlockToeplitzOperator
 from .checks import (
     CONTROL_HINT,
@@ -104,17 +105,17 @@ from .checks import (
     count,
     finite,
     finite_array,
+    no_unknown_options,
     positive,
     scales_in_range,
     uniform_spacing,
     zone_mask,
 )
 from .love import love_rectangle
-from .scene import result_verdict, reversal_energy_fell
+from .scene import EDGE_NOTE, result_verdict, reversal_energy_fell
 
 __all__ = ["surface_contact", "SurfaceContact", "love_kernel", "deformation_bound"]
 
-#: relative tolerance on the spacing of a "uniform" grid
 #: grids of at most this many zones are solved directly (no coarser estimate)
 _COARSEST = 1024
 #: block-pivot steps without fewer mis-specified zones before the engine takes over
@@ -130,8 +131,12 @@ _REFINE_RTOL, _REFINE_STEPS = 1e-12, 8
 _DIRECT_RATIO = 1e4
 #: conjugate-gradient step limit for one iterate
 _CG_MAX_STEPS = 5000
-#: default iteration limit of the kernel-level iteration
-_MAX_ITER = 200
+#: default iteration limit of the kernel-level iteration, and that of each
+#: coarser grid's (the first estimate needs no more than a rough answer)
+_MAX_ITER, _COARSE_MAX_ITER = 200, 50
+#: the methods of :func:`surface_contact`: the kernel-level iteration, or
+#: binlin.solve's on the reduced LCP ("engine": its default, "auto")
+_METHODS = ("fft", "engine", *METHODS)
 
 
 def love_kernel(nx: int, ny: int, dx: float, dy: float, E_star: float = 1.0) -> np.ndarray:
@@ -216,6 +221,15 @@ class SurfaceContact:
     """The result of :func:`surface_contact` (SI units; arrays shaped like
     the input gap; names as in :class:`binlin.contact.ContactResult`).
 
+    A result that is not verified (``success`` False) reports no contact
+    state, as :class:`~binlin.contact.ContactResult` does: ``pressure``,
+    ``gap``, ``displacement``, ``total_force``, ``contact_area``,
+    ``stored_energy``, under load control ``approach`` and under approach
+    control ``load`` are NaN, and ``in_contact`` is all False. The last
+    iterate stays in ``solution`` for inspection (scaled:
+    ``pressure_scale``, ``length_scale``), its residuals in
+    ``verification``, and ``init=`` given the result continues from it.
+
     Attributes
     ----------
     x, y : ndarray
@@ -229,7 +243,8 @@ class SurfaceContact:
     approach : float
         Rigid-body approach ``D`` (m), measured on the datum of ``initial_gap``.
     in_contact : ndarray of bool
-        The contact mask (zones whose pressure is basic).
+        The contact mask (zones whose pressure is basic; none when not
+        verified).
     gap : ndarray
         Deformed separation ``d = g + u - D`` (m, eq. 2), zero in contact.
     displacement : ndarray
@@ -247,10 +262,15 @@ class SurfaceContact:
         :attr:`deformation_bound`).
     deformation_bound : float
         ``delta_b`` (m): the bound on ``D - min(g)`` used to leave zones out.
+    length_scale, pressure_scale : float
+        The internal scales ``L`` (m) and ``P`` (Pa) of ``solution``'s
+        lengths and pressures.
     solution : Solution
-        The certified solution of the reduced LCP (scaled units).
+        The certified solution of the reduced LCP (scaled units; rows: the
+        ``modelled`` zones in grid order, then ``-D`` under load control).
     verification : dict
-        Physical residuals on all zones, relative: ``penetration``
+        Physical residuals on all zones (of the last iterate when the
+        result is not verified), relative: ``penetration``
         (``max(-d) / L``), ``tension`` (``max(-p) / max p``),
         ``complementarity`` (``max |p d| / (max p L)``), ``force``
         (``|sum(p) dx dy - F| / F``), and ``ok``.
@@ -273,6 +293,8 @@ class SurfaceContact:
     stored_energy: float
     modelled: np.ndarray
     deformation_bound: float
+    length_scale: float
+    pressure_scale: float
     solution: Solution = field(repr=False)
     verification: dict = field(repr=False)
     success: bool = False
@@ -299,6 +321,16 @@ class SurfaceContact:
         return int(self.modelled.sum())
 
     @property
+    def reaches_grid_edge(self) -> bool:
+        """Whether a zone on the boundary of the grid (its first or last row
+        or column) is in contact: the contact reaches the edge of the
+        modelled grid, beyond which nothing is modelled, so it may extend
+        further (the grid may be too small for the load); :meth:`summary`
+        says so."""
+        c = self.in_contact
+        return bool(c[0].any() or c[-1].any() or c[:, 0].any() or c[:, -1].any())
+
+    @property
     def energy_history(self) -> np.ndarray:
         """The paper's ``U = F x D`` (eq. 26, scaled units) at each iteration
         (empty under approach control, which has no equality row)."""
@@ -315,20 +347,34 @@ class SurfaceContact:
         return reversal_energy_fell(self.solution.trace)
 
     def summary(self) -> str:
-        """A short multi-line report."""
+        """A short multi-line report: for a verified result the contact,
+        with a note when it reaches the edge of the grid; for one not
+        verified, that no state is reported and why."""
         v = self.verification
+        if self.success:
+            state = (
+                f"load {self.load:.6g} N, total force {self.total_force:.6g} N, "
+                f"approach {self.approach:.6g} m, contact area {self.contact_area:.6g} m^2, "
+                f"peak pressure {self.pressure.max():.6g} Pa\n"
+            )
+        else:
+            why = "" if self.solution.success else f": {self.solution.message}"
+            state = (
+                "no contact state reported (its fields are NaN; the last iterate, in scaled "
+                f"units, is in .solution): {self.solution.status.value}{why}\n"
+            )
+        edge = f"\n{EDGE_NOTE}" if self.reaches_grid_edge else ""
         return (
             f"surface contact on {self.gap.shape[0]} x {self.gap.shape[1]} zones "
-            f"({int(self.modelled.sum())} modelled, {self.n_contact} in contact): "
+            f"({self.n_modelled} modelled, {self.n_contact} in contact): "
             f"{result_verdict(self.success, self.solution)}\n"
-            f"load {self.load:.6g} N, total force {self.total_force:.6g} N, "
-            f"approach {self.approach:.6g} m, contact area {self.contact_area:.6g} m^2, "
-            f"peak pressure {self.pressure.max():.6g} Pa\n"
+            f"{state}"
             f"solver: {self.solution.method}, {self.solution.iterations} iterations, "
             f"{self.seconds:.4g} s; "
             f"certificate: {self.solution.certificate}\n"
             f"all zones: penetration {v['penetration']:.1e}, tension {v['tension']:.1e}, "
             f"complementarity {v['complementarity']:.1e}, force {v['force']:.1e}"
+            f"{edge}"
         )
 
 
@@ -588,7 +634,9 @@ def _iterate(
         it += 1
 
 
-def _estimate(level: _Level, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+def _estimate(
+    level: _Level, tol: float, max_iter: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """First estimate of the contact mask, a score ordering the zones from
     deep inside the contact to outside it, and a guess of the (scaled)
     pressure where there is one.
@@ -597,7 +645,7 @@ def _estimate(level: _Level, tol: float) -> tuple[np.ndarray, np.ndarray, np.nda
     pressure interpolated bilinearly (mask: positive pressure; score and
     guess: the pressure). On the coarsest grid: the ``m`` zones of least gap that attain
     the deformation bound (load control) or the zones with ``g < D``, scored
-    by ``-g``."""
+    by ``-g``. Each coarser grid's iteration is limited to ``max_iter``."""
     nx, ny = level.nx, level.ny
     if nx * ny <= _COARSEST or min(nx, ny) < 8:
         if level.s is None:
@@ -613,8 +661,8 @@ def _estimate(level: _Level, tol: float) -> tuple[np.ndarray, np.ndarray, np.nda
     coarse = _Level(
         qc, 2 * level.dx, 2 * level.dy, level.h, None if level.s is None else level.s / 4, cc
     )
-    mask, score, guess = _estimate(coarse, tol)
-    _, _, p, _ = _iterate(coarse, mask, score, tol, 50, None, guess)
+    mask, score, guess = _estimate(coarse, tol, max_iter)
+    _, _, p, _ = _iterate(coarse, mask, score, tol, max_iter, None, guess)
     pc = p.reshape(qc.shape)
     fi, fj = np.arange(nx) / 2.0, np.arange(ny) / 2.0
     i0 = np.minimum(fi.astype(int), pc.shape[0] - 1)
@@ -636,11 +684,14 @@ def surface_contact(
     load: float | None = None,
     *,
     approach: float | None = None,
-    tol: float | None = None,
+    dense: bool = False,
     method: str = "fft",
     init: Any = None,
-    dense: bool = False,
+    tol: float | None = None,
     max_iter: int | None = None,
+    policy: str | AbstractPolicy | None = None,
+    throw: bool = False,
+    **unknown: Any,
 ) -> SurfaceContact:
     r"""Frictionless contact of an elastic half-space with a rigid flat on a
     uniform grid (see the module docstring for the model, the bound that
@@ -665,27 +716,47 @@ def surface_contact(
         (``D <= min(gap)``) is no error: no pressure anywhere (at
         ``D = min(gap)`` the zone of least gap touches, unloaded, and may
         be reported in contact with zero pressure).
-    tol : float, optional
-        Relative tolerance of the pivoting and of the certificate (default
-        ``binlin.DEFAULT_TOL = 1e-9``).
-    method : {"fft", "engine"}
-        ``"fft"`` (default): the kernel-level iteration of this module (FFT
-        gap, Cholesky of the active block), falling back to the engine if it
-        stalls. ``"engine"``: :func:`binlin.solve` on the reduced LCP.
-    init : bool array shaped like ``gap`` or SurfaceContact, optional
-        First estimate of the contact (warm start for load sweeps); default
-        the coarse-grid estimate.
     dense : bool
         Hold the reduced LCP's matrix densely (for cross-checks; the default
         lazy block-Toeplitz operator never builds it).
+    method : {"fft", "engine", "auto", "factor", "storage", "resolve", "schur", "lemke"}
+        ``"fft"`` (default): the kernel-level iteration of this module (FFT
+        gap, Cholesky of the active block), falling back to
+        :func:`binlin.solve` (``method="auto"``) from its last active set if
+        it stalls. A method of :func:`binlin.solve` (as for
+        :func:`~binlin.contact.line_contact`): that method on the reduced
+        LCP, from the same first estimate; ``"engine"`` is ``"auto"``.
+    init : bool array shaped like ``gap`` or SurfaceContact, optional
+        First estimate of the contact (warm start for load sweeps): a mask,
+        or a previous result (its solution's active set and pressures, also
+        when it was not verified); default the coarse-grid estimate.
+    tol : float, optional
+        Relative tolerance of the pivoting and of the certificate (default
+        ``binlin.DEFAULT_TOL = 1e-9``).
     max_iter : int, optional
-        Iteration limit of the kernel-level iteration (default 200).
+        Iteration limit. Given, it bounds every stage on its own, as in
+        :func:`binlin.solve`: each coarser grid's iteration of the first
+        estimate (default 50), the kernel-level iteration (default 200) and
+        :func:`binlin.solve` (each of its stages; default its own).
+    policy : str or AbstractPolicy, optional
+        :func:`binlin.solve`'s pivoting rule, for its methods and for the
+        fallback of ``"fft"`` (whose own iteration is the paper's rule,
+        reversing every mis-specified zone).
+    throw : bool
+        Raise :class:`~binlin.SolveError` instead of returning a result that
+        is not verified (a bool).
+    **unknown
+        Refused with a :class:`~binlin.ParameterError` naming them and
+        listing the options, as by :func:`binlin.solve`.
 
     Returns
     -------
     SurfaceContact
-        Pressure, approach, contact mask, deformed gap, force, area, energy,
-        the certified :class:`~binlin.Solution` and the all-zone verification.
+        Pressure, approach, contact mask, deformed gap, force, area, energy
+        (NaN when not verified), the :class:`~binlin.Solution` and the
+        all-zone verification; ``reaches_grid_edge`` tells whether the
+        contact reaches the boundary of the grid, which may then be too
+        small for the load.
 
     Raises
     ------
@@ -697,11 +768,14 @@ def surface_contact(
         mask shaped like ``gap`` nor a previous result on the same grid. (An
         approach that closes no zone gives the contact-free answer.)
     ParameterError
-        For an unknown method, a bad tolerance or iteration limit, a
-        ``dense`` that is not a bool, or a
+        For an unknown method, policy or keyword, a bad tolerance or
+        iteration limit, a ``dense`` or ``throw`` that is not a bool, or a
         load, approach or modulus so far from the scale of the gaps and the
         grid that the scaled problem under- or overflows (naming the load
         or approach when its own scale is out of range, else ``E_star``).
+    SolveError
+        With ``throw``, when the result is not verified; the Solution is
+        its ``solution``.
 
     Examples
     --------
@@ -716,6 +790,7 @@ def surface_contact(
     (True, True)
     """
     t_start = time.perf_counter()
+    no_unknown_options(unknown, surface_contact)
     x, dx = uniform_spacing(x, "x")
     y, dy = uniform_spacing(y, "y")
     g = real_array(gap, "gap")
@@ -737,11 +812,14 @@ def surface_contact(
         load = positive(load, "load", "in N")
     else:
         D_pres = finite(approach, "approach", "the prescribed approach in m")
-    tol = checked_tol(tol)
-    limit = checked_max_iter(max_iter)
+    method = choice(method, "method", _METHODS, ParameterError)
+    engine_method = "auto" if method in ("fft", "engine") else method
+    tol, _ = checked_options(engine_method, tol, max_iter, policy)
     dense = bool(check_flag(dense, "dense"))
-    max_iter = _MAX_ITER if limit is None else int(limit)
-    method = choice(method, "method", ("fft", "engine"), ParameterError)
+    throw = bool(check_flag(throw, "throw"))
+    # a given limit bounds every stage on its own (as binlin.solve's does)
+    kernel_iter = _MAX_ITER if max_iter is None else int(max_iter)
+    coarse_iter = min(_COARSE_MAX_ITER, kernel_iter)
 
     nx, ny = g.shape
     dA, h = dx * dy, float(np.sqrt(dx * dy))
@@ -824,16 +902,19 @@ def surface_contact(
     with serial():
         guess = None
         if init is None:
-            est, score, guess = _estimate(level, tol)
+            est, score, guess = _estimate(level, tol, coarse_iter)
         else:
             if isinstance(init, SurfaceContact):
-                est = init.in_contact
-                if est.shape != g.shape:
+                if init.in_contact.shape != g.shape:
                     raise ProblemError(
-                        f"init: the previous SurfaceContact's grid is {est.shape}, "
+                        f"init: the previous SurfaceContact's grid is {init.in_contact.shape}, "
                         f"this one {g.shape}"
                     )
-                score = guess = init.pressure / P
+                # its solution's: the reported fields of one not verified are NaN
+                est, p_prev = _on_grid(
+                    init.solution, np.flatnonzero(init.modelled.ravel()), g.shape
+                )
+                score = guess = p_prev * (init.pressure_scale / P)
             else:
                 est = zone_mask(init, g.shape, "init", "SurfaceContact")
                 score = -q_grid
@@ -844,22 +925,34 @@ def surface_contact(
 
             mask = np.zeros(problem.n, dtype=bool)
             mask[row_of[np.flatnonzero(start.ravel())]] = True
-            return solve(problem, init=mask, tol=tol)
+            return solve(
+                problem,
+                method=engine_method,
+                init=mask,
+                tol=tol,
+                max_iter=max_iter,
+                policy=policy,
+            )
 
-        if method == "engine":
+        if method != "fft":
             sol = engine(est)
         else:
             records: list = []
-            status, act, p, D = _iterate(level, est, score, tol, max_iter, records, guess)
+            status, act, p, D = _iterate(level, est, score, tol, kernel_iter, records, guess)
             # a stalled or singular iteration, or an unverified answer: the engine
             # continues from the last active set
             if status == "solved":
                 sol = _solution(problem, row_of, s, act, p, D, records, tol, t_start)
             if status != "solved" or not sol.success:
                 sol = engine(act)
-        return _interpret(
+        result = _interpret(
             sol, x, y, g, E_star, load, D_pres, L, P, g_min, delta_b, level, C, t_start, tol
         )
+    if throw and not result.success:
+        raise SolveError(
+            f"contact scene not solved: {sol.status.value}: {sol.message}", solution=sol
+        )
+    return result
 
 
 def _solution(problem, row_of, s, act, p, D, records, tol, t_start) -> Solution:
@@ -905,12 +998,9 @@ def _interpret(
     nx, ny = g.shape
     dA = level.dx * level.dy
     nc = C.size
-    z = np.zeros(nx * ny)
-    z[C] = sol.z[:nc]
-    in_contact = np.zeros(nx * ny, dtype=bool)
-    in_contact[C] = sol.active[:nc]
-    pressure = (z * P).reshape(nx, ny)
-    u = level.op.convolve_grid(z.reshape(nx, ny)) * L
+    in_contact, z = _on_grid(sol, C, g.shape)
+    pressure = z * P
+    u = level.op.convolve_grid(z) * L
     D = g_min - float(sol.z[nc]) * L if load is not None else float(approach)
     d = g + u - D
     total = float(pressure.sum() * dA)
@@ -923,8 +1013,14 @@ def _interpret(
         "force": abs(total - load) / load if load is not None else 0.0,
     }
     verification["ok"] = bool(all(v <= tol for v in verification.values()))
-    deformed = d.copy()
-    deformed[in_contact.reshape(nx, ny)] = 0.0
+    success = bool(sol.success and verification["ok"])
+    if success:
+        d[in_contact] = 0.0
+    else:  # no state is reported (the iterate stays in sol)
+        pressure, u, d = (np.full(g.shape, np.nan) for _ in range(3))
+        D = np.nan if load is not None else D
+        in_contact = np.zeros(g.shape, dtype=bool)
+        total = np.nan
     modelled = np.zeros(nx * ny, dtype=bool)
     modelled[C] = True
     return SurfaceContact(
@@ -934,17 +1030,30 @@ def _interpret(
         E_star=E_star,
         pressure=pressure,
         approach=D,
-        in_contact=in_contact.reshape(nx, ny),
-        gap=deformed,
+        in_contact=in_contact,
+        gap=d,
         displacement=u,
         total_force=total,
         load=total if load is None else load,
-        contact_area=float(in_contact.sum() * dA),
+        contact_area=float(in_contact.sum() * dA) if success else np.nan,
         stored_energy=0.5 * float((pressure * u).sum() * dA),
         modelled=modelled.reshape(nx, ny),
         deformation_bound=delta_b,
+        length_scale=L,
+        pressure_scale=P,
         solution=sol,
         verification=verification,
-        success=bool(sol.success and verification["ok"]),
+        success=success,
         seconds=time.perf_counter() - t_start,
     )
+
+
+def _on_grid(sol: Solution, C: np.ndarray, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """The contact mask and scaled pressure on the grid of ``shape`` from
+    the reduced solution ``sol``, whose zones are the grid's ``C``."""
+    nc = C.size
+    mask = np.zeros(shape, dtype=bool)
+    z = np.zeros(shape)
+    mask.ravel()[C] = sol.active[:nc]
+    z.ravel()[C] = sol.z[:nc]
+    return mask, z
