@@ -18,7 +18,7 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from .engine.kernel import ACTIVE, LOWER
+from .engine.kernel import ACTIVE, LOWER, UPPER
 from .errors import ProblemError
 from .problem import LCP
 
@@ -58,8 +58,9 @@ class BinarySystem(ABC):
         (current, reverse voltage), (plastic multiplier, yield margin).
 
     Subclasses implement :attr:`n_zones`, :meth:`_build_lcp` and
-    :meth:`_interpret`; one whose zones have other branches than these two
-    (a box zone has three) overrides :meth:`branches`.
+    :meth:`_interpret`. The default :meth:`branches` reads the zones'
+    bounds from :meth:`to_lcp`, so box zones get their three branches; a
+    system overrides it to say the laws in its own words.
     """
 
     branch_names: ClassVar[tuple[str, str]] = ("active", "inactive")
@@ -195,11 +196,17 @@ class BinarySystem(ABC):
         """The branches of a zone, each with the ``Solution.state`` of a
         zone on it and its law.
 
-        The default reads :attr:`branch_names` and :attr:`variable_names`:
-        the first branch is state ``0`` (``w = 0``, ``z >= 0``), the second
-        state ``-1`` (``z = 0``, ``w >= 0``). A system whose zones are
-        bounded on both sides, or whose laws are better said in its own
-        words, overrides it.
+        The default reads :attr:`branch_names`, :attr:`variable_names` and
+        the bounds of the zones of :meth:`to_lcp`: first the branch named
+        by the first name, state ``0`` (``w = 0``, ``z`` within its
+        bounds), then, for each side on which a zone is bounded, state
+        ``-1`` (``z`` at its lower bound, ``w >= 0``) and ``+1`` (``z`` at
+        its upper bound, ``w <= 0``), named by the second name (with the
+        side added when zones are bounded on both). A bound shared by every
+        zone is written as its value, others as "its lower bound" or "its
+        upper bound". For the plain LCP (``0 <= z``) these are the two
+        branches ``w = 0, z >= 0`` and ``z = 0, w >= 0``. A system whose
+        laws are better said in its own words overrides it.
 
         Returns
         -------
@@ -209,7 +216,7 @@ class BinarySystem(ABC):
         ------
         ProblemError
             If ``branch_names`` or ``variable_names`` is not a tuple of two
-            non-empty strings.
+            non-empty strings, or :meth:`to_lcp` raises.
         """
         for attr in ("branch_names", "variable_names"):
             pair = getattr(self, attr)
@@ -223,7 +230,28 @@ class BinarySystem(ABC):
                     f"non-empty strings), got {pair!r}"
                 )
         (a, b), (z, w) = self.branch_names, self.variable_names
-        return (Branch(a, ACTIVE, f"{w} = 0, {z} >= 0"), Branch(b, LOWER, f"{z} = 0, {w} >= 0"))
+        problem = self.to_lcp()
+        zones = problem.complementarity
+        if not zones.any():  # no zone to read bounds from: the plain LCP's
+            lower, upper = np.zeros(1), np.full(1, np.inf)
+        else:
+            lower, upper = problem.lower[zones], problem.upper[zones]
+        bounded = []
+        for state, side, bounds in ((LOWER, "lower", lower), (UPPER, "upper", upper)):
+            text = _bound_text(bounds, side)
+            if text is not None:
+                bounded.append((state, side, *text))
+        if len(bounded) == 2:
+            interval = f"{bounded[0][2]} <= {z} <= {bounded[1][2]}"
+        else:
+            ((state, _, value, _),) = bounded
+            interval = f"{z} {'>=' if state == LOWER else '<='} {value}"
+        out = [Branch(a, ACTIVE, f"{w} = 0, {interval}")]
+        for state, side, value, qualifier in bounded:
+            name = f"{b} at the {side} bound" if len(bounded) == 2 else b
+            sign = ">=" if state == LOWER else "<="
+            out.append(Branch(name, state, f"{z} = {value}{qualifier}, {w} {sign} 0"))
+        return tuple(out)
 
     def describe_branches(self) -> str:
         """One line naming the branches of :meth:`branches` and their laws,
@@ -238,3 +266,18 @@ class BinarySystem(ABC):
         """
         laws = "; ".join(f"branch '{b.name}': {b.law}" for b in self.branches())
         return f"{self._zone_count()} zones; {laws}"
+
+
+def _bound_text(bounds: np.ndarray, side: str) -> tuple[str, str] | None:
+    """How the zones' ``side`` ("lower", "upper") bounds ``bounds`` are
+    written in a law: their value when every zone has the same finite one,
+    else "its lower bound"; with the qualifier for a branch at that bound
+    when some zones have none. None when no zone is bounded on that side."""
+    finite = np.isfinite(bounds)
+    if not finite.any():
+        return None
+    if finite.all() and np.all(bounds == bounds[0]):
+        return f"{float(bounds[0]):.15g}", ""
+    where = "below" if side == "lower" else "above"
+    qualifier = "" if finite.all() else f" (zones bounded {where})"
+    return f"its {side} bound", qualifier

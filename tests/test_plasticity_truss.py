@@ -584,6 +584,91 @@ def test_a_factor_within_rounding_above_collapse_is_the_collapse_state(formulati
     assert truss.solve(loads, alpha_c * (1 + 1e-6), formulation=formulation).collapsed
 
 
+def first_yield_collapse_truss(rng, dim, extra):
+    """A truss built node by node from ``dim`` pinned nodes, each new node
+    joined to ``dim`` earlier ones (statically determinate: the member that
+    yields first makes a mechanism), plus ``extra`` members joining random
+    pairs, drawn until its first yield is its collapse; bars and wires
+    mixed, two random loads, and its load path."""
+    base = [(0.0, 0.0, 0.0), (0.0, 1.5, 0.0), (0.0, 0.7, 1.3)][:dim]
+    while True:
+        X = [np.array(b[:dim]) + rng.uniform(-0.2, 0.2, dim) for b in base]
+        pairs = []
+        for i in range(dim, dim + 4):
+            X.append(np.r_[1.0 + 0.8 * (i - dim), rng.uniform(-0.3, 1.8, dim - 1)])
+            pairs += [(int(j), i) for j in rng.choice(i, size=dim, replace=False)]
+        others = [
+            (a, b)
+            for a in range(len(X))
+            for b in range(dim, len(X))
+            if a < b and (a, b) not in pairs
+        ]
+        pairs += [others[i] for i in rng.choice(len(others), size=extra, replace=False)]
+        m = len(pairs)
+        try:
+            truss = Truss(
+                np.array(X),
+                pairs,
+                rng.uniform(1.0, 3.0, m) * 1e-4,
+                E,
+                rng.uniform(2.0, 4.0, m) * 1e8,
+                {i: (True,) * dim for i in range(dim)},
+                two_sided=rng.random(m) < 0.7,
+            )
+        except binlin.ProblemError:  # a node on a line (a plane) of its supports
+            continue
+        n = len(X)
+        loads = {n - 1: rng.standard_normal(dim) * 1e4, n - 2: rng.standard_normal(dim) * 1e4}
+        path = truss.load_path(loads)
+        if path.first_yield_factor == path.collapse_factor:
+            return truss, loads, path
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("extra", [0, 1])  # members beyond a statically determinate truss
+def test_both_formulations_give_the_state_at_a_first_yield_collapse(seed, dim, extra):
+    """Where the first yield is collapse, the yielding member's row of the
+    multiplier LCP has no term but its margin ``r - alpha N'Q_E``, which
+    cancels to rounding noise there: at the box form's collapse factor it
+    was ``-1e-11`` on terms of ``3e4`` in 5 of these 16 trusses, the rounded
+    LCP a mechanism, and ``Truss.solve`` reported an unverified "solution"
+    of ``1e11`` multipliers or ``max_iterations`` advising a larger
+    ``max_iter``. Now each formulation gives the elastic state at the
+    collapse factor, or at its own within rounding (``FACTOR_ROUNDING``)
+    below it, where its rounded LCP has it."""
+    truss, loads, path = first_yield_collapse_truss(np.random.default_rng(seed), dim, extra)
+    alpha_c = path.collapse_factor
+    Q_c = path.points[-1].member_forces  # elastic: proportional to the factor
+    for factor in (alpha_c, alpha_c * (1.0 - 1e-14)):
+        for formulation in ("box", "multiplier"):
+            res = truss.solve(loads, factor, formulation=formulation)
+            assert res.verified and res.status == "solved", (formulation, res.message)
+            # the forces are unique (the displacements are not: at collapse any
+            # flow of the mechanism is a state too)
+            a = res.load_factor
+            assert factor * (1.0 - Truss.FACTOR_ROUNDING) <= a <= max(factor, alpha_c)
+            np.testing.assert_allclose(
+                res.member_forces, Q_c * (a / alpha_c), rtol=0, atol=1e-10 * truss.yield_force.max()
+            )
+
+
+# the engine's "solution" fails the domain check; the engine ends singular
+@pytest.mark.parametrize("extra", [0, 1])
+def test_no_state_from_the_load_path_does_not_blame_the_iteration_limit(monkeypatch, extra):
+    """Without the rounding allowance the multiplier LCP of a first-yield
+    collapse has no state at the box form's collapse factor; the message
+    says why, and no longer passes on the engine's advice to raise
+    ``max_iter`` (the fallback starts from the exact branch choice, so the
+    limit is not the cause)."""
+    truss, loads, path = first_yield_collapse_truss(np.random.default_rng(0), 2, extra)
+    monkeypatch.setattr(Truss, "FACTOR_ROUNDING", 0.0)
+    res = truss.solve(loads, path.collapse_factor, formulation="multiplier")
+    assert not res.verified and res.from_load_path
+    assert res.message.startswith("no verified state: the load path's branch choice")
+    assert "rounding" in res.message and "max_iter" not in res.message
+
+
 # -- the flow rule's residual ---------------------------------------------------------
 
 

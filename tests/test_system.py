@@ -96,6 +96,139 @@ def test_the_default_branches_are_the_states_of_a_solution(source):
         assert (sol.w[k] if name == "conducting" else sol.z[k]) == pytest.approx(0.0, abs=1e-12)
 
 
+class PlateOnSprings(binlin.BinarySystem):
+    """A rigid plate on parallel elastic-perfectly-plastic springs under a
+    load ``P``: a zone per spring of force ``z`` within ``[lower, upper]``
+    (its yield forces), ``w`` minus its plastic stretch, and the plate's
+    displacement as the equality row."""
+
+    branch_names = ("elastic", "yielding")
+    variable_names = ("spring force", "minus plastic stretch")
+
+    def __init__(self, stiffness, lower, upper, P: float) -> None:
+        self.k = np.asarray(stiffness, float)
+        self.lower, self.upper, self.P = np.asarray(lower, float), np.asarray(upper, float), P
+
+    @property
+    def n_zones(self) -> int:
+        return self.k.size
+
+    def _build_lcp(self):
+        n = self.k.size
+        M = np.zeros((n + 1, n + 1))
+        M[:n, :n] = np.diag(1.0 / self.k)
+        M[:n, n] = M[n, :n] = -1.0
+        return binlin.LCP(
+            M,
+            np.r_[np.zeros(n), self.P],
+            free=[n],
+            lower=np.r_[self.lower, -np.inf],
+            upper=np.r_[self.upper, np.inf],
+        )
+
+    def _interpret(self, solution):
+        return solution
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_default_branches_of_box_zones_are_their_three_laws(seed):
+    """The default described every zone as ``w = 0, z >= 0`` or ``z = 0,
+    w >= 0``, false for springs whose forces lie in ``[-r, r]``: it reads
+    the bounds of the system's LCP now, and each zone of a solution obeys
+    the law of the branch its state names."""
+    rng = np.random.default_rng(seed)
+    n = 6
+    k, r = rng.uniform(1.0, 10.0, n), rng.uniform(0.5, 3.0, n)
+    system = PlateOnSprings(k, -r, r, rng.uniform(0.3, 0.9) * r.sum() * rng.choice([-1, 1]))
+    branches = system.branches()
+    assert [(b.name, b.state) for b in branches] == [
+        ("elastic", 0),
+        ("yielding at the lower bound", -1),
+        ("yielding at the upper bound", 1),
+    ]
+    assert [b.law for b in branches] == [
+        "minus plastic stretch = 0, its lower bound <= spring force <= its upper bound",
+        "spring force = its lower bound, minus plastic stretch >= 0",
+        "spring force = its upper bound, minus plastic stretch <= 0",
+    ]
+    sol = system.solve()
+    assert sol.success
+    z, w, state = sol.z[:n], sol.w[:n], sol.state[:n]
+    assert set(state.tolist()) - {0} and 0 in state  # zones on both kinds of branch
+    tol = 1e-12 * r.max()
+    for i in range(n):
+        if state[i] == 0:
+            assert abs(w[i]) <= tol and -r[i] - tol <= z[i] <= r[i] + tol
+        elif state[i] == -1:
+            assert z[i] == -r[i] and w[i] >= -tol
+        else:
+            assert z[i] == r[i] and w[i] <= tol
+    assert system.describe_branches() == f"{n} zones; " + "; ".join(
+        f"branch '{b.name}': {b.law}" for b in branches
+    )
+
+
+@pytest.mark.parametrize(
+    ("lower", "upper", "expect"),
+    [
+        # one bound for every zone: written as its value
+        (
+            [-1.0, -1.0],
+            [2.5, 2.5],
+            [
+                ("elastic", 0, "minus plastic stretch = 0, -1 <= spring force <= 2.5"),
+                (
+                    "yielding at the lower bound",
+                    -1,
+                    "spring force = -1, minus plastic stretch >= 0",
+                ),
+                (
+                    "yielding at the upper bound",
+                    1,
+                    "spring force = 2.5, minus plastic stretch <= 0",
+                ),
+            ],
+        ),
+        # bounded above only: two branches, the second at the upper bound
+        (
+            [-np.inf, -np.inf],
+            [3.0, 1.0],
+            [
+                ("elastic", 0, "minus plastic stretch = 0, spring force <= its upper bound"),
+                ("yielding", 1, "spring force = its upper bound, minus plastic stretch <= 0"),
+            ],
+        ),
+        # a plain zone beside a box zone: the upper branch is of the bounded ones
+        (
+            [0.0, 0.0],
+            [np.inf, 2.0],
+            [
+                ("elastic", 0, "minus plastic stretch = 0, 0 <= spring force <= its upper bound"),
+                ("yielding at the lower bound", -1, "spring force = 0, minus plastic stretch >= 0"),
+                (
+                    "yielding at the upper bound",
+                    1,
+                    "spring force = its upper bound (zones bounded above), "
+                    "minus plastic stretch <= 0",
+                ),
+            ],
+        ),
+        # the plain LCP: the two branches of a binary zone
+        (
+            [0.0, 0.0],
+            [np.inf, np.inf],
+            [
+                ("elastic", 0, "minus plastic stretch = 0, spring force >= 0"),
+                ("yielding", -1, "spring force = 0, minus plastic stretch >= 0"),
+            ],
+        ),
+    ],
+)
+def test_the_default_branches_say_the_bounds_of_the_zones(lower, upper, expect):
+    system = PlateOnSprings([1.0, 2.0], lower, upper, 0.5)
+    assert [tuple(b) for b in system.branches()] == expect
+
+
 def test_abstract_methods_are_required():
     with pytest.raises(TypeError):
         binlin.BinarySystem()

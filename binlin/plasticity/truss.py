@@ -183,7 +183,9 @@ class TrussResult:
         branch the LCP chose; at a degenerate point, exactly at first yield,
         either branch is correct).
     load_factor : float
-        The factor the loads were multiplied by.
+        The factor the loads were multiplied by: the one asked for, or, at
+        collapse, within ``Truss.FACTOR_ROUNDING`` of it (rounding; see
+        :meth:`Truss.solve`).
     status : str
         ``"solved"``, ``"collapse"`` (the loads exceed the collapse load: no
         state satisfies equilibrium and the yield conditions) or the
@@ -628,6 +630,9 @@ class Truss:
     #: nodes' largest coordinate joins coinciding nodes: rounding of the
     #: coordinates decides its direction
     COINCIDENT_ULPS = 16
+    #: relative distance of two load factors that the rounding of the data
+    #: cannot tell apart (collapse, and a formulation's own rounding of it)
+    FACTOR_ROUNDING = 1e-12
 
     def __init__(
         self,
@@ -955,8 +960,17 @@ class Truss:
             With ``status == "collapse"`` (and NaN fields) if the loads exceed
             the collapse load, which no iteration limit, tolerance or
             ``throw`` changes. A factor above the collapse factor by less
-            than ``1e-12`` of it (rounding) gives the collapse state, with
-            ``load_factor`` the collapse factor.
+            than ``FACTOR_ROUNDING`` (``1e-12``) of it gives the collapse
+            state (with ``load_factor`` the collapse factor when the load
+            path supplied it: ``from_load_path``). Where the load
+            path's branch choice is not a state of the formulation's rounded
+            LCP at the factor, but is at most ``FACTOR_ROUNDING`` of it
+            below, the state is the one at the largest such factor, which
+            ``load_factor`` gives and the message names: the multiplier
+            LCP's yield margins ``r - alpha N'Q_E`` cancel to rounding noise
+            where a member reaches yield, and at a collapse that member's
+            row has no other term, so its rounded data can collapse a few
+            units of rounding below the box form's collapse factor.
 
         Raises
         ------
@@ -1013,18 +1027,86 @@ class Truss:
             # a solution of 1e13 or none in floating point); solved at the
             # collapse factor itself
             system = TrussSystem(self, system.P, path.collapse_factor, system.formulation)
+        members = path.states[-1]
+        result = self._solved_from(system, members, options)
+        if result.verified:
+            return result
+        # the path's branch choice is exact (in the box form's arithmetic), but
+        # the multiplier form's data round differently: its yield margins r - alpha N'Q_E
+        # cancel to rounding noise where a member reaches yield, and at
+        # collapse that member's row has no other term (it is part of the
+        # mechanism), so a margin of -1e-11 on terms of 3e4 makes the rounded
+        # LCP a mechanism beyond its own collapse, a few units of rounding
+        # below the box form's. The state is then the one at the largest
+        # factor within rounding below at which the choice is certified
+        held = self._held_factor(system, members)
+        if held is not None:
+            asked = system.factor
+            system = TrussSystem(self, system.P, held, system.formulation)
+            result = self._solved_from(system, members, options)
+            if result.verified:
+                return dataclasses.replace(
+                    result,
+                    message=(
+                        f"{result.message}, at load factor {held!r}: the largest within "
+                        f"{self.FACTOR_ROUNDING:g} (rounding) below the asked {asked!r} at "
+                        f"which this formulation's rounded LCP has the load path's state"
+                    ),
+                )
+        outcome = (
+            f"an LCP solution that fails the domain check {result.residuals}"
+            if result.residuals
+            else f"status {result.status!r}"
+        )
+        return dataclasses.replace(
+            result,
+            message=(
+                "no verified state: the load path's branch choice (members yielding: "
+                f"{np.flatnonzero(members).tolist()}) is not a state of the rounded "
+                f"{system.formulation} LCP at load factor {system.factor:.12g} or within "
+                f"{self.FACTOR_ROUNDING:g} below it; started from it, the engine gave {outcome}. "
+                "The data's rounding, not an iteration limit, is the cause: try the other "
+                "formulation"
+            ),
+        )
+
+    def _solved_from(self, system: TrussSystem, members: np.ndarray, options: dict) -> TrussResult:
+        """``system`` solved by the engine from the branch choice ``members``."""
         problem = system.to_lcp()
-        warm = _carrier(problem, system.initial_state(path.states[-1]))
+        warm = _carrier(problem, system.initial_state(members))
         sol = engine_solve(problem, init=warm, **options)
         return dataclasses.replace(system.interpret(sol), from_load_path=True)
 
+    def _held_factor(self, system: TrussSystem, members: np.ndarray) -> float | None:
+        """The largest load factor below ``system.factor`` by at most
+        ``FACTOR_ROUNDING`` of it at which the branch choice ``members`` is
+        certified in ``system``'s formulation (the engine's check of that
+        choice, without iterating), found by bisection to the last bit; None
+        if it is not certified at the lower end either."""
+        form, start = system.form, system.initial_state(members)
+
+        def holds(alpha: float) -> bool:
+            problem = form.problem(alpha)
+            return engine_solve(
+                problem, method="factor", init=_carrier(problem, start), max_iter=0
+            ).success
+
+        # the choice holds on a segment of factors that ends (for the rounded
+        # data) between lo and hi
+        lo, hi = system.factor * (1.0 - self.FACTOR_ROUNDING), system.factor
+        if not holds(lo):
+            return None
+        while lo < (mid := 0.5 * (lo + hi)) < hi:
+            lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+        return lo
+
     def _path_to(self, system: TrussSystem) -> tuple[_Path, bool]:
         """The load path of ``system``'s loads up to its factor, and whether
-        that factor lies beyond collapse: by more than ``1e-12`` of the
-        collapse factor, a factor within rounding of it being the collapse
-        state itself."""
+        that factor lies beyond collapse: by more than ``FACTOR_ROUNDING`` of
+        the collapse factor, a factor within rounding of it being the
+        collapse state itself."""
         path = self._continuation(system.P, stop=system.factor)
-        return path, system.factor > path.collapse_factor * (1.0 + 1e-12)
+        return path, system.factor > path.collapse_factor * (1.0 + self.FACTOR_ROUNDING)
 
     def _stateless(
         self,
