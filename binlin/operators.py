@@ -814,6 +814,13 @@ class SparseOperator(AbstractOperator):
         _check_square(M.shape)
         _check_structure(M)
         M = sp.csc_matrix(M)
+        if not M.has_canonical_format:
+            # scipy sorts indices and sums duplicates in place, on arrays a
+            # CSC input shares with the caller's matrix (the caller's data
+            # and indices then disagreed, or another matrix built on them
+            # changed): done on binlin's own copy
+            M = M.copy()
+            M.sum_duplicates()
         data = real_array(M.data, "M", "a matrix of floats", copy=False)
         if not np.all(np.isfinite(data)):
             raise ProblemError("M: contains NaN or infinite entries; every entry must be finite")

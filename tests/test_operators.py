@@ -544,3 +544,24 @@ def test_component_max_of_no_rows_is_empty(op):
     assert op.component_max(np.ones((2, 4)), []).shape == (2, 0)
     top = op.component_max(np.arange(4.0), [0, 3])
     assert top.shape == (2,) and top[1] == 3.0
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32, np.int64])
+def test_a_sparse_matrix_out_of_canonical_form_is_left_as_the_caller_gave_it(dtype):
+    # unsorted row indices (and a duplicate): scipy sorts and sums in place,
+    # and a CSC input shares its arrays with binlin's operator; the caller's
+    # matrix once changed (its data and indices disagreeing for float32),
+    # so a second solve of the same matrix gave another answer
+    data = np.array([1, 2, 2, 1, 3, 1, 1], dtype=dtype)
+    rows = np.array([1, 0, 2, 0, 1, 2, 2], dtype=np.int32)
+    indptr = np.array([0, 2, 4, 7], dtype=np.int32)
+    M = sp.csc_matrix((data, rows, indptr), shape=(3, 3))
+    arrays = [M.data.copy(), M.indices.copy(), M.indptr.copy()]
+    dense = M.toarray().astype(float)
+    q = np.array([-1.0, -2.0, -3.0])
+    first, second = binlin.solve_lcp(M, q), binlin.solve_lcp(M, q)
+    for kept, now in zip(arrays, [M.data, M.indices, M.indptr], strict=True):
+        np.testing.assert_array_equal(now, kept)
+    assert first.success and second.success
+    np.testing.assert_array_equal(first.z, second.z)
+    np.testing.assert_allclose(first.z, binlin.solve_lcp(dense, q).z, rtol=1e-12, atol=1e-14)
