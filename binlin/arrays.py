@@ -3,14 +3,16 @@ generator), with binlin's own errors.
 
 Every model binlin solves is real. ``np.array(x, dtype=float)`` would drop
 the imaginary part of complex data with only a warning and solve another
-problem; here complex data with a non-zero imaginary part is refused, and
-data that cannot be read as numbers raises the caller's error type naming
-the argument.
+problem, and would read arrays of text (``"1_000"``), dates, durations and
+records as numbers; here complex data with a non-zero imaginary part and
+data that are not numbers are refused, raising the caller's error type
+naming the argument (one ``str`` is the number it spells, as docs/contact.md
+says of a load given as ``"1e5"``).
 """
 
 from __future__ import annotations
 
-from numbers import Real
+from numbers import Number, Real
 from typing import Any
 
 import numpy as np
@@ -170,6 +172,36 @@ def frozen(arr: np.ndarray) -> np.ndarray:
     return np.frombuffer(data, dtype=arr.dtype).reshape(arr.shape)
 
 
+#: what the dtype kinds numpy would silently convert to floats hold
+_NOT_NUMBERS = {
+    "U": "text",
+    "S": "bytes",
+    "M": "dates",
+    "m": "durations",
+    "V": "records",
+}
+
+
+def _not_numbers(arr: np.ndarray) -> str:
+    """What ``arr`` holds that is not a number, or ``""``. numpy converts
+    text to floats as ``float()`` does (``"1_000"`` is 1000), dates to days
+    since 1970, durations to their count of units and a one-field record to
+    its field, so these are seen only in the dtype. An object array is
+    looked at element by element: ``None`` is let through, since numpy reads
+    it as NaN and the callers report that as a missing value."""
+    kind = arr.dtype.kind
+    if kind in _NOT_NUMBERS:
+        return f"{_NOT_NUMBERS[kind]} (dtype {arr.dtype})"
+    if kind == "O":
+        for v in arr.flat:
+            # numpy registers timedelta64 as an integer; bools are read as 0/1
+            if isinstance(v, np.timedelta64) or not (
+                v is None or isinstance(v, (Number, np.bool_))
+            ):
+                return f"the {type(v).__name__} {repr(v)[:60]}"
+    return ""
+
+
 def real_array(
     x: Any,
     name: str,
@@ -187,14 +219,25 @@ def real_array(
     Raises
     ------
     ProblemError (or ``error``)
-        If ``x`` cannot be read as numbers, is complex with a non-zero
-        imaginary part, or (with ``booleans=False``) holds a boolean. The
-        message names ``name`` and says it must be ``what``.
+        If ``x`` cannot be read as numbers or holds something else than
+        numbers (text, bytes, dates, durations, records, objects that are
+        not numbers), is complex with a non-zero imaginary part, or (with
+        ``booleans=False``) holds a boolean. The message names ``name`` and
+        says it must be ``what``.
+
+    Notes
+    -----
+    One ``str`` is read as the number it spells (``"2e11"``), as the
+    scalar checks of :mod:`binlin.contact` read a load given as text; an
+    array or list of text is data misread (a file read as text), refused.
     """
     if not booleans and _holds_bool(x):
         raise error(f"{name}: holds booleans (True would be read as 1); give {what}")
     try:
         raw = np.asarray(x)
+        other = "" if isinstance(x, str) else _not_numbers(raw)
+        if other:
+            raise error(f"{name}: cannot be read as {what}: it holds {other}, not numbers")
         if np.iscomplexobj(raw):
             if np.any(raw.imag != 0):
                 raise error(f"{name}: has complex entries; binlin's models are real, give {what}")

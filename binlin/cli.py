@@ -5,10 +5,11 @@ Subcommands
 ``binlin solve FILE [--method M] [--tol T] [--max-iter N] [--form F] [--json] [--solution]``
     Read a problem (``.npz``, Siconos ``lcp_*.dat`` or ``*_mlcp.dat``, with
     ``--form`` choosing the form of an MLCP file; a shipped example may be
-    named instead of a path, see ``--list-examples``),
-    solve it and print the status, iterations and residuals (a JSON object
-    with ``--json``). Exit code 0 for a verified solution, 1 for any other
-    outcome, 2 for bad input.
+    named instead of a path, see ``--list-examples``; ``-`` is the standard
+    input), solve it and print the status, iterations and residuals (a JSON
+    object with ``--json``). Exit code 0 for a verified solution, 1 for any
+    other outcome (or output that could not be written: ``| head``), 2 for
+    bad input.
 ``binlin solve --list-examples``
     The example problems shipped with the package.
 ``binlin paper [args...]``
@@ -35,7 +36,7 @@ import numpy as np
 
 from .engine.driver import METHODS, solve
 from .errors import BinlinError, ParameterError, ProblemError
-from .io import _is_npz, example_path, list_examples, load, read_siconos_mlcp
+from .io import example_path, list_examples, load
 
 __all__ = ["main"]
 
@@ -57,7 +58,7 @@ def _parser() -> argparse.ArgumentParser:
         nargs="?",
         type=_file_name,
         metavar="FILE",
-        help="a .npz or Siconos .dat file, or the name of a shipped example",
+        help="a .npz or Siconos .dat file, the name of a shipped example, or - (stdin)",
     )
     s.add_argument(
         "--method", default="auto", choices=METHODS, help="solution method (default: auto)"
@@ -95,8 +96,20 @@ def _file_name(text: str) -> str:
     return text
 
 
+#: what ``-`` names, as for cat and most commands
+_STDIN = Path("/dev/stdin")
+
+
 def _resolve(file: str) -> Path:
-    """A path, or a shipped example named instead of a path."""
+    """A path, a shipped example named instead of a path, or ``-``, the
+    standard input."""
+    if file == "-":
+        if not _STDIN.exists():
+            raise ProblemError(
+                "FILE: '-' (the standard input) cannot be read by name on this system "
+                "(no /dev/stdin); give the path of a file"
+            )
+        return _STDIN
     path = Path(file)
     if path.exists():
         return path
@@ -158,44 +171,39 @@ def _strict_json(obj: Any) -> Any:
     return obj
 
 
+def _print(*lines: str) -> None:
+    """Print text lines to stdout, with the characters its encoding lacks
+    escaped (``\\xe9``), as Python does on stderr: a file name may hold
+    any of them (an ASCII locale, a Windows code page; a byte that is not
+    UTF-8 is a lone surrogate after :func:`os.fsdecode`), and the report
+    must not end in a UnicodeEncodeError."""
+    encoding = getattr(sys.stdout, "encoding", None) or "utf-8"
+    text = "\n".join(lines) + "\n"
+    sys.stdout.write(text.encode(encoding, "backslashreplace").decode(encoding))
+
+
 def _solve(args: argparse.Namespace) -> int:
     if args.list_examples:
-        for name in list_examples():
-            print(f"{name}\t{example_path(name)}")
+        _print(*(f"{name}\t{example_path(name)}" for name in list_examples()))
         return EXIT_OK
     if args.file is None:
         raise ParameterError("FILE: give a problem file (or --list-examples)")
     path = _resolve(args.file)
-    if args.form is not None:
-        if _is_npz(path):
-            raise ParameterError("--form: applies to Siconos MLCP files only, not to .npz")
-        try:
-            problem = read_siconos_mlcp(path, form=args.form)
-        except ProblemError as exc:
-            # the MLCP reader's complaint about an LCP file's numbers alone
-            # does not say that --form was the mistake
-            if "mlcp" in path.name.lower():
-                raise
-            raise ProblemError(
-                f"{exc}; --form applies to Siconos MLCP files (*_mlcp.dat), "
-                f"and {path.name} looks like an LCP file"
-            ) from None
-    else:
-        problem = load(path)
+    problem = load(path, form=args.form)
     sol = solve(problem, method=args.method, tol=args.tol, max_iter=args.max_iter)
     rep = _report(sol, path, args.solution)
-    if args.json:
+    if args.json:  # JSON escapes every character beyond ASCII
         print(json.dumps(_strict_json(rep), indent=2, allow_nan=False))
-    else:
-        print(f"file: {path}")
-        print(f"problem: {problem!r}")
-        print(sol.summary())
-        print(f"message: {sol.message}")
-        if args.solution:
-            with np.printoptions(precision=12, threshold=sys.maxsize):
-                print(f"z = {sol.z}")
-                print(f"w = {sol.w}")
-                print(f"active = {np.flatnonzero(sol.active).tolist()}")
+        return EXIT_OK if sol.success else EXIT_FAILED
+    lines = [f"file: {path}", f"problem: {problem!r}", sol.summary(), f"message: {sol.message}"]
+    if args.solution:
+        with np.printoptions(precision=12, threshold=sys.maxsize):
+            lines += [
+                f"z = {sol.z}",
+                f"w = {sol.w}",
+                f"active = {np.flatnonzero(sol.active).tolist()}",
+            ]
+    _print(*lines)
     return EXIT_OK if sol.success else EXIT_FAILED
 
 
@@ -265,7 +273,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _solve(args)
     except BrokenPipeError:
         # the reader of the output went away (``binlin solve ... | head``):
-        # stop quietly, as the Python documentation recommends
+        # stop quietly, as the Python documentation recommends; the report
+        # was not delivered, so not the exit code of a verified solution
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return EXIT_FAILED

@@ -23,7 +23,7 @@ storage, ``SBM_new_from_file``)::
 
     st1  st2  n  m
     if st1: blocksRows (0 ... n+m)  blocksIsComp (one flag per block)
-            <matrix as above, without the leading n>  q(size1)
+            <matrix as above, without the leading n: storageType first>  q(size1)
     if st2: A(n x n) B(m x m) C(n x m) D(m x n) a(n) b(m), each row-major
 
 with ``n`` equality rows (``u`` free) and ``m`` complementarity rows:
@@ -34,8 +34,10 @@ equality rows.
 **npz** (``numpy.savez``): keys ``q``, ``free`` (a boolean mask, one
 entry per row; an array of 0s and 1s is read as that mask), ``lower``,
 ``upper``, ``name`` and either ``M`` (dense) or ``M_data``, ``M_indices``,
-``M_indptr``, ``M_shape`` (a CSC sparse matrix). A lazy operator is stored as
-its dense matrix.
+``M_indptr``, ``M_shape`` (a CSC sparse matrix, each entry stored once) and
+``symmetric`` (a boolean, as declared or detected). A lazy operator is
+stored as its dense matrix. Every array of numbers must hold numbers (not
+text, dates or records), and ``name`` text.
 
 Every reader raises :class:`~binlin.ProblemError` naming the file and what
 is wrong (missing file, truncated data, inconsistent counts, unsupported
@@ -45,8 +47,15 @@ a file; devices are refused.
 
 from __future__ import annotations
 
+import contextlib
+import copy
+import errno
 import os
 import re
+import secrets
+import stat
+from collections.abc import Callable
+from functools import partial
 from io import BytesIO
 from pathlib import Path
 from typing import Any
@@ -71,6 +80,9 @@ __all__ = [
 
 PathLike = str | os.PathLike
 
+#: the forms of a Siconos MLCP file a reader can be asked for
+_FORMS = ("auto", "whole", "blocks")
+
 _DATA = Path(__file__).resolve().parent / "data"
 
 #: the numbers of a Siconos file: decimal ASCII numbers, ``inf`` and ``nan``,
@@ -80,6 +92,19 @@ _DATA = Path(__file__).resolve().parent / "data"
 _INTEGER = re.compile(r"[+-]?[0-9]+")
 _FLOAT = re.compile(
     r"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|inf(?:inity)?|nan)", re.IGNORECASE
+)
+#: tokens of plain decimal numbers, joined by spaces: within these characters
+#: ``float`` reads exactly the tokens :data:`_FLOAT` matches (the letters of
+#: inf and nan, hexadecimal's ``x``, ``_`` and Fortran's ``D`` are outside)
+_DECIMAL_TOKENS = re.compile(r"[0-9eE.+\- ]*")
+
+#: the first bytes of compressed files: the tool, and its command that
+#: prints the file decompressed (to read it through a pipe)
+_COMPRESSED = (
+    (b"\x1f\x8b", "gzip", "zcat"),
+    (b"BZh", "bzip2", "bzcat"),
+    (b"\xfd7zXZ\x00", "xz", "xzcat"),
+    (b"\x28\xb5\x2f\xfd", "zstd", "zstdcat"),
 )
 
 
@@ -143,16 +168,23 @@ class _Tokens:
 
     def __init__(self, path: PathLike, raw: bytes | None = None) -> None:
         self.path = _existing_file(path)
-        text = (_read_bytes(self.path) if raw is None else raw).decode("utf-8", errors="replace")
-        if "\x00" in text:  # no text file holds a NUL byte; quoting its tokens would show bytes
-            npz = text.startswith("PK")
+        data = _read_bytes(self.path) if raw is None else raw
+        for magic, tool, cat in _COMPRESSED:
+            if data.startswith(magic):
+                raise ProblemError(
+                    f"{self.path}: not a Siconos text file (it is {tool}-compressed: decompress "
+                    f"it, or read it through a pipe, binlin solve <({cat} FILE))"
+                )
+        if b"\x00" in data:  # no text file holds a NUL byte; quoting its tokens would show bytes
             kind = (
-                "a .npz archive: read it with binlin.io.load or binlin.io.load_npz"
-                if npz
+                "a .npz archive: read it with binlin.io.load or binlin.io.load_npz "
+                "(binlin solve FILE, without --form)"
+                if data.startswith(b"PK")
                 else "it holds binary data"
             )
             raise ProblemError(f"{self.path}: not a Siconos text file ({kind})")
-        self.toks = text.split()
+        # utf-8-sig: the byte-order mark an editor (Notepad) puts first is not a token
+        self.toks = data.decode("utf-8-sig", errors="replace").split()
         self.pos = 0
 
     @property
@@ -180,14 +212,26 @@ class _Tokens:
         return val
 
     def numbers(self, k: int, what: str) -> np.ndarray:
-        if k > self.remaining:
+        if k > self.remaining:  # checked before k floats are allocated
             raise self.fail(f"truncated: {what} needs {k} numbers but only {self.remaining} remain")
         chunk = self.toks[self.pos : self.pos + k]
-        bad = next((t for t in chunk if not _FLOAT.fullmatch(t)), None)
-        if bad is not None:
-            raise self.fail(f"{what}: {bad!r} is not a number")
+        # a dense matrix is millions of tokens: one check of their characters
+        # and one parse by numpy (as float does) take under half the time of
+        # a match and a float() per token; a chunk with other characters (inf,
+        # a bad token) is matched token by token, naming the first bad one
+        vals = None
+        if _DECIMAL_TOKENS.fullmatch(" ".join(chunk)):
+            try:
+                vals = np.array(chunk, dtype=np.float64)
+            except ValueError:  # "1e", "+": not numbers, found below
+                pass
+        if vals is None:
+            bad = next((t for t in chunk if not _FLOAT.fullmatch(t)), None)
+            if bad is not None:
+                raise self.fail(f"{what}: {bad!r} is not a number")
+            vals = np.array([float(t) for t in chunk], dtype=np.float64)
         self.pos += k
-        return np.array([float(t) for t in chunk], dtype=np.float64)
+        return vals
 
 
 def _read_sparse_block(tk: _Tokens, size0: int, size1: int) -> sp.csc_matrix:
@@ -300,13 +344,49 @@ def read_siconos_lcp(path: PathLike) -> LCP:
     ProblemError
         Missing file, truncated data, inconsistent sizes, unsupported
         storage, or numbers only after ``q`` (where the layout has a
-        free-text comment): the file then looks like an MLCP file, whose
-        first numbers can read as a small LCP (module docstring).
+        free-text comment). When the file reads as a Siconos MLCP file
+        instead (whose first numbers can read as the start of an LCP), the
+        message says so and how to read it.
     """
     return _read_lcp(_Tokens(path))
 
 
+#: how to read a file in the other Siconos layout, from Python and the command line
+_MLCP_HINT = (
+    "the file looks like a Siconos MLCP file (it reads as one): read it with "
+    "read_siconos_mlcp (binlin solve FILE --form auto), or give it a name that contains 'mlcp'"
+)
+_LCP_HINT = (
+    "the file looks like a Siconos LCP file (it reads as one): read it with "
+    "read_siconos_lcp (binlin solve FILE, without --form), or give it a name without 'mlcp'"
+)
+
+
+def _reads_as(tk: _Tokens, read: Callable[[_Tokens], LCP]) -> bool:
+    """Whether the file's tokens, from the first, read with ``read``."""
+    again = copy.copy(tk)
+    again.pos = 0
+    try:
+        read(again)
+    except ProblemError:
+        return False
+    return True
+
+
 def _read_lcp(tk: _Tokens) -> LCP:
+    """:func:`_lcp`, with :data:`_MLCP_HINT` added to its error when the
+    file reads as an MLCP file: an MLCP file's ``st1 st2 n m`` read as the
+    LCP's ``n storageType size0 size1``, so that it fails on sizes or
+    counts that say nothing of the layout."""
+    try:
+        return _lcp(tk)
+    except ProblemError as exc:
+        if not any(_reads_as(tk, partial(_mlcp, form=f)) for f in ("whole", "blocks")):
+            raise
+        raise ProblemError(f"{exc}; {_MLCP_HINT}") from None
+
+
+def _lcp(tk: _Tokens) -> LCP:
     n = tk.integer("n (problem size)", 1)
     M = _read_matrix(tk)
     if M.shape != (n, n):
@@ -320,9 +400,7 @@ def _read_lcp(tk: _Tokens) -> LCP:
     if _all_numbers(tk.toks[tk.pos :]):
         raise tk.fail(
             f"{tk.remaining} numbers follow q (n = {n}) where an LCP file has at most a "
-            "free-text comment: the file looks like a Siconos MLCP file, whose first numbers "
-            "read as a small LCP; read it with read_siconos_mlcp (binlin solve FILE --form "
-            "auto) or give it a name that contains 'mlcp'"
+            "free-text comment"
         )
     _finite(tk, M, "M")
     _finite(tk, q, "q")
@@ -359,11 +437,16 @@ def read_siconos_mlcp(path: PathLike, form: str = "auto") -> LCP:
         that describe different problems: an entry of ``M`` or ``q`` that
         differs by more than ``1e-5`` of its magnitude (the rounding of six
         printed digits, the fewest C's ``%g`` prints), once the whole form's
-        equality rows are put first as in the block form.
+        equality rows are put first as in the block form. When the file
+        reads as a Siconos LCP file instead, the message says so.
     """
-    if not isinstance(form, str) or form not in ("auto", "whole", "blocks"):
-        raise ProblemError(f"form: must be 'auto', 'whole' or 'blocks', got {form!r}")
+    _check_form(form)
     return _read_mlcp(_Tokens(path), form)
+
+
+def _check_form(form: Any) -> None:
+    if not isinstance(form, str) or form not in _FORMS:
+        raise ProblemError(f"form: must be 'auto', 'whole' or 'blocks', got {form!r}")
 
 
 #: how far an entry of the two forms of an MLCP file may differ, relative to
@@ -372,6 +455,17 @@ _FORMS_RTOL = 1e-5
 
 
 def _read_mlcp(tk: _Tokens, form: str) -> LCP:
+    """:func:`_mlcp`, with :data:`_LCP_HINT` added to its error when the
+    file reads as an LCP file (one named ``*mlcp*``, or read with a form)."""
+    try:
+        return _mlcp(tk, form)
+    except ProblemError as exc:
+        if not _reads_as(tk, _lcp):
+            raise
+        raise ProblemError(f"{exc}; {_LCP_HINT}") from None
+
+
+def _mlcp(tk: _Tokens, form: str) -> LCP:
     st1 = tk.integer("st1 (whole-matrix form flag)")
     st2 = tk.integer("st2 (block form flag)")
     if st1 not in (0, 1) or st2 not in (0, 1) or not (st1 or st2):
@@ -421,7 +515,8 @@ def _read_mlcp(tk: _Tokens, form: str) -> LCP:
         M, q, spans = whole
         if M.shape != (n + m, n + m):
             hint = (
-                " (the block form is square: read it with form='blocks')"
+                " (the block form is square: read it with form='blocks', "
+                "binlin solve FILE --form blocks)"
                 if blocks is not None
                 else ""
             )
@@ -471,14 +566,68 @@ def _check_problem(path: Any, problem: Any, writer: str) -> None:
     raise ProblemError(f"problem: expected a binlin.LCP, got {type(problem).__name__}{hint}")
 
 
-def _written(path: Any, write: Any) -> None:
-    """Run ``write(Path(path))``, with an I/O failure as a ProblemError that
-    names the path."""
+def _written(path: Any, write: Callable[[Any], Any]) -> None:
+    """Write the file ``path`` with ``write(fh)``, ``fh`` open for writing
+    bytes, with an I/O failure as a ProblemError that names the path.
+
+    A regular file, or a new one, is written to a temporary file in its
+    folder, renamed over it once complete: a failure part way (a full disk)
+    leaves an existing file as it was, not emptied. The file keeps its
+    permission bits (a new one gets the umask's); a symbolic link's target
+    is replaced, not the link. Anything else (a pipe, ``/dev/stdout``), and
+    a file in a folder where no new file can be made, is written in place.
+    """
     p = _as_path(path)
+    if os.fspath(path).endswith(("/", os.sep)):  # Path drops the separator
+        raise ProblemError(
+            f"{os.fspath(path)}: ends with a path separator, which names a folder; "
+            "give the name of the file"
+        )
     try:
-        write(p)
+        target = Path(os.path.realpath(p))
+        exists = target.exists()
+        if exists and not target.is_file():
+            with p.open("wb") as fh:
+                write(fh)
+            return
+        if exists and not os.access(target, os.W_OK):  # a rename would replace it all the same
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES))
+        tmp = target.with_name(f".binlin-{secrets.token_hex(8)}.tmp")
+        try:
+            fd = os.open(
+                tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666
+            )
+        except PermissionError:
+            if not exists:
+                raise
+            with target.open("wb") as fh:
+                write(fh)
+            return
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                write(fh)
+            if exists:
+                os.chmod(tmp, stat.S_IMODE(target.stat().st_mode))
+            os.replace(tmp, target)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+            raise
     except OSError as exc:
         raise ProblemError(f"{p}: cannot be written ({exc.strerror or exc})") from None
+
+
+def _dense(problem: LCP) -> np.ndarray:
+    """The problem's matrix as a dense array, which a lazy or sparse
+    operator of a large problem may not fit in memory as."""
+    try:
+        return problem.operator.to_dense()
+    except MemoryError:
+        n = problem.n
+        raise ProblemError(
+            f"problem: its {n} x {n} matrix does not fit in memory as a dense array "
+            f"({8 * n * n / 1e9:.3g} GB), as this format stores it"
+        ) from None
 
 
 def write_siconos_lcp(path: PathLike, problem: LCP, comment: str = "") -> None:
@@ -492,16 +641,22 @@ def write_siconos_lcp(path: PathLike, problem: LCP, comment: str = "") -> None:
     problem : LCP
         A plain LCP.
     comment : str, optional
-        Free text written after ``q`` (Siconos ignores it).
+        Free text written after ``q`` (Siconos ignores it), in UTF-8.
 
     Raises
     ------
     ProblemError
         If the problem has equality rows or bounds (the Siconos LCP format
-        cannot express them; use :func:`save_npz`).
+        cannot express them; use :func:`save_npz`), if ``path`` names a
+        ``.npz`` file or contains ``mlcp`` (:func:`load` would read it with
+        another reader), or if the file cannot be written. An existing file
+        is replaced only once the new one is complete.
     ParameterError
-        If ``comment`` is not a string, or holds numbers only (which
-        :func:`read_siconos_lcp` takes for the data of an MLCP file).
+        If ``comment`` is not a string, holds numbers only (which
+        :func:`read_siconos_lcp` takes for the data of an MLCP file), a NUL
+        character (binary data to the reader) or a character that UTF-8
+        cannot encode (a lone surrogate, as :func:`os.fsdecode` makes of a
+        byte that is not UTF-8).
     """
     _check_problem(path, problem, "write_siconos_lcp")
     if not isinstance(comment, str):
@@ -511,19 +666,49 @@ def write_siconos_lcp(path: PathLike, problem: LCP, comment: str = "") -> None:
             f"comment: {comment!r} holds numbers only, which read_siconos_lcp would take "
             "for the data of an MLCP file; add a word to it"
         )
+    if "\x00" in comment:
+        raise ParameterError(
+            "comment: holds a NUL character, which makes the file binary data to "
+            "read_siconos_lcp; remove it"
+        )
+    try:
+        text = comment.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        raise ParameterError(
+            f"comment: {comment[exc.start : exc.end]!r} at position {exc.start} cannot be "
+            f"written in UTF-8 ({exc.reason}; a lone surrogate is what os.fsdecode makes of "
+            "a byte that is not UTF-8)"
+        ) from None
+    p = _as_path(path)
+    other = (
+        "a .npz archive"
+        if p.suffix.lower() == ".npz"
+        else "a Siconos MLCP file"
+        if "mlcp" in p.name.lower()
+        else ""
+    )
+    if other:
+        raise ProblemError(
+            f"{p}: io.load and binlin solve read a file of this name as {other}, not as the "
+            "LCP file written; choose a name without 'mlcp' and not ending in .npz"
+        )
     if problem.free.any() or problem.is_box:
         raise ProblemError(
             "problem: the Siconos LCP format holds plain LCPs only; "
             "use save_npz for an MLCP or box LCP"
         )
     n = problem.n
-    M = problem.operator.to_dense()
-    lines = [str(n), "0", str(n), str(n), f"{n}\t{n}"]
-    lines += [" ".join(f"{v:.17e}" for v in M[:, j]) for j in range(n)]
-    lines.append(" ".join(f"{v:.17e}" for v in problem.q))
-    if comment:
-        lines.append(comment)
-    _written(path, lambda p: p.write_text("\n".join(lines) + "\n", encoding="utf-8"))
+    M = _dense(problem)
+
+    def write(fh: Any) -> None:
+        # a column at a time: the text of a large M is 24 bytes an entry
+        fh.write(f"{n}\n0\n{n}\n{n}\n{n}\t{n}\n".encode())
+        for col in (*M.T, problem.q):
+            fh.write((" ".join(f"{v:.17e}" for v in col) + "\n").encode())
+        if comment:
+            fh.write(text + b"\n")
+
+    _written(path, write)
 
 
 def save_npz(path: PathLike, problem: LCP) -> None:
@@ -540,7 +725,8 @@ def save_npz(path: PathLike, problem: LCP) -> None:
     Raises
     ------
     ProblemError
-        If ``path`` is a directory or cannot be written.
+        If ``path`` is a directory or cannot be written. An existing file
+        is replaced only once the new one is complete.
     """
     _check_problem(path, problem, "save_npz")
     op = problem.operator
@@ -550,6 +736,8 @@ def save_npz(path: PathLike, problem: LCP) -> None:
         "lower": problem.lower,
         "upper": problem.upper,
         "name": np.array(problem.name),
+        # declared False on a symmetric M, it is not found again from M
+        "symmetric": np.array(problem.symmetric),
     }
     if isinstance(op, SparseOperator):
         S = op.M.tocsc()
@@ -557,15 +745,10 @@ def save_npz(path: PathLike, problem: LCP) -> None:
             M_data=S.data, M_indices=S.indices, M_indptr=S.indptr, M_shape=np.array(S.shape)
         )
     else:
-        arrays["M"] = op.M if isinstance(op, DenseOperator) else op.to_dense()
-    _written(path, lambda p: _savez(p, arrays))
-
-
-def _savez(path: Path, arrays: dict[str, Any]) -> None:
+        arrays["M"] = op.M if isinstance(op, DenseOperator) else _dense(problem)
     # through an open file, since numpy appends ".npz" to a path without it
     # (and load would then not find the file under the name given)
-    with path.open("wb") as fh:
-        np.savez(fh, **arrays)
+    _written(path, lambda fh: np.savez(fh, **arrays))
 
 
 def load_npz(path: PathLike) -> LCP:
@@ -590,9 +773,12 @@ def load_npz(path: PathLike) -> LCP:
         If the file is missing, is not a zip archive or numpy cannot read it
         (damaged, encrypted), lacks ``M`` or ``q``, holds both a dense ``M``
         and sparse keys, has sparse index or shape arrays that are not
-        integers or do not fit together, a ``free`` that is not a mask
-        (row indices are not read: with 0/1 integers the two readings
-        differ), or holds an invalid problem.
+        integers or do not fit together or store an entry twice (scipy
+        would add them up), a ``free`` that is not a mask (row indices are
+        not read: with 0/1 integers the two readings differ), a ``name``
+        that is not text, a ``symmetric`` that is not a boolean, arrays of
+        something else than numbers (text, dates, records), or holds an
+        invalid problem.
     """
     return _load_npz(_existing_file(path), None)
 
@@ -647,21 +833,40 @@ def _load_npz(p: Path, raw: bytes | None) -> LCP:
             )
         except (TypeError, ValueError) as exc:
             raise ProblemError(f"{p}: the sparse M is inconsistent ({exc})") from None
-    name = str(data["name"]) if "name" in data else p.stem
     try:
-        return LCP(
+        problem = LCP(
             M,
             data["q"],
-            free=_npz_mask(p, data.get("free")),
+            free=_npz_mask(data.get("free")),
             lower=data.get("lower"),
             upper=data.get("upper"),
-            name=name,
+            symmetric=_npz_flag(data.get("symmetric")),
+            name=_npz_name(data.get("name"), p.stem),
         )
+        if sp.issparse(M):  # its structure checked by the LCP's operator
+            _stored_once(M)
+        return problem
     except ProblemError as exc:
         raise ProblemError(f"{p}: {exc}") from None
 
 
-def _npz_mask(p: Path, free: np.ndarray | None) -> np.ndarray | None:
+def _stored_once(M: sp.csc_matrix) -> None:
+    """Refuse a sparse ``M`` that stores an entry twice: scipy adds them
+    up, a matrix other than the file's (as the Siconos reader refuses a
+    block stored twice)."""
+    cols = np.repeat(np.arange(M.shape[1]), np.diff(M.indptr))
+    order = np.lexsort((M.indices, cols))
+    rows, cols = M.indices[order], cols[order]
+    twice = np.flatnonzero((rows[1:] == rows[:-1]) & (cols[1:] == cols[:-1]))
+    if twice.size:
+        i, j = int(rows[twice[0]]), int(cols[twice[0]])
+        raise ProblemError(
+            f"the sparse M stores the entry ({i}, {j}) more than once (M_indices holds row {i} "
+            f"twice in column {j}), which would be added up; store each entry once"
+        )
+
+
+def _npz_mask(free: np.ndarray | None) -> np.ndarray | None:
     """The ``free`` key as the boolean mask the format stores. An array of
     0s and 1s is that mask too (``np.savez`` of an int mask, another tool's
     file); :class:`~binlin.LCP` would read integers as row indices, which for
@@ -671,45 +876,85 @@ def _npz_mask(p: Path, free: np.ndarray | None) -> np.ndarray | None:
     if free.dtype.kind in "iuf" and free.ndim == 1 and np.all((free == 0) | (free == 1)):
         return free != 0
     raise ProblemError(
-        f"{p}: the key 'free' must be a boolean mask of the equality rows, one entry per row "
+        f"the key 'free' must be a boolean mask of the equality rows, one entry per row "
         f"(0s and 1s are read as that mask; row indices are not), got {free.dtype} values of "
         f"shape {free.shape}"
     )
 
 
-def load(path: PathLike) -> LCP:
+def _npz_flag(flag: np.ndarray | None) -> bool | None:
+    """The ``symmetric`` key: one boolean, or None when not stored."""
+    if flag is None:
+        return None
+    if flag.dtype != bool or flag.ndim != 0:
+        raise ProblemError(
+            f"the key 'symmetric' must be one boolean, got {flag.dtype} values of shape "
+            f"{flag.shape}"
+        )
+    return bool(flag)
+
+
+def _npz_name(name: np.ndarray | None, default: str) -> str:
+    """The ``name`` key: one text string (``np.savez`` of a str), or
+    ``default`` when not stored. ``str()`` of any other array would be a
+    name too (``"b'abc'"`` of bytes)."""
+    if name is None:
+        return default
+    if name.dtype.kind != "U" or name.ndim != 0:
+        raise ProblemError(
+            f"the key 'name' must be one text string, got {name.dtype} values of shape {name.shape}"
+        )
+    return str(name[()])
+
+
+def load(path: PathLike, form: str | None = None) -> LCP:
     """Load a problem, choosing the reader by the file's name and kind.
 
     A ``.npz`` name or a zip archive (what :func:`save_npz` writes, under
     any name) uses :func:`load_npz`; any other file is a Siconos text file,
-    read by :func:`read_siconos_mlcp` when its name contains ``mlcp`` and by
-    :func:`read_siconos_lcp` otherwise. (The two layouts can share their
-    first numbers, so the Siconos reader is not guessed from the content;
-    an MLCP file read as an LCP leaves numbers after ``q``, which
-    :func:`read_siconos_lcp` refuses.) A pipe is read to its end first.
+    read by :func:`read_siconos_mlcp` when its name contains ``mlcp`` or a
+    ``form`` is given, and by :func:`read_siconos_lcp` otherwise. (The two
+    layouts can share their first numbers, so the Siconos reader is not
+    guessed from the content; when the reader chosen fails on a file that
+    the other reads, its error says so.) A pipe is read to its end first.
 
     Parameters
     ----------
     path : str or path-like
         A ``.npz``, ``*mlcp*`` or other Siconos ``.dat`` file, or a pipe.
+    form : {None, "auto", "whole", "blocks"}, optional
+        Read a Siconos file as an MLCP file in this form
+        (:func:`read_siconos_mlcp`) whatever its name: a pipe has no
+        ``mlcp`` in its name. Refused for a ``.npz`` file.
 
     Returns
     -------
     LCP
-        As the reader chosen returns it (an MLCP file's ``"auto"`` form).
+        As the reader chosen returns it (an MLCP file's ``"auto"`` form
+        without ``form``).
 
     Raises
     ------
     ProblemError
-        If the file is missing, or as the reader chosen raises.
+        If the file is missing, ``form`` is not one of the three strings or
+        is given for a ``.npz`` file, or as the reader chosen raises.
     """
+    if form is not None:
+        _check_form(form)
     p = _existing_file(path)
     # a pipe can be read once only: its bytes choose the reader and are read
     raw = _read_bytes(p) if p.is_fifo() else None
     if _is_npz(p, raw):
+        if form is not None:
+            raise ProblemError(
+                f"{p}: is a .npz file, which holds one form of its problem; form= "
+                "(binlin solve --form) chooses the form of a Siconos MLCP file only"
+            )
         return _load_npz(p, raw)
     tk = _Tokens(p, raw)
-    return _read_mlcp(tk, "auto") if "mlcp" in p.name.lower() else _read_lcp(tk)
+    if form is None and "mlcp" not in p.name.lower():
+        return _read_lcp(tk)
+    return _read_mlcp(tk, form or "auto")
 
 
 def _is_npz(path: Path, raw: bytes | None = None) -> bool:

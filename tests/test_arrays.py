@@ -2,12 +2,13 @@
 count, and what they refuse, naming the argument."""
 
 import warnings
+from decimal import Decimal
 from fractions import Fraction
 
 import numpy as np
 import pytest
 
-from binlin.arrays import checked_count, checked_real, real_number
+from binlin.arrays import checked_count, checked_real, real_array, real_number
 from binlin.errors import ParameterError, ProblemError
 
 
@@ -73,3 +74,56 @@ def test_checked_real_refuses_out_of_range_and_non_numbers():
             checked_real("f", bad, 0.0, 1.0, open_low=True)
     with pytest.raises(ParameterError, match="^g: must be a finite number >= 0"):
         checked_real("g", float("inf"), 0.0)
+
+
+_RECORD = np.zeros(2, dtype=[("a", "f8")])
+
+
+@pytest.mark.parametrize(
+    "x, match",
+    [
+        (np.array(["2020-01-01", "2020-01-02"], dtype="M8[D]"), r"dates \(dtype datetime64\[D\]\)"),
+        (np.array([3, 1], dtype="m8[s]"), r"durations \(dtype timedelta64\[s\]\)"),
+        (np.array(["1_000", "2"]), r"text \(dtype <U5\)"),
+        (["1.5", "2"], "text"),
+        (np.array([b"2", b"1"]), "bytes"),
+        (_RECORD, "records"),
+        (np.zeros(2, dtype="V8"), "records"),
+        (np.array([1.0, "a"], dtype=object), "the str 'a'"),
+        (np.array([1.0, b"2"], dtype=object), "the bytes b'2'"),
+        (np.array([1, np.timedelta64(2, "s")], dtype=object), "the timedelta64"),
+        (np.array([1.0, np.datetime64("2020-01-01")], dtype=object), "the datetime64"),
+        (np.array([{}, 1.0], dtype=object), "the dict {}"),
+    ],
+    ids=repr,
+)
+def test_real_array_refuses_what_numpy_would_turn_into_numbers(x, match):
+    """numpy converts text as float() does ("1_000" is 1000), dates to days
+    since 1970, durations to their units and a one-field record to its
+    field: each a silent wrong number."""
+    with pytest.raises(ProblemError, match=rf"^q: cannot be read as a vector: it holds {match}"):
+        real_array(x, "q", "a vector")
+    with pytest.raises(ParameterError, match="^q: "):
+        real_array(x, "q", error=ParameterError)
+
+
+@pytest.mark.parametrize(
+    "x, expected",
+    [
+        ([1, 2.5], [1.0, 2.5]),
+        (np.array([True, False]), [1.0, 0.0]),  # booleans=True reads them as numbers
+        (np.array([Fraction(1, 4), Decimal("0.5"), 3, np.float32(2.0)], dtype=object),
+         [0.25, 0.5, 3.0, 2.0]),
+        (np.array([np.bool_(True), 2], dtype=object), [1.0, 2.0]),
+        (np.array([1 + 0j, 2]), [1.0, 2.0]),
+        (np.array([1, 2], dtype=np.uint8), [1.0, 2.0]),
+        ("2e11", 2e11),  # one str: a number typed as text, as contact's loads are
+    ],
+    ids=repr,
+)  # fmt: skip
+def test_real_array_reads_numbers_of_every_kind(x, expected):
+    np.testing.assert_array_equal(real_array(x, "q"), expected)
+
+
+def test_real_array_reads_none_as_nan_for_the_callers_missing_value_check():
+    np.testing.assert_array_equal(real_array([1.0, None], "q"), [1.0, np.nan])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io as io_module
 import json
 import os
 import shutil
@@ -265,7 +266,8 @@ def test_form_option_for_mlcp_files(tmp_path, capsys):
 def test_form_on_an_lcp_file_says_that_it_looks_like_an_lcp_file(capsys):
     rc, _, err = _run(capsys, "solve", "example_lcp.dat", "--form", "blocks")
     assert rc == 2 and err.count("\n") == 1
-    assert "--form applies to Siconos MLCP files" in err and "looks like an LCP file" in err
+    assert "the file looks like a Siconos LCP file (it reads as one)" in err
+    assert "binlin solve FILE, without --form" in err
 
 
 def test_paper_refuses_an_unusable_out_folder_before_the_run(tmp_path, capsys, monkeypatch):
@@ -388,3 +390,85 @@ def test_an_example_without_an_optional_package_skips_that_part(
     assert "Traceback" not in out.stderr
     for line in expected:
         assert out.stdout.count(line) == 1, out.stdout
+
+
+@pytest.mark.parametrize(
+    "encoding, name, shown",
+    [
+        ("ascii", "lcp_caf\xe9.dat", "lcp_caf\\xe9.dat"),
+        ("cp1252", "lcp_\u2202.dat", "lcp_\\u2202.dat"),
+        # a byte that is not UTF-8 in a file name: a lone surrogate after os.fsdecode
+        ("utf-8", "lcp_bad\udcffname.dat", "lcp_bad\\udcffname.dat"),
+    ],
+)
+def test_the_text_report_escapes_what_stdout_cannot_encode(
+    tmp_path, monkeypatch, encoding, name, shown
+):
+    try:
+        path = tmp_path / name
+        shutil.copy(io.example_path("example_lcp.dat"), path)
+    except (OSError, UnicodeEncodeError):
+        pytest.skip("this file system does not take the name")
+    out = io_module.TextIOWrapper(io_module.BytesIO(), encoding=encoding)
+    monkeypatch.setattr(sys, "stdout", out)
+    assert cli.main(["solve", str(path), "--solution"]) == 0
+    out.flush()
+    text = out.buffer.getvalue().decode(encoding)
+    assert f"file: {tmp_path}" in text and shown in text and "status: solved (verified)" in text
+
+
+@pytest.mark.skipif(not Path("/dev/stdin").exists(), reason="no /dev/stdin")
+def test_a_dash_is_the_standard_input():
+    out = subprocess.run(
+        [sys.executable, "-m", "binlin.cli", "solve", "-", "--json"],
+        input=io.example_path("example_lcp.dat").read_bytes(),
+        capture_output=True,
+        check=False,
+    )
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["success"] is True
+
+
+@pytest.mark.skipif(not Path("/dev/stdin").exists(), reason="no /dev/stdin")
+def test_an_npz_piped_with_form_is_refused_as_an_npz():
+    out = subprocess.run(
+        [sys.executable, "-m", "binlin.cli", "solve", "/dev/stdin", "--form", "auto"],
+        input=io.example_path("contact_mlcp.npz").read_bytes(),
+        capture_output=True,
+        text=False,
+        check=False,
+    )
+    err = out.stderr.decode()
+    assert out.returncode == 2 and err.count("\n") == 1
+    assert "is a .npz file" in err and "--form) chooses the form of a Siconos MLCP file" in err
+    assert "LCP file" not in err.replace("MLCP file", "")
+
+
+def test_paper_refuses_output_names_taken_by_folders_before_the_run(tmp_path, capsys, monkeypatch):
+    from binlin.contact import paper
+
+    def no_run(**kwargs):
+        raise AssertionError("the study ran before --out was checked")
+
+    monkeypatch.setattr(paper, "run_example", no_run)
+    for name, extra in (("table.md", []), ("figure3.png", []), ("table.json", ["--no-plot"])):
+        out = tmp_path / name.replace(".", "_")
+        (out / name).mkdir(parents=True)
+        rc, _, err = _run(capsys, "paper", "--out", str(out), *extra)
+        assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err
+        assert f"--out: {out} holds folders named as the files it is to receive: {name}" in err
+    # the figure is not written with --no-plot: a folder of its name is no obstacle there
+    assert paper._unusable_folder(tmp_path / "figure3_png", paper._OUTPUTS[:2]) == ""
+    with pytest.raises(SystemExit) as info:
+        paper.main(["--out", ""])
+    assert info.value.code == 2 and "--out must name a folder" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="no /dev/full")
+def test_paper_reports_an_output_file_that_cannot_be_written(tmp_path, capsys):
+    """A full disk at the end of the run: one line and code 2, not a traceback."""
+    (tmp_path / "table.json").symlink_to("/dev/full")
+    rc, _, err = _run(capsys, "paper", "--out", str(tmp_path), "--repeat", "1", "--no-plot")
+    assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith(f"binlin paper: error: {tmp_path / 'table.json'} cannot be written (")
+    assert f"wrote {tmp_path / 'table.md'}" in err

@@ -195,6 +195,16 @@ def test_mlcp_file_errors(tmp_path, content, fragment):
     assert "bad_mlcp.dat" in str(info.value)
 
 
+def test_a_non_square_whole_form_names_the_block_form_for_python_and_the_command(tmp_path, capsys):
+    f = tmp_path / "rect_mlcp.dat"
+    # a 3 x 2 whole matrix (as Rectangular_mlcp), and a square block form
+    f.write_text("1 1 1 1\n0 1 2\n0 1\n0 3 2 3 2\n1 2 3 4 5 6\n-1 -1\n2\n2\n1\n1\n-1\n-1\n")
+    with pytest.raises(binlin.ProblemError, match=r"is 3 x 2, .*needs 2 x 2") as info:
+        io.load(f)
+    assert "read it with form='blocks', binlin solve FILE --form blocks)" in str(info.value)
+    assert io.load(f, form="blocks").n == 2
+
+
 def test_mlcp_form_not_in_file(tmp_path):
     f = tmp_path / "w_mlcp.dat"
     f.write_text(MLCP.replace("1 1 1 2", "1 0 1 2", 1))
@@ -293,4 +303,4 @@ def test_paths_that_are_not_paths_and_unwritable_paths(tmp_path):
     p = binlin.LCP(np.eye(2), [1.0, 1.0])
     for write in (io.save_npz, io.write_siconos_lcp):
         with pytest.raises(binlin.ProblemError, match="cannot be written"):
-            write(tmp_path / "missing" / "x.npz", p)
+            write(tmp_path / "missing" / "x", p)

@@ -365,7 +365,8 @@ def test_load_reads_an_npz_saved_under_any_name(tmp_path, capsys, name):
     assert cli.main(["solve", str(path)]) == 0
     capsys.readouterr()
     assert cli.main(["solve", str(path), "--form", "auto"]) == 2
-    assert "--form: applies to Siconos MLCP files only, not to .npz" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "form= (binlin solve --form) chooses the form of a Siconos MLCP file only" in err
     with pytest.raises(ProblemError, match="read it with binlin.io.load or binlin.io.load_npz"):
         io.read_siconos_lcp(path)
 
@@ -462,3 +463,262 @@ def test_an_example_name_that_is_not_a_str_is_refused(name) -> None:
     with pytest.raises(ProblemError, match=r"^name: must be a str, one of contact_mlcp.npz"):
         io.example_path(name)
     assert io.example_path("example_lcp").name == "example_lcp.dat"
+
+
+def test_an_mlcp_file_read_as_an_lcp_says_so_whatever_the_lcp_reader_meets(tmp_path):
+    """Most MLCP files fail as an LCP on their sizes (``st1 st2 n m`` read as
+    ``n storageType size0 size1``), long before any number after q."""
+    from test_io import MLCP
+
+    path = tmp_path / "renamed.dat"
+    path.write_text(MLCP)
+    with pytest.raises(ProblemError) as info:
+        io.load(path)
+    msg = str(info.value)
+    assert msg.startswith(f"{path}: M is 1 x 2 but n = 1")
+    assert "the file looks like a Siconos MLCP file (it reads as one)" in msg
+    assert "binlin solve FILE --form auto" in msg
+    assert io.load(path, form="auto").free.tolist() == [True, False, False]
+    # a broken LCP that is no MLCP file either gets no hint
+    path.write_text("2 0 2 2 2 2 1 0 0 1 -1\n")
+    with pytest.raises(ProblemError) as info:
+        io.load(path)
+    assert "truncated" in str(info.value) and "MLCP" not in str(info.value)
+
+
+def test_an_lcp_file_read_as_an_mlcp_says_so(tmp_path):
+    lcp = io.example_path("example_lcp.dat")
+    for read in (lambda: io.read_siconos_mlcp(lcp), lambda: io.load(lcp, form="blocks")):
+        with pytest.raises(ProblemError, match="looks like a Siconos LCP file .*read_siconos_lcp"):
+            read()
+    assert io.load(lcp).n == 6
+
+
+def test_load_with_a_form_reads_an_mlcp_file_of_any_name_and_refuses_an_npz(tmp_path):
+    from test_io import MLCP
+
+    path = tmp_path / "noname.dat"
+    path.write_text(MLCP)
+    for form in ("auto", "whole", "blocks"):
+        assert io.load(path, form=form).n == 3
+    with pytest.raises(ProblemError, match="^form: must be 'auto', 'whole' or 'blocks'"):
+        io.load(path, form="both")
+    npz = tmp_path / "p.dat"  # a zip archive under a Siconos name
+    io.save_npz(npz, binlin.LCP(np.eye(2), [-1.0, 1.0]))
+    with pytest.raises(ProblemError, match="p.dat: is a .npz file.*MLCP file only"):
+        io.load(npz, form="auto")
+
+
+@pytest.mark.parametrize(
+    "magic, tool, cat",
+    [
+        (b"\x1f\x8b\x08\x00", "gzip", "zcat"),
+        (b"BZh91AY&SY", "bzip2", "bzcat"),
+        (b"\xfd7zXZ\x00\x00", "xz", "xzcat"),
+        (b"\x28\xb5\x2f\xfd\x00", "zstd", "zstdcat"),
+    ],
+)
+def test_a_compressed_file_is_named_with_the_way_to_read_it(tmp_path, magic, tool, cat):
+    path = tmp_path / "lcp_x.dat.z"
+    path.write_bytes(magic + b"\x01\x02 binary")
+    with pytest.raises(ProblemError, match=rf"it is {tool}-compressed: .*<\({cat} FILE\)"):
+        io.load(path)
+
+
+def test_a_byte_order_mark_before_the_first_number_is_skipped(tmp_path):
+    text = io.example_path("example_lcp.dat").read_text()
+    path = tmp_path / "bom.dat"
+    path.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    np.testing.assert_array_equal(io.load(path).q, io.load(io.example_path("example_lcp.dat")).q)
+
+
+def test_the_numbers_of_a_large_chunk_read_as_float_reads_each_token(tmp_path):
+    """The whole block is parsed at once; the values are float()'s, bitwise,
+    for random 17-digit values and for the odd spellings a file may use."""
+    rng = np.random.default_rng(12)
+    n = 40
+    tokens = [f"{v:.17e}" for v in rng.standard_normal(n * n) * 10.0 ** rng.integers(-300, 300)]
+    odd = ["1.", ".5", "+3", "-0", "5e-324", "2.4703282292062328e-324", "1E+2", "007"]
+    tokens[: len(odd)] = odd
+    path = tmp_path / "lcp_big.dat"
+    path.write_text(f"{n} 0 {n} {n} {n} {n}\n" + " ".join(tokens) + "\n" + "1 " * n + "\n")
+    M = io.load(path).operator.to_dense()
+    expected = np.array([float(t) for t in tokens]).reshape((n, n), order="F")
+    assert M.tobytes() == expected.tobytes()
+
+
+@pytest.mark.parametrize(
+    "token, match",
+    [
+        ("1e", r"'1e' is not a number"),
+        ("+", r"'\+' is not a number"),
+        ("1.2.3", r"'1.2.3' is not a number"),
+        ("1_0", r"'1_0' is not a number"),
+        ("0x10", r"'0x10' is not a number"),
+        ("1.0D+00", r"'1.0D\+00' is not a number"),
+        ("inf", "M contains NaN or infinite values"),
+        ("NaN", "M contains NaN or infinite values"),
+    ],
+)
+def test_a_bad_token_deep_in_a_large_chunk_is_still_named(tmp_path, token, match):
+    n = 30
+    tokens = ["1.5"] * (n * n)
+    tokens[n * n - 7] = token
+    path = tmp_path / "lcp_bad.dat"
+    path.write_text(f"{n} 0 {n} {n} {n} {n}\n" + " ".join(tokens) + "\n" + "1 " * n + "\n")
+    with pytest.raises(ProblemError, match=match):
+        io.load(path)
+
+
+def _npz(path: Path, **arrays) -> Path:
+    with open(path, "wb") as fh:
+        np.savez(fh, **arrays)
+    return path
+
+
+_STRUCT = np.zeros((2, 2), dtype=[("a", "f8")])
+
+
+@pytest.mark.parametrize(
+    "arrays, match",
+    [
+        ({"q": np.array(["2020-01-01", "2020-01-02"], dtype="M8[D]")}, "q: .*holds dates"),
+        ({"M": np.array([[3, 0], [0, 1]], dtype="m8[s]")}, "M: .*holds durations"),
+        ({"M": np.array([["1_000", "0"], ["0", "1"]])}, "M: .*holds text"),
+        ({"M": np.array([[b"2", b"0"], [b"0", b"1"]])}, "M: .*holds bytes"),
+        ({"M": _STRUCT}, "M: .*holds records"),
+        ({"lower": np.array(["-1", "0"])}, "lower: .*holds text"),
+        ({"name": np.array(b"abc")}, "the key 'name' must be one text string, got |S3"),
+        ({"name": np.array(5)}, "the key 'name' must be one text string, got int64"),
+        ({"symmetric": np.array([True, False])}, "the key 'symmetric' must be one boolean"),
+        ({"symmetric": np.array(1)}, "the key 'symmetric' must be one boolean"),
+    ],
+    ids=["datetime", "timedelta", "text", "bytes", "record", "text bound", "bytes name",
+         "int name", "two flags", "int flag"],
+)  # fmt: skip
+def test_npz_arrays_that_are_not_numbers_are_refused_naming_the_key(tmp_path, arrays, match):
+    data = {"M": np.eye(2), "q": np.array([-1.0, 1.0]), **arrays}
+    path = _npz(tmp_path / "odd.npz", **data)
+    with pytest.raises(ProblemError, match=rf"^{path}: {match}"):
+        io.load(path)
+
+
+def test_npz_sparse_data_that_are_text_are_refused(tmp_path):
+    path = _npz(
+        tmp_path / "st.npz",
+        M_data=np.array(["1e0", "2"]),
+        M_indices=np.array([0, 1]),
+        M_indptr=np.array([0, 1, 2]),
+        M_shape=np.array([2, 2]),
+        q=np.array([-1.0, 1.0]),
+    )
+    with pytest.raises(ProblemError, match=rf"^{path}: M: .*holds text"):
+        io.load(path)
+
+
+def test_npz_sparse_entry_stored_twice_is_refused(tmp_path):
+    keys = dict(M_indptr=np.array([0, 2, 3]), M_shape=np.array([2, 2]), q=np.array([-1.0, 1.0]))
+    path = _npz(tmp_path / "dup.npz", M_data=np.ones(3), M_indices=np.array([1, 1, 1]), **keys)
+    with pytest.raises(ProblemError, match=rf"^{path}: the sparse M stores the entry \(1, 0\)"):
+        io.load(path)
+    # unsorted row indices, each once, are one matrix
+    path = _npz(tmp_path / "ok.npz", M_data=np.array([2.0, 1.0, 3.0]),
+                M_indices=np.array([1, 0, 1]), **keys)  # fmt: skip
+    np.testing.assert_array_equal(io.load(path).operator.to_dense(), [[1.0, 0.0], [2.0, 3.0]])
+
+
+def test_npz_keeps_a_declared_symmetric_false(tmp_path):
+    A = np.array([[2.0, 1.0], [1.0, 2.0]])
+    for declared in (False, True, None):
+        io.save_npz(tmp_path / "s.npz", binlin.LCP(A, [-1.0, 1.0], symmetric=declared))
+        assert io.load(tmp_path / "s.npz").symmetric is (declared is not False)
+    # a file without the key (another tool's) is detected
+    assert io.load(_npz(tmp_path / "n.npz", M=A, q=np.array([-1.0, 1.0]))).symmetric is True
+
+
+def test_the_npz_free_error_names_the_file_once(tmp_path):
+    path = _npz(tmp_path / "fs.npz", M=np.eye(2), q=np.array([-1.0, 1.0]), free=np.array([2, 0]))
+    with pytest.raises(ProblemError) as info:
+        io.load(path)
+    assert str(info.value).startswith(f"{path}: the key 'free' must be a boolean mask")
+    assert str(info.value).count(str(path)) == 1
+
+
+@pytest.mark.parametrize(
+    "comment, match",
+    [
+        ("from file caf\udce9", r"comment: '\\udce9' at position 13 cannot be written in UTF-8"),
+        ("a\x00b", "comment: holds a NUL character"),
+    ],
+)
+def test_a_comment_that_cannot_be_written_is_refused_and_the_file_kept(tmp_path, comment, match):
+    p = binlin.LCP(np.eye(2), [-1.0, 1.0])
+    path = tmp_path / "keep.dat"
+    io.write_siconos_lcp(path, p, comment="the first")
+    before = path.read_bytes()
+    with pytest.raises(ParameterError, match=match):
+        io.write_siconos_lcp(path, p, comment=comment)
+    assert path.read_bytes() == before
+    io.write_siconos_lcp(path, p, comment="caf\xe9 \u2202")  # any other text, in UTF-8
+    assert path.read_text(encoding="utf-8").endswith("caf\xe9 \u2202\n")
+    assert io.load(path).n == 2
+
+
+def test_a_write_that_fails_part_way_leaves_the_old_file(tmp_path, monkeypatch):
+    p = binlin.LCP(np.eye(2), [-1.0, 1.0])
+    path = tmp_path / "keep.npz"
+    io.save_npz(path, p)
+    before = path.read_bytes()
+
+    def full_disk(fh, **arrays):
+        fh.write(b"PK\x03\x04 half an archive")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(np, "savez", full_disk)
+    with pytest.raises(ProblemError, match=f"{path}: cannot be written \\(No space left"):
+        io.save_npz(path, binlin.LCP(2 * np.eye(2), [-1.0, 1.0]))
+    assert path.read_bytes() == before
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["keep.npz"]  # no temporary left
+
+
+@pytest.mark.skipif(os.name != "posix", reason="POSIX permission bits and links")
+@pytest.mark.parametrize("write", [io.save_npz, io.write_siconos_lcp])
+def test_a_rewritten_file_keeps_its_permissions_and_its_links(tmp_path, write):
+    p = binlin.LCP(np.eye(2), [-1.0, 1.0])
+    target = tmp_path / "target.dat"
+    write(target, p)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~umask  # a new file: the umask's
+    os.chmod(target, 0o640)
+    link = tmp_path / "link.dat"
+    link.symlink_to(target)
+    write(link, binlin.LCP(3 * np.eye(2), [-1.0, 1.0]))
+    assert link.is_symlink() and target.stat().st_mode & 0o777 == 0o640
+    assert io.load(target).operator.to_dense()[0, 0] == 3.0
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["link.dat", "target.dat"]
+
+
+@pytest.mark.parametrize("write", [io.save_npz, io.write_siconos_lcp])
+def test_a_path_ending_with_a_separator_is_refused(tmp_path, write):
+    with pytest.raises(ProblemError, match="ends with a path separator"):
+        write(f"{tmp_path}/new.dat/", binlin.LCP(np.eye(2), [-1.0, 1.0]))
+    assert not (tmp_path / "new.dat").exists()
+
+
+@pytest.mark.parametrize("name, other", [("x.npz", "a .npz archive"), ("x_mlcp.dat", "MLCP")])
+def test_write_siconos_lcp_refuses_a_name_load_gives_another_reader(tmp_path, name, other):
+    with pytest.raises(ProblemError, match=f"{name}: io.load and binlin solve read .*{other}"):
+        io.write_siconos_lcp(tmp_path / name, binlin.LCP(np.eye(2), [-1.0, 1.0]))
+    assert not (tmp_path / name).exists()
+
+
+def test_a_matrix_too_large_to_write_dense_is_a_problem_error(tmp_path, monkeypatch):
+    p = binlin.LCP(sp.eye(3, format="csc"), [-1.0, 1.0, 1.0])
+
+    def no_memory(self):
+        raise MemoryError
+
+    monkeypatch.setattr(type(p.operator), "to_dense", no_memory)
+    with pytest.raises(ProblemError, match="its 3 x 3 matrix does not fit in memory"):
+        io.write_siconos_lcp(tmp_path / "x.dat", p)

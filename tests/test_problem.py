@@ -34,6 +34,17 @@ Q3 = -np.ones(3)
         (I3, [1.0, np.nan, 0.0], {}, r"q: contains NaN or infinite"),
         (I3, [1.0, -np.inf, 0.0], {}, r"q: contains NaN or infinite"),
         (I3, ["x", 1, 2], {}, r"q: cannot be read"),
+        # numpy would read these as numbers: "1" as 1, a date as days since 1970
+        ([["1", "0"], ["0", "1"]], [1.0, 1.0], {}, r"M: cannot be read as .*: it holds text"),
+        (I3, ["-1", "1", "2"], {}, r"q: cannot be read as .*: it holds text"),
+        (I3, np.array(["2020-01-01"] * 3, dtype="M8[D]"), {}, r"q: .*it holds dates"),
+        (I3, Q3, {"upper": np.array([1, 2, 3], dtype="m8[s]")}, r"upper: .*it holds durations"),
+        (
+            sp.csc_matrix((np.array(["1", "2"]), [0, 1], [0, 1, 2]), shape=(2, 2)),
+            [1.0, 1.0],
+            {},
+            r"M: .*holds text",
+        ),
         # a real solver must not drop imaginary parts with a warning
         (I3 * (1.0 + 1e-3j), Q3, {}, r"M: has complex entries"),
         (sp.csc_matrix(I3 * 1j), Q3, {}, r"M: has complex entries"),

@@ -453,9 +453,14 @@ def _one_blas_thread() -> tuple[contextlib.AbstractContextManager, str]:
     return threadpool_limits(limits=1, user_api="blas"), "BLAS threads: 1 (threadpoolctl)"
 
 
-def _unusable_folder(out: Path) -> str:
+#: the files the command writes into its output folder
+_OUTPUTS = ("table.md", "table.json", "figure3.png")
+
+
+def _unusable_folder(out: Path, names: tuple[str, ...]) -> str:
     """Create the output folder ``out``; what is wrong with it if it cannot
-    be created or written into, else ``""``."""
+    be created or written into, or holds a folder under one of the file
+    ``names`` to write, else ``""``."""
     if out.exists() and not out.is_dir():
         return "exists and is not a folder"
     try:
@@ -468,6 +473,9 @@ def _unusable_folder(out: Path) -> str:
             pass
     except OSError as exc:
         return f"cannot be written into ({exc.strerror or exc})"
+    taken = [name for name in names if (out / name).is_dir()]
+    if taken:
+        return f"holds folders named as the files it is to receive: {', '.join(taken)}"
     return ""
 
 
@@ -487,8 +495,8 @@ def main(argv: list[str] | None = None, prog: str = "python -m binlin.contact.pa
     -------
     int
         The exit code: 0 only if every check passes, 1 otherwise, 2 for an
-        unusable ``--out`` folder (2, through ``SystemExit``, for a bad
-        argument).
+        unusable ``--out`` folder or an output file that cannot be written
+        (2, through ``SystemExit``, for a bad argument).
     """
     parser = argparse.ArgumentParser(prog=prog, description=DESCRIPTION)
     parser.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
@@ -497,8 +505,11 @@ def main(argv: list[str] | None = None, prog: str = "python -m binlin.contact.pa
     args = parser.parse_args(argv)
     if args.repeat < 1:
         parser.error("--repeat must be at least 1")
+    if not args.out:  # Path("") is the current folder
+        parser.error("--out must name a folder (. for the current one)")
     out = Path(args.out)
-    problem = _unusable_folder(out)
+    names = _OUTPUTS[:2] if args.no_plot else _OUTPUTS
+    problem = _unusable_folder(out, names)
     if problem:  # found now, not after the minutes of the run
         print(f"{prog}: error: --out: {out} {problem}", file=sys.stderr)
         return 2
@@ -523,18 +534,31 @@ def main(argv: list[str] | None = None, prog: str = "python -m binlin.contact.pa
     for name, ok in report["checks"].items():
         print(f"check {name}: {'pass' if ok else 'FAIL'}")
 
-    (out / "table.md").write_text(_markdown(report))
     public = {k: v for k, v in report.items() if k != "cases"}
     public["blas_threads"] = threads_note
     public["cases"] = [{k: v for k, v in c.items() if k != "_result"} for c in report["cases"]]
-    (out / "table.json").write_text(json.dumps(public, indent=2))
-    written = [out / "table.md", out / "table.json"]
-    if not args.no_plot:
-        try:
-            _figure(report, out / "figure3.png")
-            written.append(out / "figure3.png")
-        except ImportError:
-            print("figure skipped: matplotlib is not installed (pip install 'binlin[plot]')")
+    texts = {_OUTPUTS[0]: _markdown(report), _OUTPUTS[1]: json.dumps(public, indent=2)}
+    written: list[Path] = []
+    target = out
+    try:  # the folder was usable at the start; a disk can fill up since
+        for name, text in texts.items():
+            target = out / name
+            target.write_text(text, encoding="utf-8")
+            written.append(target)
+        if not args.no_plot:
+            target = out / _OUTPUTS[2]
+            try:
+                _figure(report, target)
+                written.append(target)
+            except ImportError:
+                print("figure skipped: matplotlib is not installed (pip install 'binlin[plot]')")
+    except OSError as exc:  # a full disk's error names no file
+        print(
+            f"{prog}: error: {target} cannot be written ({exc.strerror or exc}); "
+            f"wrote {', '.join(str(p) for p in written) or 'nothing'}",
+            file=sys.stderr,
+        )
+        return 2
     print("wrote " + ", ".join(str(p) for p in written) + f" in {time.perf_counter() - t0:.1f} s")
     return 0 if report["ok"] else 1
 
