@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 import binlin
 from binlin import testing as T
@@ -764,3 +765,17 @@ def test_schur_solves_block_triangular_box_problems_with_ties(name):
     sol = binlin.solve(p, method="schur")
     assert ref.success and sol.success, sol.summary()
     np.testing.assert_allclose(sol.z, ref.z, rtol=0, atol=1e-14)  # a P-matrix: one solution
+
+
+@pytest.mark.parametrize("method", ["resolve", "storage", "schur"])
+def test_the_paper_kernels_refuse_a_size_whose_dense_arrays_would_not_fit(method):
+    # n x n float arrays of 20 GB: numpy's MemoryError, or the machine's
+    # swap, before; refused up front as Lemke's tableau is
+    from binlin.engine.kernel import DENSE_KERNEL_MAX_N
+
+    n = 50_000
+    assert n > DENSE_KERNEL_MAX_N
+    p = binlin.LCP(sp.identity(n, format="csc"), -np.ones(n))
+    with pytest.raises(binlin.ParameterError, match=rf"^method: '{method}' keeps dense"):
+        binlin.solve(p, method=method)
+    assert binlin.solve(p).success  # the default touches only the active columns

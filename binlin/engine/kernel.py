@@ -20,12 +20,24 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..errors import NumericalError
+from ..errors import NumericalError, ParameterError
 from ..problem import LCP
 
-__all__ = ["AbstractKernel", "SingularBlock", "ACTIVE", "LOWER", "UPPER", "nonbasic_values"]
+__all__ = [
+    "AbstractKernel",
+    "SingularBlock",
+    "ACTIVE",
+    "LOWER",
+    "UPPER",
+    "DENSE_KERNEL_MAX_N",
+    "nonbasic_values",
+]
 
 ACTIVE, LOWER, UPPER = 0, -1, 1
+#: the paper's kernels (``needs_dense``) keep ``n x n`` arrays: above this
+#: size (2 GB each) they are refused rather than failing in numpy's
+#: allocator, as Lemke's method is (``driver.LEMKE_MAX_N``)
+DENSE_KERNEL_MAX_N = 16_000
 
 
 class SingularBlock(NumericalError):
@@ -107,6 +119,13 @@ class AbstractKernel(ABC):
     indefinite_seen: bool = False
 
     def __init__(self, problem: LCP) -> None:
+        if self.needs_dense and problem.n > DENSE_KERNEL_MAX_N:
+            raise ParameterError(
+                f"method: {self.name!r} keeps dense {problem.n} x {problem.n} arrays "
+                f"({8e-9 * problem.n**2:.1f} GB each): the paper's reference methods are for "
+                "modest n; use 'auto' or 'factor', which touch only the columns of the "
+                "active zones"
+            )
         self.problem = problem
         self.state = np.zeros(problem.n, dtype=np.int8)
 
