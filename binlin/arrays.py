@@ -4,10 +4,11 @@ generator), with binlin's own errors.
 Every model binlin solves is real. ``np.array(x, dtype=float)`` would drop
 the imaginary part of complex data with only a warning and solve another
 problem, and would read arrays of text (``"1_000"``), dates, durations and
-records as numbers; here complex data with a non-zero imaginary part and
-data that are not numbers are refused, raising the caller's error type
-naming the argument (one ``str`` is the number it spells, as docs/contact.md
-says of a load given as ``"1e5"``).
+records as numbers, and a masked array as the values under its mask; here
+complex data with a non-zero imaginary part, data that are not numbers and
+masked entries are refused, raising the caller's error type naming the
+argument (one ``str`` is the number it spells, as docs/contact.md says of a
+load given as ``"1e5"``).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from numbers import Number, Real
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 
 from .errors import ParameterError, ProblemError
 
@@ -202,6 +204,26 @@ def _not_numbers(arr: np.ndarray) -> str:
     return ""
 
 
+def _check_unmasked(x: Any, name: str, error: type[Exception]) -> None:
+    """Refuse a masked array with masked entries: numpy reads it as the
+    values under the mask, which are not data (a masked entry is a missing
+    one). A masked array with nothing masked is its data."""
+    if not isinstance(x, np.ma.MaskedArray):
+        return
+    mask = np.ma.getmaskarray(x)
+    if not mask.any():
+        return
+    if mask.ndim == 0:
+        at = "its one value is masked"
+    else:
+        where = np.argwhere(mask)
+        pos = [int(w[0]) if mask.ndim == 1 else tuple(int(i) for i in w) for w in where[:10]]
+        more = f" and {len(where) - 10} more" if len(where) > 10 else ""
+        at = f"masked (missing) entries at {pos}{more}"
+    hint = f" or leave them out ({name}.compressed())" if mask.ndim == 1 else ""
+    raise error(f"{name}: is a masked array with {at}; fill them ({name}.filled(value)){hint}")
+
+
 def real_array(
     x: Any,
     name: str,
@@ -221,18 +243,25 @@ def real_array(
     ProblemError (or ``error``)
         If ``x`` cannot be read as numbers or holds something else than
         numbers (text, bytes, dates, durations, records, objects that are
-        not numbers), is complex with a non-zero imaginary part, or (with
+        not numbers), holds an integer beyond the float range, is complex
+        with a non-zero imaginary part, is a scipy sparse matrix (numpy
+        would read it as one object), is a masked array with masked entries
+        (numpy would read the values under the mask), or (with
         ``booleans=False``) holds a boolean. The message names ``name`` and
         says it must be ``what``.
 
     Notes
     -----
-    One ``str`` is read as the number it spells (``"2e11"``), as the
-    scalar checks of :mod:`binlin.contact` read a load given as text; an
-    array or list of text is data misread (a file read as text), refused.
+    A masked array with no masked entry is read as its data. One ``str``
+    is read as the number it spells (``"2e11"``), as the scalar checks of
+    :mod:`binlin.contact` read a load given as text; an array or list of
+    text is data misread (a file read as text), refused.
     """
     if not booleans and _holds_bool(x):
         raise error(f"{name}: holds booleans (True would be read as 1); give {what}")
+    if sp.issparse(x):  # numpy reads it as one object, not as its entries
+        raise error(f"{name}: is a scipy sparse matrix; give {what} ({name}.toarray())")
+    _check_unmasked(x, name, error)
     try:
         raw = np.asarray(x)
         other = "" if isinstance(x, str) else _not_numbers(raw)
@@ -247,6 +276,11 @@ def real_array(
         if isinstance(exc, error):
             raise
         raise error(f"{name}: cannot be read as {what} ({exc})") from None
+    except OverflowError:  # a Python int of more than about 1.8e308
+        raise error(
+            f"{name}: holds an integer beyond the float range (|x| > {np.finfo(float).max:.4g}); "
+            f"give {what}"
+        ) from None
 
 
 def generator(rng: Any) -> np.random.Generator:
@@ -276,8 +310,11 @@ def row_indices(
         mask of the wrong length, a list mixing booleans and numbers
         (``[True, 2]``: a mask or rows 1 and 2?), indices that are not
         integers (a float with a fraction would be truncated to another
-        row), ``n`` floats of 0 and 1 (a mask or indices?) or out of range.
+        row), ``n`` floats of 0 and 1 (a mask or indices?), a masked array
+        with masked entries, or indices out of range (reported as given,
+        not as their value wrapped into int64).
     """
+    _check_unmasked(x, name, error)
     try:
         arr = np.asarray(x)
     except ValueError:  # ragged nested lists
@@ -311,7 +348,10 @@ def row_indices(
                 f"{name}: {n} floats of 0 and 1 could be a mask or {what}; give a "
                 f"boolean mask (astype(bool)) or integer {what}"
             )
-    arr = arr.astype(np.int64).ravel()
-    if arr.min() < 0 or arr.max() >= n:
-        raise error(f"{name}: {what} must lie in [0, {n}); got {arr.min()}..{arr.max()}")
-    return arr
+    arr = arr.ravel()
+    # the range before the cast: an index beyond int64 (1e20, a uint64
+    # 2**64 - 1) would be reported as its wrapped value
+    lo, hi = arr.min(), arr.max()
+    if lo < 0 or hi >= n:
+        raise error(f"{name}: {what} must lie in [0, {n}); got {lo}..{hi}")
+    return arr.astype(np.int64)

@@ -554,9 +554,9 @@ def _check_square(shape: tuple[int, ...]) -> None:
         raise ProblemError(f"M: must be a square two-dimensional matrix, got shape {shape}")
 
 
-def _not_symmetric() -> ProblemError:
+def _not_symmetric(where: str = "") -> ProblemError:
     return ProblemError(
-        "symmetric: declared True but M is not symmetric; pass symmetric=None to "
+        f"symmetric: declared True but M is not symmetric{where}; pass symmetric=None to "
         "have it detected, or symmetrise M"
     )
 
@@ -567,6 +567,43 @@ def _is_symmetric(M: np.ndarray) -> bool:
         return bool(np.all(np.abs(M - M.T) <= SYMMETRY_RTOL * max(scale, 1e-300)))
 
 
+def asymmetric_entry(op: AbstractOperator, rows: Any) -> tuple[int, int] | None:
+    """An entry ``(i, j)`` of ``M`` in the block ``M[rows, rows]`` of ``op``
+    that differs from ``(j, i)`` by more than ``SYMMETRY_RTOL`` of the
+    block's largest entry (the one differing most), or None.
+
+    The factorisations of a symmetric ``M`` read one triangle of a block
+    (Cholesky), so a false declaration of an operator whose entries are not
+    all read (a lazy one) makes a solve on such a block fail its
+    certificate: a solve that does asks this of its final active block to
+    name the cause. A dense block is read in pieces of rows.
+    """
+    r = _as_index(rows, op.n, "rows")
+    if r.size == 0:
+        return None
+    if op.sparse:
+        B = sp.csc_matrix(op.sparse_block(r, r))
+        D = sp.coo_matrix(abs(B - B.T))
+        if D.nnz == 0:
+            return None
+        k = int(np.argmax(D.data))
+        scale, worst, at = float(abs(B).max()), float(D.data[k]), (D.row[k], D.col[k])
+    else:
+        scale, worst, at = 0.0, -1.0, (0, 0)
+        step = max(1, GATHER_PIECE // r.size)
+        for start in range(0, r.size, step):
+            piece = np.arange(start, min(start + step, r.size))
+            a, b = op.block(r[piece], r), op.block(r, r[piece]).T
+            with np.errstate(over="ignore", invalid="ignore"):
+                d = np.abs(a - b)
+            k = int(np.argmax(d))
+            scale = max(scale, float(np.abs(a).max()))
+            if d.flat[k] > worst:
+                worst, at = float(d.flat[k]), (piece[k // r.size], k % r.size)
+    i, j = at
+    return (int(r[i]), int(r[j])) if worst > SYMMETRY_RTOL * max(scale, 1e-300) else None
+
+
 #: a matrix declared symmetric is checked whole up to this many entries,
 #: beyond on ``_SYMMETRY_SAMPLES`` entries spread over it: the whole check
 #: reads all of ``M``, which a solve on a narrow active set never does (at
@@ -574,6 +611,9 @@ def _is_symmetric(M: np.ndarray) -> bool:
 #: symmetric by construction differs from its transpose almost everywhere
 _SYMMETRY_WHOLE = 1 << 16
 _SYMMETRY_SAMPLES = 256
+#: ... and then, for a large matrix, in blocks of this many rows, each the
+#: first time a product reads it for its columns (:class:`DenseOperator`)
+_SYMMETRY_ROWS = 64
 
 
 def _check_declared_symmetry(M: np.ndarray) -> None:
@@ -611,13 +651,18 @@ class DenseOperator(AbstractOperator):
         of the largest entry. True is checked: on every entry up to
         ``2**16`` of them, beyond that on a fixed spread of 256 entries
         (reading all of a large ``M`` would cost more than a solve that
-        touches a narrow active set). False is taken as given.
+        touches a narrow active set), and then each row in full the first
+        time a product reads it for its column (the products of a symmetric
+        ``M`` read rows, contiguous in memory). False is taken as given.
 
     Raises
     ------
     ProblemError
         For ``M`` not square, not real or not finite, or declared symmetric
-        and found not to be.
+        and found not to be: when built, or for a large ``M`` by the first
+        product (during a solve) that reads a row differing from its
+        column, which a false declaration would otherwise have turned into
+        a product with ``M'``.
     """
 
     def __init__(self, M: np.ndarray, symmetric: bool | None = None) -> None:
@@ -628,11 +673,42 @@ class DenseOperator(AbstractOperator):
         if not np.all(np.isfinite(self.M)):
             raise ProblemError("M: contains NaN or infinite entries; every entry must be finite")
         self.shape = self.M.shape  # type: ignore[assignment]
+        declared = symmetric is True
         if symmetric is None:
             symmetric = _is_symmetric(self.M)
         elif symmetric:
             _check_declared_symmetry(self.M)
         self.symmetric = bool(symmetric)
+        # the rows a declaration checked on a spread of entries leaves
+        # unchecked: the products' symmetric routes read rows of M as its
+        # columns, so a false declaration would make M @ x, and with it the
+        # certificate, M' @ x (a false success); each row is checked the
+        # first time a route reads it, at most one reading of M in all
+        sampled = declared and self.M.size > _SYMMETRY_WHOLE
+        self._unchecked: np.ndarray | None = (
+            np.ones(-(-self.n // _SYMMETRY_ROWS), dtype=bool) if sampled else None
+        )
+
+    def _rows_as_columns(self, rows: np.ndarray) -> None:
+        """Raise ProblemError if a row in ``rows`` that a sampled declaration
+        left unchecked differs from its column. Rows are checked in aligned
+        blocks of ``_SYMMETRY_ROWS``: the block's columns are then a strided
+        view whose rows are contiguous runs (gathering scattered columns
+        costs a cache miss per entry, which made solves 30-60 % slower)."""
+        if self._unchecked is None:
+            return
+        blocks = np.unique(rows // _SYMMETRY_ROWS)
+        for b in blocks[self._unchecked[blocks]]:
+            lo, hi = b * _SYMMETRY_ROWS, min(self.n, (b + 1) * _SYMMETRY_ROWS)
+            a, c = self.M[lo:hi], self.M[:, lo:hi].T
+            scale = max(float(np.abs(a).max()), float(np.abs(c).max()), 1e-300)
+            with np.errstate(over="ignore"):
+                bad = np.flatnonzero(np.any(np.abs(a - c) > SYMMETRY_RTOL * scale, axis=1))
+            if bad.size:
+                raise _not_symmetric(f" (row {lo + bad[0]} differs from column {lo + bad[0]})")
+            self._unchecked[b] = False
+        if not self._unchecked.any():
+            self._unchecked = None
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         if rows.size * cols.size < _GATHER_SMALL:
@@ -658,6 +734,8 @@ class DenseOperator(AbstractOperator):
         nz = np.flatnonzero(x)
         if nz.size == 0:
             return np.zeros(self.n)
+        if self.symmetric:
+            self._rows_as_columns(nz)
         cut = np.flatnonzero(np.diff(nz) != 1)
         if cut.size < 16 and nz.size < self.n:
             starts = np.concatenate((nz[:1], nz[cut + 1]))
@@ -730,8 +808,10 @@ class DenseOperator(AbstractOperator):
             )
         # |M| |x| = |x|' |M| from the rows of the support (contiguous in C
         # order, where columns are strided)
+        nz = np.flatnonzero(x)
+        self._rows_as_columns(nz)
         out = np.zeros(self.n)
-        for r, a in self._abs_rows(np.flatnonzero(x), max(1, _SLAB // self.n)):
+        for r, a in self._abs_rows(nz, max(1, _SLAB // self.n)):
             out += x[r] @ a
         return out
 
@@ -740,6 +820,7 @@ class DenseOperator(AbstractOperator):
             return super()._column_abs_max(cols)
         # columns of a symmetric M are its rows, contiguous in C order: M is
         # read once (column_abs_max passes sorted, distinct columns)
+        self._rows_as_columns(cols)
         out, i = np.empty(cols.size), 0
         for r, a in self._abs_rows(cols, max(1, GATHER_PIECE // max(self.n, 1))):
             out[i : i + r.size] = a.max(axis=1)
@@ -762,22 +843,28 @@ class DenseOperator(AbstractOperator):
         return float(max(sums, default=0.0))
 
 
-def _check_structure(M: Any) -> None:
+def _check_structure(M: Any, name: str = "M") -> None:
     """Raise ProblemError if the index arrays of the sparse ``M`` are not
-    consistent with its shape: scipy reads them unchecked, and an index out
-    of range then crashes the process or reads another entry."""
+    consistent with its shape or its dtype is not a number one: scipy reads
+    the arrays unchecked, and an index out of range then crashes the
+    process or reads another entry; it converts number dtypes only."""
+    if M.dtype.kind not in "biufc":
+        real_array(np.empty(0, M.dtype), name, "a matrix of floats")  # text...: named so
+        raise ProblemError(
+            f"{name}: a scipy sparse matrix of dtype {M.dtype}; its entries must be numbers "
+            "(a float64 matrix)"
+        )
     try:
         if M.format in ("csr", "csc", "bsr"):
             M.check_format(full_check=True)
         elif M.format == "coo":
             rows, cols = M.coords if hasattr(M, "coords") else (M.row, M.col)
-            n = M.shape[0]
-            for name, idx in (("row", rows), ("column", cols)):
-                if idx.size and (idx.min() < 0 or idx.max() >= n):
-                    raise ValueError(f"{name} index out of range for shape {M.shape}")
+            for axis, idx, size in (("row", rows, M.shape[0]), ("column", cols, M.shape[1])):
+                if idx.size and (idx.min() < 0 or idx.max() >= size):
+                    raise ValueError(f"{axis} index out of range for shape {M.shape}")
     except ValueError as exc:
         raise ProblemError(
-            f"M: the sparse matrix's index arrays are inconsistent ({exc})"
+            f"{name}: the sparse matrix's index arrays are inconsistent ({exc})"
         ) from None
 
 
@@ -799,8 +886,9 @@ class SparseOperator(AbstractOperator):
     Raises
     ------
     ProblemError
-        For ``M`` not sparse, not square, with inconsistent index arrays or
-        non-finite entries, or declared symmetric and found not to be.
+        For ``M`` not sparse, not square, of a dtype that is not a number
+        one (object, text), with inconsistent index arrays or non-finite
+        entries, or declared symmetric and found not to be.
     """
 
     sparse = True
@@ -877,7 +965,11 @@ class SparseOperator(AbstractOperator):
 def _border(x: Any, name: str, rows: int, cols: int | None) -> np.ndarray:
     """A finite block of a :class:`BorderedOperator`: ``rows x cols``
     (``cols=None``: any number of columns), given as that matrix or, where
-    it is one row or one column, as a vector (or a scalar)."""
+    it is one row or one column, as a vector (or a scalar), dense or scipy
+    sparse (held dense: a border is a few rows and columns)."""
+    if sp.issparse(x):
+        _check_structure(x, name)
+        x = x.toarray()
     arr = real_array(x, name, "a matrix of floats", copy=False)
     if arr.ndim < 2 and cols is not None and arr.size == rows * cols and 1 in (rows, cols):
         arr = arr.reshape(rows, cols)
@@ -908,11 +1000,12 @@ class BorderedOperator(AbstractOperator):
         The zones' block; a matrix is wrapped by :func:`as_operator`. Its
         ``sparse`` is the bordered operator's: a few dense border rows keep
         a sparse block sparse.
-    B : array_like, shape (m, k)
+    B : array_like or scipy sparse matrix, shape (m, k)
         The columns of the equality rows' variables; a vector is one column.
-    C : array_like, shape (k, m), optional
+        Held dense, as ``C`` and ``D`` are.
+    C : array_like or scipy sparse matrix, shape (k, m), optional
         The equality rows' coefficients of the zones; default ``B'``.
-    D : array_like, shape (k, k), optional
+    D : array_like or scipy sparse matrix, shape (k, k), optional
         Default zeros.
 
     Attributes

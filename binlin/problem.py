@@ -149,6 +149,9 @@ class LCP(ReadOnlyArrays):
         The rows that are not equality rows.
     is_box : bool
         Whether any zone has bounds other than the plain ``[0, inf)``.
+    bounded : bool
+        Whether every row has finite bounds: such a problem always has a
+        solution.
 
     Raises
     ------
@@ -234,6 +237,16 @@ class LCP(ReadOnlyArrays):
         """True if any zone has bounds other than the plain ``[0, inf)``."""
         c = ~self.free
         return bool(np.any(self.lower[c] != 0.0) or np.any(np.isfinite(self.upper[c])))
+
+    @property
+    def bounded(self) -> bool:
+        """True if every row has finite bounds (so no row is an equality
+        row). Such a problem has a solution whatever ``M`` and ``q`` are: it
+        is the variational inequality of ``M z + q`` on a box, a compact
+        convex set, which always has one (Hartman and Stampacchia 1966), so
+        a solve that finds none has failed, and no proof of infeasibility
+        exists."""
+        return bool(np.all(np.isfinite(self.lower)) and np.all(np.isfinite(self.upper)))
 
     def with_q(self, q: Any) -> LCP:
         """The same problem with a new right-hand side (for sweeps: the

@@ -17,6 +17,7 @@ import numpy as np
 from .arrays import frozen, real_array
 from .errors import ParameterError, ProblemError
 from .farkas import Infeasibility
+from .operators import asymmetric_entry
 from .problem import ReadOnlyArrays
 from .scale import (
     basic_variables,
@@ -60,9 +61,11 @@ _MESSAGES = {
     Status.SOLVED: "solved; the solution satisfies the certificate against the original M and q",
     Status.MAX_ITERATIONS: (
         "iteration limit reached before a consistent choice of branches was found; "
-        "raise max_iter, or use method='lemke' if M is not a P-matrix (from 'lemke': "
-        "raise max_iter, or use method='auto', which also searches the branch choices "
-        "of a small problem)"
+        "raise max_iter; if M is not a P-matrix (principal pivoting can then cycle, and "
+        "Lemke's method end without an answer), use method='auto', which runs principal "
+        "pivoting, then Lemke's method, then for a small problem a search of every branch "
+        "choice; where 'auto' itself ended so, start it from a branch choice near the answer "
+        "(init, e.g. the Solution of a nearby problem)"
     ),
     Status.SINGULAR: (
         "a principal block of M was singular for an active set the pivoting reached: M is "
@@ -110,6 +113,10 @@ _LEMKE_SINGULAR = (
     "combinations of the others, so either that failed too or their q contradicts the "
     "rows they combine); use method='auto', whose principal pivoting needs no such start"
 )
+
+
+#: the statuses of a solve that ended without an answer either way
+_NO_ANSWER = frozenset({Status.MAX_ITERATIONS, Status.SINGULAR, Status.RAY_TERMINATION})
 
 
 @dataclass(frozen=True, eq=False)
@@ -416,7 +423,8 @@ def check_lcp(
     q : array_like, shape (n,)
         The constant vector.
     z : array_like, shape (n,)
-        The candidate.
+        The candidate: numbers, not booleans (refused as ``q`` refuses
+        them: ``True`` would be read as 1).
     free : sequence of int or bool mask, optional
         Equality rows, as for :class:`binlin.LCP`.
     lower, upper : float or array_like, shape (n,), optional
@@ -435,7 +443,8 @@ def check_lcp(
     Raises
     ------
     ProblemError
-        Malformed problem data, a ``z`` of the wrong length, or options
+        Malformed problem data, a ``z`` of the wrong length or holding
+        booleans, or options
         given beside an LCP (they would be ignored).
     ParameterError
         A ``tol`` outside ``(0, 1)``.
@@ -462,7 +471,7 @@ def check_lcp(
             )
     else:
         problem = LCP(M, q, free=free, lower=lower, upper=upper)
-    zz = real_array(z, "z", "a vector of floats", copy=False)
+    zz = real_array(z, "z", "a vector of floats", copy=False, booleans=False)
     if zz.ndim == 2 and 1 in zz.shape:
         zz = zz.ravel()  # a column or row vector
     if zz.shape != (problem.n,):
@@ -659,17 +668,35 @@ class Solution(ReadOnlyArrays):
                 "none is consistent to the tolerance; check the data (signs of q, missing "
                 "supports or sources)"
             )
+        base = self.status.message
         if self.status is Status.SINGULAR and self.method == "lemke":
-            return _LEMKE_SINGULAR
-        if not self.dependent:
-            return self.status.message
-        rows = ", ".join(map(str, self.dependent[:10]))
-        rows += ", ..." if len(self.dependent) > 10 else ""
-        return (
-            f"{self.status.message}; equality rows {rows} are combinations of the others and were "
-            "dropped: the solution satisfies them, but is one of many in the free variables they "
-            "leave undetermined (set to 0)"
-        )
+            base = _LEMKE_SINGULAR
+        problem = self.problem
+        if self.status is Status.NOT_VERIFIED and problem is not None and problem.symmetric:
+            bad = asymmetric_entry(problem.operator, self.active)
+            if bad is not None:  # the cause, rather than the conditioning
+                i, j = bad
+                base = (
+                    "the final iterate fails the certificate against the original data (see "
+                    f"solution.residuals()): M is declared symmetric but M[{i}, {j}] differs from "
+                    f"M[{j}, {i}], in the block of the final active rows, which binlin factorises "
+                    "as a symmetric one (from one triangle), so the iterate solves another "
+                    "problem; declare the operator's symmetric=False, or make M symmetric"
+                )
+        if self.dependent:
+            rows = ", ".join(map(str, self.dependent[:10]))
+            rows += ", ..." if len(self.dependent) > 10 else ""
+            base += (
+                f"; equality rows {rows} are combinations of the others and were dropped: the "
+                "solution satisfies them, but is one of many in the free variables they leave "
+                "undetermined (set to 0)"
+            )
+        if self.status in _NO_ANSWER and problem is not None and problem.bounded:
+            base += (  # the advice above may suggest there is none to find
+                "; this problem has a solution, not found (every row has finite bounds, and "
+                "such a box LCP always has one)"
+            )
+        return base
 
     def residuals(self, tol: float | None = None) -> Certificate:
         """Recompute the certificate from the original problem data.

@@ -8,7 +8,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from binlin.arrays import checked_count, checked_real, real_array, real_number
+from binlin.arrays import checked_count, checked_real, real_array, real_number, row_indices
 from binlin.errors import ParameterError, ProblemError
 
 
@@ -127,3 +127,63 @@ def test_real_array_reads_numbers_of_every_kind(x, expected):
 
 def test_real_array_reads_none_as_nan_for_the_callers_missing_value_check():
     np.testing.assert_array_equal(real_array([1.0, None], "q"), [1.0, np.nan])
+
+
+@pytest.mark.parametrize("x", [[10**400, 1.0], [[1.0, -(10**400)]], 10**400], ids=repr)
+def test_real_array_refuses_an_integer_beyond_the_float_range_naming_the_argument(x):
+    # numpy's bare OverflowError escaped from every caller (M, q, bounds, z)
+    with pytest.raises(ProblemError, match="^q: holds an integer beyond the float range"):
+        real_array(x, "q", "a vector")
+
+
+@pytest.mark.parametrize(
+    "x, where",
+    [
+        (np.ma.masked_array([1.0, 2.0, 3.0], mask=[False, True, True]), r"at \[1, 2\]; "),
+        (np.ma.masked_array([[1.0, 2.0], [3.0, 4.0]], mask=[[0, 1], [0, 0]]), r"at \[\(0, 1\)\]"),
+        (np.ma.masked_array(np.arange(30.0), mask=np.arange(30) > 5), r"and 14 more"),
+        (np.ma.masked, "its one value is masked"),
+    ],
+    ids=["vector", "matrix", "many", "constant"],
+)
+def test_real_array_refuses_masked_entries_and_reads_an_unmasked_masked_array(x, where):
+    # numpy reads a masked array as the values under its mask: a missing
+    # entry was solved as whatever was stored there
+    with pytest.raises(ProblemError, match=rf"^q: is a masked array with .*{where}.*q.filled"):
+        real_array(x, "q")
+    unmasked = np.ma.masked_array([1.0, 2.0], mask=[False, False])
+    np.testing.assert_array_equal(real_array(unmasked, "q"), [1.0, 2.0])
+
+
+def test_real_array_refuses_a_sparse_matrix_in_its_own_words():
+    import scipy.sparse as sp
+
+    # numpy reads it as one object: "setting an array element with a sequence"
+    with pytest.raises(ProblemError, match=r"^q: is a scipy sparse matrix; .*q.toarray\(\)"):
+        real_array(sp.csr_matrix(np.ones((1, 3))), "q", "a vector")
+
+
+@pytest.mark.parametrize(
+    "x, shown",
+    [
+        ([1e20], r"1e\+20\.\.1e\+20"),
+        (np.array([2**64 - 1], dtype=np.uint64), r"18446744073709551615\.\.18446744073709551615"),
+        (np.array([0, 2**63 + 1], dtype=np.uint64), r"0\.\.9223372036854775809"),
+    ],
+    ids=repr,
+)
+def test_row_indices_report_out_of_range_indices_as_given(x, shown):
+    # cast to int64 first, they were reported wrapped (-9223372036854775808,
+    # -1) with numpy's "invalid value encountered in cast"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(
+            ProblemError, match=rf"^free: row indices must lie in \[0, 2\); got {shown}$"
+        ):
+            row_indices(x, 2, "free")
+
+
+def test_row_indices_refuse_masked_entries():
+    with pytest.raises(ProblemError, match=r"^free: is a masked array with .* at \[0\]"):
+        row_indices(np.ma.masked_array([1, 0], mask=[True, False]), 2, "free")
+    np.testing.assert_array_equal(row_indices(np.ma.masked_array([1, 0]), 2, "free"), [1, 0])

@@ -323,3 +323,26 @@ def test_components_in_order_read_only_what_comes_before():
     parts = components(binlin.LCP(M, [1.0, 1.0, 1.0]))
     assert [p.tolist() for p in parts] == [[2], [0], [1]]
     assert components(binlin.LCP(np.ones((3, 3)), [1.0, 1.0, 1.0])) is None
+
+
+def test_components_that_failed_first_are_not_solved_again(monkeypatch):
+    # auto solves one-way coupled components first; when one failed, its
+    # last resort solved the same components again, the same way (a box
+    # problem of n = 600: a component of 259 rows ended MAX_ITERATIONS
+    # twice, 77 s each)
+    import binlin.engine.driver as driver
+
+    rng = np.random.default_rng(0)
+    p = testing.planted(sp.csr_matrix(_block_triangular(40, rng, coupled=True)), rng).problem
+    assert triangular_components(p) is not None
+    calls = []
+    whole = driver._solve_by_components
+
+    def counted(problem, *args, **kwargs):
+        calls.append(problem.n)
+        return whole(problem, *args, **kwargs)
+
+    monkeypatch.setattr(driver, "_solve_by_components", counted)
+    sol = binlin.solve(p, max_iter=0)  # too few iterations for some component
+    assert not sol.success and sol.status is binlin.Status.MAX_ITERATIONS
+    assert calls.count(p.n) == 1

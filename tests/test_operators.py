@@ -565,3 +565,87 @@ def test_a_sparse_matrix_out_of_canonical_form_is_left_as_the_caller_gave_it(dty
     assert first.success and second.success
     np.testing.assert_array_equal(first.z, second.z)
     np.testing.assert_allclose(first.z, binlin.solve_lcp(dense, q).z, rtol=1e-12, atol=1e-14)
+
+
+def test_an_object_dtype_sparse_matrix_is_refused_in_binlins_words():
+    M = sp.csr_matrix(np.array([[2.0, 1.0], [1.0, 2.0]]))
+    M.data = M.data.astype(object)  # scipy builds none, but takes the data so
+    with pytest.raises(binlin.ProblemError, match="^M: a scipy sparse matrix of dtype object"):
+        binlin.solve_lcp(M, [-5.0, -6.0])
+
+
+@pytest.mark.parametrize(
+    "make, name",
+    [
+        (lambda big: binlin.DenseOperator([[big, 1], [1, 2]]), "M"),
+        (lambda big: binlin.BorderedOperator(np.eye(2), [big, 1]), "B"),
+    ],
+)
+def test_operators_refuse_integers_beyond_the_float_range(make, name):
+    with pytest.raises(binlin.ProblemError, match=f"^{name}: holds an integer beyond the float"):
+        make(10**400)
+
+
+@pytest.mark.parametrize("where", [(50, 2), (2, 50), (7, 3)])
+def test_a_false_symmetry_declaration_the_sampled_check_passes_cannot_certify(where):
+    # n = 300 is checked on 256 sampled entries, which one entry off passes;
+    # the products of a symmetric M read rows for columns, so they (and the
+    # certificate) computed M' z: with M[50, 2] -= 10 every method claimed a
+    # solution whose real w[50] was negative
+    rng = np.random.default_rng(0)
+    n = 300
+    B = rng.standard_normal((n, n)) / np.sqrt(n)
+    M = B @ B.T + np.eye(n)
+    M[where] -= 10.0
+    q = np.full(n, 5.0)
+    q[:10] = -1.0
+    q[50] = 0.1
+    op = binlin.DenseOperator(M, symmetric=True)  # passes the sampled check
+    for method in binlin.METHODS:
+        try:
+            sol = binlin.solve_lcp(op, q, method=method)
+        except binlin.ProblemError as exc:
+            assert str(exc).startswith("symmetric: declared True but M is not symmetric (row ")
+        else:
+            assert not sol.success or binlin.check_lcp(M, q, sol.z).ok
+    with pytest.raises(binlin.ProblemError, match=f"row {min(where)} differs from column"):
+        op.matvec(np.eye(n)[min(where)])
+    S = (M + M.T) / 2  # symmetric: every row is checked once, then the fast routes
+    sym = binlin.DenseOperator(S, symmetric=True)
+    x = rng.standard_normal(n)
+    np.testing.assert_allclose(sym.matvec(x), S @ x, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("fmt", [sp.csr_matrix, sp.csc_array, sp.coo_matrix])
+def test_a_bordered_operator_takes_sparse_borders(fmt):
+    # they were refused with numpy's "setting an array element with a sequence"
+    A = sp.csr_matrix(2.0 * np.eye(3))
+    op = binlin.BorderedOperator(A, fmt(np.ones((3, 1))), fmt(np.ones((1, 3))), fmt((1, 1)))
+    dense = binlin.BorderedOperator(A, np.ones(3))
+    np.testing.assert_array_equal(op.to_dense(), dense.to_dense())
+    bad = sp.coo_matrix(np.ones((3, 1)))
+    bad.col[0] = 5
+    with pytest.raises(binlin.ProblemError, match="^B: the sparse matrix's index arrays"):
+        binlin.BorderedOperator(A, bad)
+
+
+@pytest.mark.parametrize("sparse", [False, True])
+def test_asymmetric_entry_finds_the_entry_off_in_a_block_read_in_pieces(sparse):
+    from binlin.operators import asymmetric_entry
+
+    rng = np.random.default_rng(4)
+    n = 600  # more rows than one piece of the dense reading holds
+    S = rng.standard_normal((n, n))
+    S = S + S.T
+    M = S.copy()
+    M[577, 13] += 1e-3
+    wrap = (
+        (lambda A: SparseOperator(sp.csr_matrix(A), symmetric=False))
+        if sparse
+        else (lambda A: DenseOperator(A, symmetric=False))
+    )
+    rows = np.arange(n)
+    assert asymmetric_entry(wrap(M), rows) in {(577, 13), (13, 577)}
+    assert asymmetric_entry(wrap(M), rows[rows != 577]) is None
+    assert asymmetric_entry(wrap(S), rows) is None
+    assert asymmetric_entry(wrap(M), []) is None

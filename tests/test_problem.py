@@ -65,6 +65,18 @@ Q3 = -np.ones(3)
         (I3, Q3, {"lower": [np.inf, 0.0, 0.0]}, r"lower must be < \+inf"),
         (I3, Q3, {"upper": [1.0, -np.inf, 1.0]}, r"upper > -inf"),
         (I3, Q3, {"lower": [0.0, 0.0]}, r"lower: expected a vector of length 3"),
+        # numpy's bare OverflowError escaped
+        ([[10**400, 0], [0, 1]], [1.0, 1.0], {}, r"^M: holds an integer beyond the float range"),
+        (I3, [10**400, 1, 1], {}, r"^q: holds an integer beyond the float range"),
+        (I3, Q3, {"lower": [-(10**400), 0, 0]}, r"^lower: holds an integer beyond the float"),
+        (I3, Q3, {"upper": 10**400}, r"^upper: holds an integer beyond the float range"),
+        # masked entries were read as the values under the mask
+        (I3, np.ma.masked_array(Q3, [0, 1, 0]), {}, r"^q: is a masked array with .* at \[1\]"),
+        (np.ma.masked_array(I3, I3 == 0), Q3, {}, r"^M: is a masked array with .* at \[\(0, 1\)"),
+        (I3, Q3, {"lower": np.ma.masked_array(np.zeros(3), [1, 0, 0])}, r"^lower: is a masked"),
+        # numpy's "setting an array element with a sequence"
+        (I3, sp.csr_matrix(Q3), {}, r"^q: is a scipy sparse matrix; give a vector"),
+        (I3, Q3, {"free": [1e20]}, r"^free: row indices must lie in \[0, 3\); got 1e\+20"),
     ],
 )
 def test_malformed_problem_raises_problem_error(M, q, kwargs, match):
@@ -415,6 +427,25 @@ def test_booleans_in_q_are_refused(value):
         binlin.LCP(I3, value)
     with pytest.raises(ProblemError, match=r"^q: holds booleans"):
         binlin.LCP(I3, Q3).with_q(value)
+
+
+def test_with_q_and_check_lcp_refuse_what_q_refuses():
+    p = binlin.LCP(I3, Q3)
+    with pytest.raises(ProblemError, match=r"^q: holds an integer beyond the float range"):
+        p.with_q([10**400, 0, 0])
+    with pytest.raises(ProblemError, match=r"^q: is a masked array"):
+        p.with_q(np.ma.masked_array(Q3, [0, 0, 1]))
+    # z refuses them as q does: [True, False, True] was the candidate [1, 0, 1]
+    for z, match in [
+        ([True, False, True], r"^z: holds booleans"),
+        ([10**400, 0, 0], r"^z: holds an integer beyond the float range"),
+        (np.ma.masked_array(np.ones(3), [1, 0, 0]), r"^z: is a masked array"),
+        (sp.csr_matrix(np.ones(3)), r"^z: is a scipy sparse matrix"),
+    ]:
+        with pytest.raises(ProblemError, match=match):
+            binlin.check_lcp(I3, Q3, z)
+    # a masked array with nothing masked is its data
+    assert binlin.solve_lcp(np.ma.masked_array(I3), np.ma.masked_array(Q3)).success
 
 
 def test_numeric_bounds_and_the_problems_binlin_builds_are_unaffected():

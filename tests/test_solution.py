@@ -449,3 +449,47 @@ def test_the_second_judgement_of_a_sparse_mlcp_reads_m_at_once(monkeypatch):
     cert = binlin.check_lcp(p, None, np.full(2 * m, 0.3))
     assert not cert.ok and cert.rel_min_w < -0.1
     assert reads["columns"] == 0 and reads["blocks"] <= 24, reads
+
+
+def test_a_failure_on_a_bounded_box_problem_says_a_solution_exists():
+    # every bound finite: a solution exists whatever M is, so "raise
+    # max_iter, or use method='lemke'" after auto had run Lemke too left the
+    # impression that there might be none
+    rng = np.random.default_rng(3)
+    M = rng.standard_normal((8, 8))
+    q = rng.standard_normal(8)
+    note = "this problem has a solution, not found"
+    bounded = binlin.solve_lcp(M, q, lower=-1.0, upper=2.0, max_iter=0, method="factor")
+    assert bounded.status is binlin.Status.MAX_ITERATIONS and note in bounded.message
+    assert binlin.solve_lcp(M, q, lower=-1.0, upper=2.0).success
+    plain = binlin.solve_lcp(M, q, lower=-1.0, max_iter=0, method="factor")
+    assert plain.status is binlin.Status.MAX_ITERATIONS and note not in plain.message
+    assert "method='lemke'" not in binlin.Status.MAX_ITERATIONS.message
+
+
+class _Lazy(binlin.AbstractOperator):
+    """A lazy operator taking its ``symmetric`` declaration as given."""
+
+    def __init__(self, M, symmetric):
+        self.M, self.shape, self.symmetric = M, M.shape, symmetric
+
+    def _block(self, rows, cols):
+        return self.M[np.ix_(rows, cols)]
+
+
+@pytest.mark.parametrize("method", ["factor", "resolve", "storage", "schur"])
+def test_not_verified_names_a_false_symmetry_declaration_not_the_conditioning(method):
+    # a well-conditioned P-matrix declared symmetric, one entry off: the
+    # factor read one triangle, and the message blamed ill-conditioning
+    rng = np.random.default_rng(0)
+    n = 40
+    B = rng.standard_normal((n, n)) / np.sqrt(n)
+    M = B @ B.T + np.eye(n)
+    M[2, 5] += 0.8
+    q = np.full(n, 5.0)
+    q[:10] = -1.0
+    sol = binlin.solve_lcp(_Lazy(M, True), q, method=method)
+    assert sol.status is binlin.Status.NOT_VERIFIED
+    assert "M is declared symmetric but M[2, 5] differs from M[5, 2]" in sol.message
+    assert "ill-conditioned" not in sol.message
+    assert binlin.solve_lcp(_Lazy(M, False), q, method=method).success

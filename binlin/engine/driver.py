@@ -798,7 +798,7 @@ def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched)
     method, tol, max_iter, n_iter, pol, t_start = (
         opts.method, opts.tol, opts.max_iter, opts.n_iter, opts.pol, opts.t_start,
     )  # fmt: skip
-    first = None
+    parts = None
     if method == "auto" and init is None:
         # one-way coupled components first: on them principal pivoting over
         # the whole problem can be exponential (a sparse block-triangular
@@ -849,7 +849,10 @@ def _solve_checked(problem: LCP, init: Any, opts: _Options, searched: _Searched)
                 )  # fmt: skip
     if not sol.success and problem.free.any():
         sol = _solve_without_dependent_rows(problem, sol, opts)
-    if method == "auto" and not sol.success and sol.infeasibility is None and first is None:
+    if method == "auto" and not sol.success and sol.infeasibility is None and parts is None:
+        # (not again where the components were solved first and one failed:
+        # the same solves again, a box problem of n = 600 with a component
+        # of 259 rows ending MAX_ITERATIONS twice, 77 s each)
         found = _solve_by_components(problem, sol, opts)
         sol = sol if found is None else found
     # the last resort, after the dependent rows (whose answer names them),
