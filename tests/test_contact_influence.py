@@ -176,6 +176,9 @@ def test_restricted_toeplitz_matches_dense_submatrix(seed):
         sub.block([0, 5, 9], [3, 399]), dense[np.ix_([0, 5, 9], [3, 399])]
     )
     assert sub.norm_inf() == pytest.approx(np.abs(dense).sum(axis=1).max(), rel=1e-10)
+    rmax, rmin = sub.row_extremes()  # sliding extremes of the kernel, no n x n array
+    np.testing.assert_array_equal(rmax, dense.max(axis=1))
+    np.testing.assert_array_equal(rmin, dense.min(axis=1))
     contiguous = op.restrict(np.arange(100, 300))
     assert isinstance(contiguous, ToeplitzOperator) and contiguous.n == 200
 

@@ -3,15 +3,23 @@ bound, load against approach control, and bad input."""
 
 from __future__ import annotations
 
+import tracemalloc
+
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from binlin import ParameterError, ProblemError, Solution
-from binlin.contact import influence_contact, line_contact, strip_kernel
+from binlin import AbstractOperator, ParameterError, ProblemError, Solution, dottest
+from binlin.contact import influence_contact, line_contact, scene, strip_kernel
+from binlin.contact.block_toeplitz import BlockToeplitzOperator
 from binlin.contact.hertz import hertz_line
-from binlin.contact.toeplitz import ToeplitzOperator
+from binlin.contact.scene import _ScaledOperator
+from binlin.contact.surface import love_kernel
+from binlin.contact.toeplitz import RestrictedToeplitzOperator, ToeplitzOperator
+from binlin.operators import SparseOperator, as_operator
+from binlin.solution import certify
 
 R, E_STAR, P = 0.01, 1.0e11, 1.0e5
 
@@ -162,6 +170,168 @@ def test_influence_contact_dense_W():
     a = influence_contact(W, v, 3e4, x=x, dx=x[1] - x[0])
     b = line_contact(x, v, 5e9, 3e4)
     np.testing.assert_allclose(a.force, b.force, rtol=1e-9, atol=1e-10 * 3e4)
+
+
+class _LazyExponential(AbstractOperator):
+    """``W_ij = a exp(-|i - j| / L)``, held as nothing but its rule: a user
+    operator without structure the scene knows, which must never be made
+    dense."""
+
+    def __init__(self, n: int, a: float = 1e-9, L: float = 3.0) -> None:
+        self.shape, self.symmetric, self.a, self.L = (n, n), True, a, L
+
+    def _block(self, rows, cols):
+        return self.a * np.exp(-np.abs(rows[:, None] - cols[None, :]) / self.L)
+
+    def _to_dense(self):
+        raise AssertionError("the scene built W as an n x n array")
+
+
+def _dense_forbidden(monkeypatch):
+    """Make every W the scene may be given refuse to_dense()."""
+    for cls in (SparseOperator, BlockToeplitzOperator, RestrictedToeplitzOperator):
+
+        def refuse(self):
+            raise AssertionError(f"the scene built the {type(self).__name__} W as an n x n array")
+
+        monkeypatch.setattr(cls, "_to_dense", refuse)
+
+
+def _tridiagonal(n: int) -> sp.csr_matrix:
+    off = np.full(n - 1, 0.3)
+    return sp.diags([off, np.ones(n), off], [-1, 0, 1], format="csr") * 1e-9
+
+
+def _scene_W(kind: str, n_side: int):
+    """A W of ``n_side**2`` zones of the given kind (of fewer, with a hole,
+    for ``"restricted"``) and a bowl-shaped gap (m)."""
+    n = n_side**2
+    x = np.linspace(-1.0, 1.0, n_side)
+    if kind in ("sparse", "lazy"):
+        W = _tridiagonal(n) if kind == "sparse" else _LazyExponential(n)
+        return W, 1e-6 * np.linspace(-1.0, 1.0, n) ** 2
+    gap = 1e-6 * (x[:, None] ** 2 + x[None, :] ** 2).ravel()
+    W = BlockToeplitzOperator(love_kernel(n_side, n_side, 2.0 / n_side, 2.0 / n_side, 1e11))
+    if kind == "block-toeplitz":
+        return W, gap
+    # a grid with a hole: the zones of a restricted block-Toeplitz W
+    keep = np.flatnonzero(np.hypot(*np.meshgrid(x, x, indexing="ij")).ravel() > 0.3)
+    return W.restrict(keep), gap[keep]
+
+
+def _dense(W) -> np.ndarray:
+    """The n x n array of a small W, from its entries (not its to_dense)."""
+    if sp.issparse(W):
+        return W.toarray()
+    return W._block(np.arange(W.n), np.arange(W.n))
+
+
+@pytest.mark.parametrize("kind", ["sparse", "lazy", "block-toeplitz", "restricted"])
+@pytest.mark.parametrize("control", [{"load": 3e-3}, {"approach": 2e-7}])
+@pytest.mark.parametrize("reduce", [True, False])
+def test_influence_contact_reads_a_sparse_or_lazy_W_in_pieces(monkeypatch, kind, control, reduce):
+    # the same answer, and the same zones left out, as for the dense W,
+    # without ever building W as an n x n array
+    W, gap = _scene_W(kind, 12)
+    dense = _dense(W)
+    ref = influence_contact(dense, gap, reduce=reduce, **control)
+    _dense_forbidden(monkeypatch)
+    r = influence_contact(W, gap, reduce=reduce, **control)
+    assert r.success and ref.success
+    assert r.n_modelled == ref.n_modelled
+    np.testing.assert_array_equal(r.in_contact, ref.in_contact)
+    scale = float(np.abs(ref.force).max())
+    np.testing.assert_allclose(r.force, ref.force, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(r.displacement, dense @ r.force, rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("kind", ["sparse", "block-toeplitz"])
+@pytest.mark.parametrize("reduce", [True, False])
+def test_influence_contact_of_40000_zones_stays_far_below_n_squared_memory(
+    monkeypatch, kind, reduce
+):
+    # a sparse (O(nnz)) or block-Toeplitz (O(n)) W of 40,000 zones with a few
+    # in contact: the n x n array would be 12.8 GB (refused here, not built)
+    W, gap = _scene_W(kind, 200)
+    _dense_forbidden(monkeypatch)
+    n, load = gap.size, 1e-3
+    tracemalloc.start()
+    try:
+        r = influence_contact(W, gap, load, reduce=reduce)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 200 * n * 8  # some hundred n-vectors, n / 200 of n^2 entries
+    assert r.success and 0 < r.in_contact.sum() < 100
+    # the answer on every zone, against W's own product
+    u = W @ r.force if kind == "sparse" else W.matvec(r.force)
+    d = gap + u - r.approach
+    assert r.force.min() >= 0.0 and r.total_force == pytest.approx(load, rel=1e-12)
+    assert d.min() >= -1e-9 * np.abs(gap).max()
+    assert np.abs(d[r.in_contact]).max() <= 1e-9 * np.abs(gap).max()
+    np.testing.assert_allclose(r.displacement, u, rtol=1e-10, atol=1e-12 * np.abs(u).max())
+
+
+def test_the_scaled_view_of_W_hands_out_factor_times_its_pieces():
+    rng = np.random.default_rng(5)
+    for kind in ("sparse", "block-toeplitz"):
+        op = as_operator(_scene_W(kind, 9)[0])
+        M = _dense(op)
+        for keep in (None, np.sort(rng.choice(op.n, size=40, replace=False))):
+            view = _ScaledOperator(op, 3.0, keep)
+            K = np.arange(op.n) if keep is None else keep
+            S = 3.0 * M[np.ix_(K, K)]
+            x = rng.standard_normal(view.n)
+            np.testing.assert_array_equal(view.block(np.arange(view.n), [0, 7]), S[:, [0, 7]])
+            np.testing.assert_array_equal(view.sparse_block([1, 2], [2, 3]).toarray(), S[1:3, 2:4])
+            np.testing.assert_allclose(view.matvec(x), S @ x, rtol=0, atol=1e-12 * np.abs(S).sum())
+            np.testing.assert_allclose(
+                view.fast_matvec(x), S @ x, rtol=0, atol=1e-12 * np.abs(S).sum()
+            )
+            np.testing.assert_allclose(view.abs_matvec(x), np.abs(S) @ np.abs(x), rtol=1e-12)
+            np.testing.assert_array_equal(view.diagonal(), np.diag(S))
+            np.testing.assert_allclose(
+                view.column_abs_max([0, 5]), np.abs(S[:, [0, 5]]).max(axis=0)
+            )
+            assert view.norm_inf() == pytest.approx(np.abs(S).sum(axis=1).max(), rel=1e-12)
+            assert dottest(view, rng) < 1e-12
+            assert (
+                view.restrict(np.array([1, 3])).block([0, 1], [0, 1]).tolist()
+                == S[np.ix_([1, 3], [1, 3])].tolist()
+            )
+
+
+@pytest.mark.parametrize("control", [{"load": P}, {"approach": 2e-6}])
+def test_line_contact_multiplies_by_w_once_after_the_solve(monkeypatch, control):
+    # one product of W gives w on every zone (passed to the certificate) and
+    # the displacement; every field is what separate products would give
+    h, x, v = _cylinder(10.3)
+    n, calls = x.size, []
+    real, real_solve = ToeplitzOperator.matvec, scene.solve
+
+    def counted(self, y):
+        if self.n == n:
+            calls.append(1)
+        return real(self, y)
+
+    def solve(*args, **kwargs):  # the products from here on are the scene's own
+        sol = real_solve(*args, **kwargs)
+        calls.clear()
+        return sol
+
+    monkeypatch.setattr(ToeplitzOperator, "matvec", counted)
+    monkeypatch.setattr(scene, "solve", solve)
+    r = line_contact(x, v, E_STAR, **control)
+    monkeypatch.setattr(ToeplitzOperator, "matvec", real)
+    assert r.success and r.n_modelled < n
+    assert len(calls) == 1
+    full, z = r.problem, r.solution.z
+    w = full.operator.matvec(z) + full.q
+    assert r.solution.certificate == certify(full, z, tol=r.solution.certificate.tol)
+    w[r.solution.active] = 0.0
+    np.testing.assert_array_equal(r.solution.w, w)
+    Ws = full.operator.A if control.get("load") else full.operator
+    np.testing.assert_array_equal(r.displacement, Ws.matvec(z[:n]) * r.length_scale)
 
 
 X = np.linspace(0, 1e-2, 11)

@@ -119,6 +119,26 @@ def test_restricted_operator_is_the_principal_submatrix(seed, nx, ny):
     assert binlin.dottest(sub, rng=rng) < 1e-12
 
 
+@pytest.mark.parametrize("zones", ["grid", "rectangle", "scattered"])
+@pytest.mark.parametrize("seed", range(6))
+def test_block_toeplitz_row_extremes_are_the_dense_rows(seed, zones):
+    # the scene's exclusion bound reads them instead of the N x N matrix;
+    # kernels not symmetric and of any sign, grids of odd and even sides
+    rng = np.random.default_rng(seed)
+    nx, ny = rng.integers(1, 10, size=2)
+    op = BlockToeplitzOperator(rng.standard_normal((2 * nx - 1, 2 * ny - 1)))
+    if zones == "rectangle":  # a box of the grid, in any order
+        (i0, i1), (j0, j1) = np.sort(rng.integers(0, nx, 2)), np.sort(rng.integers(0, ny, 2))
+        box = (np.arange(i0, i1 + 1)[:, None] * ny + np.arange(j0, j1 + 1)[None, :]).ravel()
+        op = op.restrict(rng.permutation(box))
+    elif zones == "scattered":
+        op = op.restrict(rng.choice(op.n, size=rng.integers(1, op.n + 1), replace=False))
+    W = op.to_dense()
+    rmax, rmin = op.row_extremes()
+    np.testing.assert_array_equal(rmax, W.max(axis=1))
+    np.testing.assert_array_equal(rmin, W.min(axis=1))
+
+
 def test_abs_matvec_of_a_kernel_with_negative_entries():
     rng = np.random.default_rng(11)
     K = rng.standard_normal((7, 5))
@@ -589,3 +609,41 @@ def test_a_surface_contact_that_reaches_the_edge_of_the_grid_is_flagged(load, on
     else:
         assert r.in_contact.all() == edge
     assert ("the grid may be too small for the load" in r.summary()) is edge
+
+
+@pytest.mark.parametrize("load", [True, False])
+def test_a_factorised_iterate_is_refined_on_its_zones_and_checked_on_the_grid(monkeypatch, load):
+    # the refinement reads the residual on the active zones only (FFTs of
+    # their bounding box); the gap on every zone, which the iteration checks,
+    # is one product over the grid of the refined iterate
+    from binlin.contact import surface
+
+    n = 48
+    t = np.linspace(-1.0, 1.0, n)
+    q = (t[:, None] ** 2 + t[None, :] ** 2) - 0.05
+    level = surface._Level(q, 2.0 / n, 2.0 / n, 2.0 / n, 0.1 if load else None, q < 0.5)
+    A = np.flatnonzero((q < 0.0).ravel())
+    factor = surface._ActiveFactor(level, np.arange(q.size))
+    assert factor.update(A)
+    grid_products, real = [], BlockToeplitzOperator.convolve_grid
+
+    def counted(self, field):
+        if field.shape == q.shape:
+            grid_products.append(1)
+        return real(self, field)
+
+    monkeypatch.setattr(BlockToeplitzOperator, "convolve_grid", counted)
+    p, u, D = surface._direct_solve(level, factor, level.s)
+    monkeypatch.setattr(BlockToeplitzOperator, "convolve_grid", real)
+    assert len(grid_products) == 1
+    np.testing.assert_array_equal(u, level.op.convolve_grid(p.reshape(q.shape)).ravel())
+    off = np.ones(q.size, dtype=bool)
+    off[A] = False
+    assert not p[off].any()
+    # refined to double precision on the zones, and the load carried
+    residual = q.ravel()[A] + u[A] - D
+    assert np.abs(residual).max() <= 1e-11 * max(np.abs(q.ravel()[A]).max(), 1.0)
+    if load:
+        assert p.sum() == pytest.approx(0.1, rel=1e-11)
+    else:
+        assert D == 0.0

@@ -32,6 +32,7 @@ from ..arrays import real_array, row_indices
 from ..errors import ProblemError
 from ..flags import check_flag
 from ..operators import SYMMETRY_RTOL, AbstractOperator
+from .toeplitz import offset_extremes
 
 __all__ = ["BlockToeplitzOperator"]
 
@@ -171,6 +172,19 @@ class BlockToeplitzOperator(AbstractOperator):
         f_hat = sfft.rfft2(self.scatter(x), s=self.fft_shape)
         out = sfft.irfft2(f_hat * self._abs_hat, s=self.fft_shape)[: self.nx, : self.ny]
         return out.ravel()[self.zones]
+
+    def row_extremes(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(max_j W[i, j], min_j W[i, j])`` over the operator's zones
+        ``j``, for every row ``i``, from the kernel of the zones' bounding
+        box (:func:`~binlin.contact.toeplitz.offset_extremes`): ``O(N)``
+        memory, and ``O(N)`` time for zones that fill their box (the
+        default: the whole grid), ``n^2`` for zones with holes."""
+        i, j = self._i - self._i.min(), self._j - self._j.min()
+        h, w = int(i.max()) + 1, int(j.max()) + 1
+        box = self.kernel[self.nx - h : self.nx + h - 1, self.ny - w : self.ny + w - 1]
+        zones = np.zeros((h, w), dtype=bool)
+        zones[i, j] = True
+        return offset_extremes(box, zones, (i, j))
 
     def norm_inf_cost(self) -> float:
         m = 4.0 * self.kernel.size  # one FFT of the doubled grid

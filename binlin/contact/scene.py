@@ -63,9 +63,16 @@ from ..arrays import real_array
 from ..engine.driver import checked_options, solve
 from ..errors import ProblemError
 from ..flags import check_flag
-from ..operators import AbstractOperator, BorderedOperator, DenseOperator, as_operator
+from ..operators import (
+    GATHER_PIECE,
+    AbstractOperator,
+    BorderedOperator,
+    DenseOperator,
+    as_operator,
+)
 from ..problem import LCP
 from ..solution import IterationRecord, Solution, Status, certify
+from .block_toeplitz import BlockToeplitzOperator
 from .checks import (
     CONTROL_HINT,
     choice,
@@ -78,7 +85,7 @@ from .checks import (
     zone_mask,
 )
 from .influence import flamant_kernel, positive_definite_datum, strip_kernel
-from .toeplitz import ToeplitzOperator
+from .toeplitz import RestrictedToeplitzOperator, ToeplitzOperator
 
 __all__ = [
     "ContactResult",
@@ -296,24 +303,135 @@ def _finite_vector(v: Any, n: int, name: str) -> np.ndarray:
 
 
 def _row_extremes(op: AbstractOperator) -> tuple[np.ndarray, np.ndarray]:
-    if isinstance(op, ToeplitzOperator):
+    """``(max_j W[i, j], min_j W[i, j])`` for every row, in the memory of
+    what ``W`` holds: from its structure (a Toeplitz or block-Toeplitz
+    ``W``), its sparse matrix (``O(nnz)``, the implicit zeros counted), or
+    else its rows in pieces of ``GATHER_PIECE`` entries."""
+    if isinstance(op, (ToeplitzOperator, RestrictedToeplitzOperator, BlockToeplitzOperator)):
         return op.row_extremes()
-    dense = op.to_dense()
-    return dense.max(axis=1), dense.min(axis=1)
+    every = np.arange(op.n)
+    if op.sparse:
+        S = op.sparse_block(every, every).tocsr()
+        return S.max(axis=1).toarray().ravel(), S.min(axis=1).toarray().ravel()
+    rmax, rmin = np.empty(op.n), np.empty(op.n)
+    step = max(1, GATHER_PIECE // op.n)
+    for i in range(0, op.n, step):
+        rows = op.block(every[i : i + step], every)
+        rmax[i : i + step], rmin[i : i + step] = rows.max(axis=1), rows.min(axis=1)
+    return rmax, rmin
+
+
+class _ScaledOperator(AbstractOperator):
+    """``factor W[K, K]`` of an operator ``W`` (``K`` every zone when
+    None), read from ``W`` piece by piece as the engine asks: a sparse or
+    lazy ``W`` is never copied or made dense, and each block, product or
+    diagonal costs what ``W``'s own does (a product one of ``W`` on a
+    vector that is zero off ``K``).
+
+    Parameters
+    ----------
+    op : AbstractOperator
+        ``W``.
+    factor : float
+        Positive.
+    keep : ndarray of int, optional
+        ``K``, increasing zone indices.
+    """
+
+    def __init__(self, op: AbstractOperator, factor: float, keep: np.ndarray | None = None):
+        self.op, self.factor, self.keep = op, factor, keep
+        m = op.n if keep is None else keep.size
+        self.shape = (m, m)
+        self.symmetric = op.symmetric
+        self.sparse = op.sparse
+
+    def restrict(self, keep: np.ndarray) -> _ScaledOperator:
+        """The same scaling of ``W`` on the zones ``keep`` of this one."""
+        return _ScaledOperator(self.op, self.factor, keep if self.keep is None else self.keep[keep])
+
+    def _zones(self, idx: np.ndarray) -> np.ndarray:
+        return idx if self.keep is None else self.keep[idx]
+
+    def _through(self, product: Any, x: np.ndarray) -> np.ndarray:
+        """``factor (W y)[K]`` for ``y`` that is ``x`` on ``K`` and zero
+        elsewhere, by ``product`` (one of ``W``'s products)."""
+        if self.keep is None:
+            return self.factor * product(x)
+        y = np.zeros(self.op.n)
+        y[self.keep] = x
+        return self.factor * product(y)[self.keep]
+
+    def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        return self.factor * self.op.block(self._zones(rows), self._zones(cols))
+
+    def _sparse_block(self, rows: np.ndarray, cols: np.ndarray) -> Any:
+        return self.factor * self.op.sparse_block(self._zones(rows), self._zones(cols))
+
+    def _columns(self, cols: np.ndarray) -> np.ndarray:
+        if self.keep is None:
+            return self.factor * self.op.columns(cols)
+        return super()._columns(cols)
+
+    def _matvec(self, x: np.ndarray) -> np.ndarray:
+        return self._through(self.op.matvec, x)
+
+    def _fast_matvec(self, x: np.ndarray) -> np.ndarray:
+        return self._through(self.op.fast_matvec, x)
+
+    def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
+        return self._through(self.op.abs_matvec, x)
+
+    def _diagonal(self) -> np.ndarray:
+        d = self.op.diagonal()
+        return self.factor * (d if self.keep is None else d[self.keep])
+
+    def _column_abs_max(self, cols: np.ndarray) -> np.ndarray:
+        if self.keep is None:  # kept by W
+            return self.factor * self.op.column_abs_max(cols)
+        return super()._column_abs_max(cols)
+
+    def _column_abs_max_cost(self, todo: int) -> float:
+        if self.keep is None:
+            return self.op._column_abs_max_cost(todo)
+        return super()._column_abs_max_cost(todo)
+
+    def _norm_inf(self) -> float:
+        # exact, by one product with |W|: the generic route would build the
+        # n x n matrix
+        return float(self._abs_matvec(np.ones(self.n)).max(initial=0.0))
+
+    def norm_inf_cost(self) -> float:
+        return self.op.norm_inf_cost()
 
 
 def _scaled(op: AbstractOperator, factor: float) -> AbstractOperator:
     if isinstance(op, ToeplitzOperator):
         return ToeplitzOperator(op.kernel * factor)
-    return DenseOperator(op.to_dense() * factor, symmetric=op.symmetric)
+    if isinstance(op, DenseOperator):  # an n x n W is held already: scaled as a whole
+        return DenseOperator(op.M * factor, symmetric=op.symmetric)
+    return _ScaledOperator(op, factor)
 
 
 def _restrict(op: AbstractOperator, keep: np.ndarray) -> AbstractOperator:
     if keep.size == op.n:
         return op
-    if isinstance(op, ToeplitzOperator):
+    if isinstance(op, (ToeplitzOperator, _ScaledOperator)):
         return op.restrict(keep)
     return DenseOperator(op.block(keep, keep), symmetric=op.symmetric)
+
+
+def _full_w(full: LCP, Wf: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``w = M z + q`` of the full scene ``full`` from ``Wf``, the product
+    of its zones' block ``W_s`` with the zones' part of ``z``: the terms
+    of :class:`~binlin.BorderedOperator`'s product, in its order (so ``w``
+    is the one ``full.operator.matvec`` gives), where the scene needs
+    ``W_s f`` for the displacement too and one product of ``W`` serves
+    both."""
+    op = full.operator
+    if not isinstance(op, BorderedOperator):
+        return Wf + full.q
+    m = op.m
+    return np.concatenate([Wf + op.B @ z[m:], op.C @ z[:m] + op.D @ z[m:]]) + full.q
 
 
 def _closable(
@@ -440,9 +558,17 @@ def influence_contact(
 
     Parameters
     ----------
-    W : array_like or AbstractOperator, shape (n, n)
+    W : array_like, scipy sparse matrix or AbstractOperator, shape (n, n)
         Displacement of zone ``i`` per unit force on zone ``j`` (symmetric
-        by the reciprocal theorem). A :class:`ToeplitzOperator` stays lazy.
+        by the reciprocal theorem). Only a dense array is held as an
+        ``n x n`` matrix: a sparse ``W`` stays sparse (``O(nnz)`` memory)
+        and an operator lazy, read through its own blocks, products and
+        diagonal; the row extremes of the exclusion bound come from its
+        structure where it has one (:class:`ToeplitzOperator`,
+        :class:`~binlin.contact.block_toeplitz.BlockToeplitzOperator`,
+        :class:`~binlin.contact.toeplitz.RestrictedToeplitzOperator`), its
+        stored entries when sparse, else its rows in pieces of bounded size
+        (``n^2`` work, bounded memory).
     gap : array_like, shape (n,)
         Initial separation ``v`` (m), eq. 2.
     load : float, optional
@@ -687,8 +813,9 @@ def _scene(
 
     if m == 0:  # approach control with no zone able to close: nothing to solve
         z = np.zeros(n)
-        cert = certify(full, z, tol=tol_eff)
-        w = full.operator.matvec(z) + full.q
+        Wf = Ws.matvec(z)
+        w = _full_w(full, Wf, z)
+        cert = certify(full, z, w, tol=tol_eff)
         sol = Solution(
             z,
             w,
@@ -721,8 +848,9 @@ def _scene(
         )
         z = np.zeros(full.n)
         z[rows] = rsol.z
-        cert = certify(full, z, tol=tol_eff)  # every zone, the excluded ones included
-        w = full.operator.matvec(z) + full.q
+        Wf = Ws.matvec(z[:n])  # one product for w on every zone and for u
+        w = _full_w(full, Wf, z)
+        cert = certify(full, z, w, tol=tol_eff)  # every zone, the excluded ones included
         active = np.zeros(full.n, bool)
         active[rows] = rsol.active
         state = np.full(full.n, -1, np.int8)
@@ -751,7 +879,7 @@ def _scene(
     success = bool(sol.success and balance <= max(tol_eff, 1e-12) * 10)
     if success:
         D = float(-sol.z[n] * Ls + v0) if F is not None else D_given
-        u = (Ws.matvec(sol.z[:n])) * Ls
+        u = Wf * Ls
         d = sol.w[:n] * Ls
         in_contact = sol.active[:n].copy()
     else:  # no state is reported (the iterate stays in sol)

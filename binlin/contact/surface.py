@@ -488,11 +488,32 @@ def _factorise(level: _Level, A: np.ndarray) -> bool:
     return float(A.size) ** 3 < _DIRECT_RATIO * n_fft * np.log2(n_fft)
 
 
+def _box_product(level: _Level, A: np.ndarray):
+    """``v -> (K p)[A]`` for the pressures ``p`` that are ``v`` on the zones
+    ``A`` and zero elsewhere: an FFT over the bounding box of ``A`` (the
+    offsets within it are all the product reads), not over the grid."""
+    i, j = np.divmod(A, level.ny)
+    (i0, i1), (j0, j1) = (i.min(), i.max() + 1), (j.min(), j.max() + 1)
+    bi, bj = i1 - i0, j1 - j0
+    ci, cj = level.nx - 1, level.ny - 1
+    box = BlockToeplitzOperator(level.kernel[ci - bi + 1 : ci + bi, cj - bj + 1 : cj + bj])
+    in_box = (i - i0) * bj + (j - j0)
+
+    def K(v: np.ndarray) -> np.ndarray:
+        f = np.zeros(bi * bj)
+        f[in_box] = v
+        return box.convolve_grid(f.reshape(bi, bj)).ravel()[in_box]
+
+    return K
+
+
 def _direct_solve(level: _Level, factor: _ActiveFactor, s: float | None):
     """The iterate of the active set ``factor.order``: factor solves refined
-    in double precision against the kernel (by FFT). Returns ``(p, u, D)``
-    on the grid (scaled)."""
+    in double precision against the kernel (by FFT over the active zones'
+    bounding box), then the displacement of every zone (by FFT over the
+    grid). Returns ``(p, u, D)`` on the grid (scaled)."""
     qf, A = level.q.ravel(), factor.order
+    K = _box_product(level, A)
     p = np.zeros(qf.size)
     ra, rb, D = -qf[A], (0.0 if s is None else s), 0.0
     if s is None:
@@ -508,11 +529,12 @@ def _direct_solve(level: _Level, factor: _ActiveFactor, s: float | None):
             dD = (rb - dz.sum()) / y1.sum()
             dz, D = dz + dD * y1, D + dD
         p[A] += dz
-        u = level.op.convolve_grid(p.reshape(level.q.shape)).ravel()
-        ra = -qf[A] - u[A] + D
+        ra = -qf[A] - K(p[A]) + D
         rb = 0.0 if s is None else s - p[A].sum()
         if np.abs(ra).max(initial=0.0) <= goal and abs(rb) <= goal * max(abs(s or 0.0), 1.0):
             break
+    # the gap on every zone, which the caller checks, from the whole grid
+    u = level.op.convolve_grid(p.reshape(level.q.shape)).ravel()
     return p, u, D
 
 
@@ -529,17 +551,7 @@ def _cg_solve(level: _Level, A: np.ndarray, z0: np.ndarray, s: float | None):
     ``(p, u, D, converged)``."""
     qf, shape = level.q.ravel(), level.q.shape
     qA = qf[A]
-    i, j = np.divmod(A, level.ny)
-    (i0, i1), (j0, j1) = (i.min(), i.max() + 1), (j.min(), j.max() + 1)
-    bi, bj = i1 - i0, j1 - j0
-    ci, cj = level.nx - 1, level.ny - 1
-    box = BlockToeplitzOperator(level.kernel[ci - bi + 1 : ci + bi, cj - bj + 1 : cj + bj])
-    in_box = (i - i0) * bj + (j - j0)
-
-    def K(v: np.ndarray) -> np.ndarray:
-        f = np.zeros(bi * bj)
-        f[in_box] = v
-        return box.convolve_grid(f.reshape(bi, bj)).ravel()[in_box]
+    K = _box_product(level, A)
 
     def P(v: np.ndarray) -> np.ndarray:
         return v if s is None else v - v.mean()

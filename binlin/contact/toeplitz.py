@@ -18,10 +18,11 @@ from typing import Any
 
 import numpy as np
 import scipy.fft
+from scipy.ndimage import maximum_filter, minimum_filter
 
 from ..arrays import real_array, row_indices
 from ..errors import ProblemError
-from ..operators import AbstractOperator
+from ..operators import GATHER_PIECE, AbstractOperator
 
 __all__ = ["ToeplitzOperator", "RestrictedToeplitzOperator"]
 
@@ -65,6 +66,59 @@ def _kernel(kernel: Any) -> np.ndarray:
         raise ProblemError("kernel: contains NaN or infinite entries")
     c.setflags(write=False)
     return c
+
+
+def offset_extremes(
+    kernel: np.ndarray, zones: np.ndarray, at: tuple[np.ndarray, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(max_j W[i, j], min_j W[i, j])`` for the rows ``i`` at ``at`` of a
+    matrix whose entry between zones ``x`` and ``y`` of a box of the grid
+    depends only on their offset, ``W[x, y] = kernel[x - y + (m - 1)]``
+    (``m`` the box's shape, ``kernel`` of shape ``2 m - 1``), its columns
+    the zones of the mask ``zones`` (shape ``m``); the ``n x n`` matrix is
+    never formed.
+
+    Row ``x`` holds the kernel over the window of the mask, reflected and
+    placed at ``x``. For a mask that fills its box the window is separable:
+    sliding extremes of the kernel, ``O(kernel.size)`` time and memory. A
+    mask with holes is read row by row at the rows' offsets to its zones
+    (``rows x zones`` work, in pieces of ``GATHER_PIECE`` entries), which
+    costs less than a sliding window of that shape over the kernel.
+
+    Parameters
+    ----------
+    kernel : ndarray, shape (2 m - 1)
+        The entries by offset.
+    zones : ndarray of bool, shape m
+        The columns' zones in the box.
+    at : tuple of ndarray of int
+        The rows' positions in the box, one array per axis.
+
+    Returns
+    -------
+    tuple of ndarray
+    """
+    if zones.all():
+        # the window of row x starts at the offset x - (m - 1); the filters
+        # centre it at x + m // 2
+        centre = tuple(a + s // 2 for a, s in zip(at, zones.shape, strict=True))
+        return (
+            maximum_filter(kernel, size=zones.shape, mode="nearest")[centre],
+            minimum_filter(kernel, size=zones.shape, mode="nearest")[centre],
+        )
+    # flat kernel index of (x - y + m - 1): a row's part plus a zone's part
+    flat = np.ascontiguousarray(kernel).ravel()
+    rows = np.ravel_multi_index(at, kernel.shape)
+    cols = np.ravel_multi_index(
+        tuple(s - 1 - y for s, y in zip(zones.shape, np.nonzero(zones), strict=True)),
+        kernel.shape,
+    )
+    rmax, rmin = np.empty(rows.size), np.empty(rows.size)
+    step = max(1, GATHER_PIECE // cols.size)
+    for i in range(0, rows.size, step):
+        piece = flat[rows[i : i + step, None] + cols[None, :]]
+        rmax[i : i + step], rmin[i : i + step] = piece.max(axis=1), piece.min(axis=1)
+    return rmax, rmin
 
 
 def _zones(keep: Any, n: int) -> np.ndarray:
@@ -273,6 +327,15 @@ class RestrictedToeplitzOperator(AbstractOperator):
 
     def _diagonal(self) -> np.ndarray:
         return np.full(self.n, self.kernel[0])
+
+    def row_extremes(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(max_j W[i, j], min_j W[i, j])`` over the kept zones ``j``,
+        for every row ``i``, by :func:`offset_extremes` on the span
+        (``O(span)`` memory; ``n^2`` time unless the zones are contiguous)."""
+        c = self.kernel[: self.span]
+        zones = np.zeros(self.span, dtype=bool)
+        zones[self.local] = True
+        return offset_extremes(np.concatenate([c[:0:-1], c]), zones, (self.local,))
 
     def norm_inf_cost(self) -> float:
         return 4.0 * self.span * max(1.0, np.log2(self.span))  # one FFT of the span
