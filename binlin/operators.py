@@ -541,7 +541,9 @@ class AbstractOperator(ABC):
         return self.block(idx, idx)
 
     def _norm_inf(self) -> float:
-        return float(np.abs(self.to_dense()).sum(axis=1).max(initial=0.0))
+        # the row sums of |M| by one product with the columns in slabs: a
+        # lazy operator's memory stays bounded (its to_dense would not)
+        return float(self.abs_matvec(np.ones(self.n)).max(initial=0.0))
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(n={self.n}, symmetric={self.symmetric})"

@@ -84,3 +84,20 @@ def test_toeplitz_restrict_reads_masks_and_refuses_fractions():
     for bad in ([0.5, 1.0], "ab"):
         with pytest.raises(binlin.ProblemError, match="keep: must be a list of integer"):
             T.restrict(bad)
+
+
+def test_the_default_norm_of_a_lazy_operator_is_exact_without_its_dense_matrix():
+    # a subclass implementing only _block: its inf-norm once came from
+    # to_dense, an n x n array for an operator meant never to build one
+    M = np.array([[2.0, -1.0, 0.0], [-1.0, 2.0, -5.0], [0.0, -5.0, 9.0]])
+
+    class Lazy(binlin.AbstractOperator):
+        shape, symmetric = (3, 3), True
+
+        def _block(self, rows, cols):
+            return M[np.ix_(rows, cols)]
+
+        def _to_dense(self):
+            raise AssertionError("the whole matrix was asked for")
+
+    assert Lazy().norm_inf() == 14.0
