@@ -291,7 +291,8 @@ def test_qp_cross_check_of_each_state(seed):
 
 @settings(max_examples=12, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), dim=st.sampled_from([2, 3]), wires=st.booleans())
-# the path stopped 8.7e-9 below the LP's factor (a gap the probes cannot resolve)
+# a mechanism to rounding 8.7e-9 below the LP's factor: collapse there, the LP
+# confirming it within Truss.COLLAPSE_RESOLUTION
 @example(seed=20721, dim=3, wires=True)
 def test_property_collapse_events_equal_lp(seed, dim, wires):
     rng = np.random.default_rng(seed)
@@ -894,6 +895,152 @@ def test_an_event_at_factor_max_is_reached():
             assert short.collapse_factor == a
         else:
             assert np.isnan(short.collapse_factor)
+
+
+# -- degenerate events: near-mechanisms, ties, collapse mechanisms ---------------------
+
+
+def space_truss(seed, trial):
+    """The ``trial``-th of a seeded run of random trusses, those that are
+    mechanisms skipped as they are drawn: a 3 or 4 by 2 (by 2 in 3-D) grid
+    perturbed by 0.1, 80% of the node pairs closer than 1.8 joined, 70%
+    bars, the first two (four in 3-D) nodes pinned and random loads of
+    1e4 N on the last two. Once members yield, the elastic rest can be
+    nearly a mechanism."""
+    rng = np.random.default_rng(seed)
+    for _ in range(trial + 1):
+        dim = int(rng.choice([2, 3]))
+        nx = int(rng.integers(3, 5))
+        grid = [(i, j) for i in range(nx) for j in range(2)]
+        if dim == 3:
+            grid = [(i, j, k) for i in range(nx) for j in range(2) for k in range(2)]
+        X = [np.array(q, float) + rng.normal(0, 0.1, dim) for q in grid]
+        n = len(X)
+        pairs = [
+            (a, b) for a in range(n) for b in range(a + 1, n) if np.linalg.norm(X[a] - X[b]) < 1.8
+        ]
+        members = [
+            pairs[i] for i in rng.choice(len(pairs), size=int(len(pairs) * 0.8), replace=False)
+        ]
+        supports = {i: (True,) * dim for i in range(2 if dim == 2 else 4)}
+        m = len(members)
+        try:
+            truss = Truss(
+                X,
+                members,
+                area=rng.uniform(1e-4, 5e-4, m),
+                E=2e11,
+                yield_stress=rng.uniform(2e8, 4e8, m),
+                supports=supports,
+                two_sided=rng.random(m) < 0.7,
+            )
+        except binlin.ProblemError:
+            continue
+        loads = {n - 1: rng.normal(0, 1, dim) * 1e4, n - 2: rng.normal(0, 1, dim) * 1e4}
+    return truss, loads
+
+
+#: (seed, trial, whether the displacements jump) of space trusses whose
+#: path meets a member yielding into a near-mechanism: one closed by another
+#: member, unloading, with a tiny stiffness (the displacements jump, by 690 m
+#: in the audit's (1, 46)), or the elastic rest itself (2, 76). The path
+#: stopped there ("stuck at a degenerate event", 1.3e-6, 3.5e-7 and 1.1e-6
+#: below the LP's collapse factor)
+NEAR_MECHANISMS = ((1, 46, True), (2, 76, False), (3, 139, True))
+
+
+@pytest.mark.parametrize("seed, trial, jumps", NEAR_MECHANISMS)
+@pytest.mark.parametrize("formulation", ["box", "multiplier"])
+def test_a_near_mechanism_is_followed_to_the_lp_collapse(seed, trial, jumps, formulation):
+    """The path follows the near-mechanism, across the jump of the
+    displacements where there is one, to the collapse factor of the
+    limit-analysis LP; every point, and the state Truss.solve gives inside
+    the last segments in either formulation, is verified and on the curve
+    through the points."""
+    truss, loads = space_truss(seed, trial)
+    path = truss.load_path(loads)
+    lp = truss.collapse_factor(loads, method="lp")
+    assert rel(path.collapse_factor, lp) <= 1e-9
+    assert all(p.verified for p in path.points)
+    f = path.factors
+    at = np.flatnonzero(np.diff(f) == 0)
+    assert (at.size > 0) == jumps
+    for k in at:
+        arriving, leaving = path.points[k], path.points[k + 1]
+        np.testing.assert_allclose(
+            leaving.member_forces, arriving.member_forces, atol=1e-9 * truss.yield_force.max()
+        )
+        assert np.abs(leaving.displacements - arriving.displacements).max() > 1.0  # m
+    # certified states of a near-mechanism (condition 1e13) agree only to
+    # about cond * tol: the engine's differ from the exact ones by up to 3e-4
+    # of the largest force, the curve's by 5e-7; the wrong side of a jump
+    # would be off by the whole jump
+    segments = [(a0, a1) for a0, a1 in zip(f[:-1], f[1:], strict=True) if a1 > a0]
+    for a0, a1 in segments[-3:]:
+        mid = 0.5 * (a0 + a1)
+        res = truss.solve(loads, mid, formulation=formulation)
+        assert res.verified, res.message
+        Q, u = _curve(path, mid)
+        np.testing.assert_allclose(res.member_forces, Q, atol=1e-3 * truss.yield_force.max())
+        np.testing.assert_allclose(res.displacements, u, atol=1e-2 * np.abs(u).max())
+    # beyond the certificate's resolution (Truss.COLLAPSE_RESOLUTION)
+    assert truss.solve(loads, lp * (1 + 1e-7), formulation=formulation).collapsed
+
+
+def symmetric_fan():
+    """Five bars from a loaded node to supports above it, symmetric in pairs:
+    under a vertical load each pair yields together."""
+    angles = np.deg2rad([-50.0, -25.0, 0.0, 25.0, 50.0])
+    X = [(0.0, 0.0)] + [(np.sin(a), 1.0) for a in angles]
+    return Truss(
+        X,
+        [(0, i) for i in range(1, 6)],
+        [1e-4, 1.5e-4, 1e-4, 1.5e-4, 1e-4],
+        E,
+        SY,
+        {i: PIN for i in range(1, 6)},
+    )
+
+
+def test_members_yielding_together_share_a_point():
+    """A pair of members reaching yield at the same factor changes branch
+    together, as the LCP of their rates decides, at one point; the path
+    had two points at that factor, as at a jump of the displacements."""
+    truss = symmetric_fan()
+    path = truss.load_path(LOAD)
+    f = path.factors
+    assert np.all(np.diff(f) > 0) and all(p.verified for p in path.points)
+    by_factor = {}
+    for e in path.events:
+        by_factor.setdefault(e.factor, []).append(e.member)
+    assert sorted(map(sorted, by_factor.values())) == [[0], [1, 3], [2]]  # collapse: names one
+    assert rel(path.collapse_factor, truss.collapse_factor(LOAD, method="lp")) <= RTOL
+    for a0, a1 in zip(f[:-1], f[1:], strict=True):
+        res = truss.solve(LOAD, 0.5 * (a0 + a1))
+        assert res.verified
+        _assert_same_state(truss, *_curve(path, 0.5 * (a0 + a1)), res)
+
+
+def test_a_collapse_the_kinematic_bound_does_not_confirm_is_an_error(monkeypatch):
+    """A mechanism whose kinematic bound (and LP factor) lies beyond the
+    factor at which it forms ends the path in an error that names the
+    bounds and what to use instead, never in a collapse factor it cannot
+    vouch for; Truss.solve above the LP's factor is collapse. (Forced here:
+    exactly the three-bar truss's collapse mechanism, with a resolution
+    below zero.)"""
+    truss = three_bar_truss(np.deg2rad(45.0))
+    monkeypatch.setattr(Truss, "COLLAPSE_RESOLUTION", -1e-6)
+    with pytest.raises(binlin.NumericalError) as info:
+        truss.load_path(LOAD)
+    message = str(info.value)
+    assert "yields and the members still elastic form a mechanism to rounding" in message
+    assert "kinematic bound on the collapse factor" in message
+    assert "limit-analysis LP's factor" in message and "collapse_factor(method='lp')" in message
+    # above the LP's factor Truss.solve still knows it is collapse
+    Pc = three_bar_collapse_load(np.deg2rad(45.0), truss.area[0], truss.yield_stress[0])
+    for formulation in ("box", "multiplier"):
+        res = truss.solve(LOAD, 1.01 * Pc, formulation=formulation)
+        assert res.collapsed and rel(res.collapse_factor, Pc) <= RTOL
 
 
 # -- results are read-only ------------------------------------------------------------

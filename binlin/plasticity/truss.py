@@ -34,7 +34,7 @@ from ..engine.driver import checked_method
 from ..engine.driver import solve as engine_solve
 from ..engine.factor import FactorKernel
 from ..engine.kernel import ACTIVE, LOWER, UPPER, SingularBlock
-from ..engine.linalg import Factor, factorize
+from ..engine.linalg import RCOND_MIN, Factor, factorize, refine
 from ..engine.sparse import SparseFactor
 from ..errors import NumericalError, ParameterError, ProblemError, SolveError
 from ..flags import check_flag
@@ -308,7 +308,11 @@ class LoadPath:
         event where the state jumps, and at the end (the collapse factor or
         ``factor_max``); their factors never decrease. Each is solved by the
         engine warm-started with the path's branch choice (0 iterations when
-        the path is right) and checked (``verified``). Exactly at collapse the
+        the path is right) and checked (``verified``); on a segment whose
+        block the engine cannot factorise (a near-mechanism, which the path
+        follows by a pivot transform: ``docs/plasticity.md``) it is the
+        path's own state of that choice, certified and checked alike
+        (``solution.method == "load-path"``). Exactly at collapse the
         members still elastic can be nearly a mechanism; rounding of order
         ``eps * cond`` may then move a zone across its bound and the last
         point can fail its check, which it reports rather than hides.
@@ -915,7 +919,10 @@ class Truss:
         singular elastic set or ran out of iterations, the branch choice is
         taken from the load path (:meth:`load_path`), which also decides
         whether the loads exceed collapse, and the engine solves and
-        certifies from it (``from_load_path``).
+        certifies from it (``from_load_path``); where the engine cannot
+        factorise that choice's block (a near-mechanism the path follows by
+        a pivot transform), the path's own state of it is certified and
+        checked instead.
 
         Parameters
         ----------
@@ -981,6 +988,9 @@ class Truss:
         SolveError
             With ``throw=True``, if no verified state was found below
             collapse; the last attempt's Solution is attached.
+        NumericalError
+            If the fallback's load path cannot be followed
+            (:meth:`load_path`).
         """
         if unknown:
             raise ParameterError(
@@ -1017,7 +1027,18 @@ class Truss:
         # the multiplier LCP's M = N'ZN, singular but for rounding, can admit a
         # certified "solution" that the domain check rejects: follow the load
         # path instead, which also decides whether the loads exceed collapse
-        path, beyond = self._path_to(system)
+        try:
+            path, beyond = self._path_to(system)
+        except NumericalError:
+            # a path that cannot be followed up to the factor (a mechanism to
+            # rounding) does not say whether it is beyond collapse; the
+            # limit-analysis LP does, for perfectly plastic members
+            if np.any(self.hardening > 0):
+                raise
+            lp = self._limit_lp(system.P)
+            if not system.factor > lp * (1.0 + self.COLLAPSE_RESOLUTION):
+                raise
+            return self._collapse_result(system, lp)
         if beyond:
             return self._collapse_result(system, path.collapse_factor)
         if system.factor > path.collapse_factor:
@@ -1028,7 +1049,7 @@ class Truss:
             # collapse factor itself
             system = TrussSystem(self, system.P, path.collapse_factor, system.formulation)
         members = path.states[-1]
-        result = self._solved_from(system, members, options)
+        result = self._solved_from(system, members, options, path)
         if result.verified:
             return result
         # the path's branch choice is exact (in the box form's arithmetic), but
@@ -1043,7 +1064,7 @@ class Truss:
         if held is not None:
             asked = system.factor
             system = TrussSystem(self, system.P, held, system.formulation)
-            result = self._solved_from(system, members, options)
+            result = self._solved_from(system, members, options, path)
             if result.verified:
                 return dataclasses.replace(
                     result,
@@ -1070,12 +1091,61 @@ class Truss:
             ),
         )
 
-    def _solved_from(self, system: TrussSystem, members: np.ndarray, options: dict) -> TrussResult:
-        """``system`` solved by the engine from the branch choice ``members``."""
+    def _solved_from(
+        self,
+        system: TrussSystem,
+        members: np.ndarray,
+        options: dict,
+        path: _Path | None = None,
+    ) -> TrussResult:
+        """``system`` solved by the engine from the branch choice ``members``,
+        or, if that is not verified and the last point of ``path`` (whose
+        branch choice ``members`` is) lies on a pivoted segment, the state
+        on that segment (:meth:`_on_segment`)."""
         problem = system.to_lcp()
         warm = _carrier(problem, system.initial_state(members))
         sol = engine_solve(problem, init=warm, **options)
-        return dataclasses.replace(system.interpret(sol), from_load_path=True)
+        result = system.interpret(sol)
+        if not result.verified and path is not None:
+            on_path = self._on_segment(system, path, -1, options["tol"])
+            result = on_path if on_path is not None and on_path.verified else result
+        return dataclasses.replace(result, from_load_path=True)
+
+    def _on_segment(
+        self, system: TrussSystem, path: _Path, point: int, tol: float | None
+    ) -> TrussResult | None:
+        """The state of ``system`` on the segment of the load path's
+        ``point``, certified from ``system``'s LCP like any solution, where
+        the path pivots that segment's block (None elsewhere).
+
+        The engine factorises each active block afresh, and a block the
+        path pivots (:class:`_Pivoted`) is numerically singular that way:
+        the elastic members are a mechanism but for a stiffness that only
+        the pivot resolves. The segment's own solution, its plastic
+        elongations taken as plastic multipliers for the multiplier form,
+        is then the state, which the certificate and the domain check
+        judge as they judge the engine's."""
+        seg = path.segments[point]
+        if seg is None:
+            return None
+        z, w = seg.z(system.factor), seg.w(system.factor)
+        problem = system.to_lcp()
+        state = system.initial_state(seg.state[: self.n_members])
+        if system.formulation == "multiplier":
+            _, p, _ = path.form.recover(self, z, w)
+            z = np.maximum(system.form.N.T @ p, 0.0)  # type: ignore[union-attr]
+        sol = Solution.certified(
+            problem,
+            Status.SOLVED,
+            z,
+            state,
+            (),
+            0,
+            "load-path",
+            DEFAULT_TOL if tol is None else tol,
+            perf_counter(),
+        )
+        return system.interpret(sol)
 
     def _held_factor(self, system: TrussSystem, members: np.ndarray) -> float | None:
         """The largest load factor below ``system.factor`` by at most
@@ -1291,13 +1361,18 @@ class Truss:
         ``alpha``; the next event is the smallest ``alpha`` at which an
         elastic member reaches a yield limit or a yielding member's plastic
         elongation returns to zero (holonomic unloading). That member changes
-        branch and the path continues. Collapse is the event after which the
-        elastic members no longer form a stable structure (the active block
-        is singular): beyond it no state exists. Each point is then solved
-        and certified by :func:`binlin.solve`, warm-started with the path's
-        branch choice (0 iterations when the path is right). Where a
-        degenerate event makes the displacements jump, the path has two
-        points at its factor, one on each side (:class:`LoadPath`).
+        branch and the path continues; members whose events coincide (to
+        ``FACTOR_ROUNDING``) change as the LCP of their rates decides. Where
+        a member's yielding leaves the elastic members a mechanism, the state
+        moves along it at that factor until a yielding member unloads and
+        closes it (the displacements jump: the path has two points at the
+        factor, one on each side, :class:`LoadPath`); if none does, this is
+        collapse, beyond which no state exists, as the mechanism's kinematic
+        bound confirms (or, within ``COLLAPSE_RESOLUTION``, the limit-analysis
+        LP). Each point is then solved and certified by :func:`binlin.solve`,
+        warm-started with the path's branch choice (0 iterations when the
+        path is right), or is the path's own certified state where the
+        engine cannot factorise the block (``docs/plasticity.md``).
 
         Parameters
         ----------
@@ -1321,193 +1396,240 @@ class Truss:
             For a ``factor_max`` that is not a non-negative number, or a
             ``method`` that :func:`binlin.solve` does not have (before any
             event is computed).
+        NumericalError
+            If the path cannot be followed, saying why: branch changes at
+            one factor that do not settle, or a mechanism that is one only to
+            rounding, with the bounds on the collapse factor and the
+            limit-analysis LP's factor.
         """
         factor_max = self._factor(factor_max, "factor_max", allow_inf=True)
         checked_method(method)
         P = self.load_vector(loads)
         path = self._continuation(P, stop=factor_max)
         points = []
-        for alpha, members in zip(path.factors, path.states, strict=True):
+        for i, (alpha, members) in enumerate(zip(path.factors, path.states, strict=True)):
             system = TrussSystem(self, P, alpha, "box")
-            problem = system.to_lcp()
-            warm = _carrier(problem, system.initial_state(members))
-            points.append(system.interpret(engine_solve(problem, method=method, init=warm)))
+            # on a pivoted segment the engine cannot factorise the block, and
+            # what else it finds at a jump is the state on the other side
+            point = self._on_segment(system, path, i, None)
+            if point is None or not point.verified:
+                problem = system.to_lcp()
+                warm = _carrier(problem, system.initial_state(members))
+                point = system.interpret(engine_solve(problem, method=method, init=warm))
+            points.append(point)
         return LoadPath(tuple(path.events), tuple(points), path.first_yield, path.collapse_factor)
 
     def _continuation(self, P: np.ndarray, stop: float) -> _Path:
         form = box_form(self, P)
         m = self.n_members
-        n = form.M.shape[0]
-        lo, up = form.lower, form.upper
-        state = np.zeros(n, dtype=np.int8)  # every member elastic; displacement rows always active
+        # every member elastic; the displacement rows are always active
+        state = np.zeros(form.M.shape[0], dtype=np.int8)
+        try:
+            seg = _affine(form, state, 0.0)
+        except SingularBlock:
+            raise NumericalError(
+                "load path: the elastic truss's block is numerically singular; "
+                "the member properties may differ by too many orders of magnitude"
+            ) from None
         alpha = 0.0
-        factors: list[float] = [0.0]
-        states: list[np.ndarray] = [state[:m].copy()]
-        events: list[PathEvent] = []
+        path = _Path(form)
+        path.add(alpha, seg)
         for _ in range(4 * m + 8):
-            try:
-                zb, zq, wb, wq = _affine(form, state)
-            except SingularBlock:
-                # the members still elastic, with the yielded ones at their
-                # limits, form a mechanism. Either this is collapse, or the
-                # event is degenerate and needs several branch changes at once
-                # (a yielding member unloads as another yields): the engine,
-                # solving just beyond this factor, tells which
-                if not events:
-                    raise NumericalError(
-                        "load path: the elastic truss's block is numerically singular; "
-                        "the member properties may differ by too many orders of magnitude"
-                    ) from None
-                prev = np.concatenate([states[-2], np.zeros(n - m, dtype=np.int8)])
-                nxt_state = self._step_past(P, form, prev, alpha)
-                if nxt_state is None:
-                    states[-1] = states[-2]  # the last stable state holds at the collapse factor
-                    return _Path(factors, states, events, events[0].factor, alpha)
-                # replace the tentative event by the branch changes actually made
-                events.pop()
-                for j in np.flatnonzero(nxt_state[:m] != prev[:m]):
-                    events.append(PathEvent(alpha, int(j), int(prev[j]), int(nxt_state[j])))
-                state = nxt_state
-                if _jumps(form, prev, state, alpha):
-                    # the truss is a mechanism at alpha: its displacements are
-                    # not unique there, and the state arriving along the last
-                    # segment is not the one leaving along the next. Both are
-                    # points, so the curve through them is exact on each side
-                    states[-1] = prev[:m].copy()
-                    factors.append(alpha)
-                    states.append(state[:m].copy())
-                else:
-                    states[-1] = state[:m].copy()
-                continue
-            A = np.flatnonzero(state == ACTIVE)
-            Ia = np.flatnonzero(state != ACTIVE)
-            cand = np.full(n, np.inf)
-            to_upper = np.zeros(n, dtype=bool)
-            el = A[A < m]
-            yl = Ia[Ia < m]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t_up = np.where(zq[el] > 0, (up[el] - zb[el]) / zq[el], np.inf)
-                t_lo = np.where(
-                    (zq[el] < 0) & np.isfinite(lo[el]), (lo[el] - zb[el]) / zq[el], np.inf
-                )
-                leave = np.where(state[yl] == UPPER, wq[yl] > 0, wq[yl] < 0)
-                cand[yl] = np.where(leave, -wb[yl] / wq[yl], np.inf)
-            cand[el] = np.minimum(t_up, t_lo)
-            to_upper[el] = t_up <= t_lo
-            # an event an ulp behind the current factor is a tie with the last one
-            cand[cand < alpha - 1e-12 * max(1.0, alpha)] = np.inf
-            k = int(np.argmin(cand))
-            nxt = max(float(cand[k]), alpha)
+            cand, to_upper = _event_factors(form, seg)
+            # a row behind the current factor is at its limit to rounding: a tie
+            nxt = max(float(cand.min()), alpha)
             if not np.isfinite(nxt) or nxt > stop:
                 if np.isfinite(stop) and stop > alpha:
-                    factors.append(float(stop))
-                    states.append(state[:m].copy())
+                    path.add(float(stop), seg)
                 # no further event: what has not happened (first yield, collapse)
                 # never does; otherwise it lies beyond stop, not reached
-                unreached = np.inf if not np.isfinite(nxt) else np.nan
-                first = events[0].factor if events else unreached
-                return _Path(factors, states, events, first, unreached)
-            old = int(state[k])
-            new = (UPPER if to_upper[k] else LOWER) if old == ACTIVE else ACTIVE
-            state[k] = new
+                path.collapse_factor = np.inf if not np.isfinite(nxt) else np.nan
+                path.first_yield = path.events[0].factor if path.events else path.collapse_factor
+                return path
             alpha = nxt
-            events.append(PathEvent(nxt, k, old, new))
-            factors.append(nxt)
-            states.append(state[:m].copy())
+            arriving = seg
+            seg, mechanism, moved = self._event(form, seg, cand, to_upper, alpha)
+            changed = seg.state if mechanism is None else mechanism
+            for j in np.flatnonzero(changed[:m] != arriving.state[:m]):
+                path.events.append(
+                    PathEvent(alpha, int(j), int(arriving.state[j]), int(changed[j]))
+                )
+            if moved and _jumps(arriving, seg, alpha):
+                # the truss is a mechanism at alpha: its displacements are
+                # not unique there, and the state arriving along the last
+                # segment is not the one leaving along the next. Both are
+                # points, so the curve through them is exact on each side
+                # (without a move along a mechanism the state is continuous,
+                # whatever the rounding of a nearly singular block)
+                path.add(alpha, arriving)
+            if mechanism is not None:
+                # the last state, which holds at the collapse factor
+                path.add(alpha, seg)
+                path.first_yield, path.collapse_factor = path.events[0].factor, alpha
+                return path
+            if not np.array_equal(seg.state, arriving.state):
+                path.add(alpha, seg)
         raise NumericalError(
-            "load path: too many events (branch changes at the same load factor cycled); "
-            "the truss may be degenerate (parallel identical members): perturb its data"
+            f"load path: more than {4 * m + 8} events before collapse; the truss may be "
+            "degenerate (parallel identical members): perturb its data, or use "
+            "collapse_factor(method='lp') for the collapse factor"
         )
 
-    #: relative load step below which a probe cannot tell a state from a
-    #: collapse mechanism: ten times the certificate's default tolerance
-    PROBE_RESOLUTION = 10.0 * DEFAULT_TOL
-
-    def _step_past(
-        self, P: np.ndarray, form: BoxForm, prev: np.ndarray, alpha: float
-    ) -> np.ndarray | None:
-        """The branch choice valid just beyond a degenerate event at ``alpha``,
-        or None if no state exists there (collapse).
-
-        The engine solves the MLCP at ``alpha (1 + delta)``, warm-started
-        from ``prev``; its state is accepted if its affine solution is also
-        feasible at ``alpha`` (then, the constraints being linear in
-        ``alpha``, on the whole step), with relative steps ``delta`` of
-        ``1e-4`` and ``1e-6``. Principal pivoting (``"factor"``) is tried
-        first. If it finds no state, then for perfectly plastic members the
-        limit-analysis LP decides: its factor equal to ``alpha`` confirms
-        collapse; otherwise the engine probes inside the remaining gap, by
-        principal pivoting and by Lemke's method (``"auto"``). If that finds
-        no state either, a gap of at most ``PROBE_RESOLUTION`` (relative) is
-        collapse at ``alpha`` (the probes cannot resolve it), and a wider one
-        means the path cannot be continued (NumericalError). With hardening,
-        no state from either method means collapse.
-        """
-        steps: tuple[float, ...] = (1e-4, 1e-6)
-        state = self._probe(P, form, prev, alpha, "factor", steps)
-        if state is not None or np.any(self.hardening > 0):
-            return state if state is not None else self._probe(P, form, prev, alpha, "auto", steps)
-        alpha_lp = self._limit_lp(P)
-        if alpha_lp <= alpha * (1.0 + 1e-9):
-            return None
-        # a last segment shorter than the steps: probe inside it
-        gap = alpha_lp / alpha - 1.0
-        steps = tuple(d for d in steps if d < gap) + (0.5 * gap,)
-        for method in ("factor", "auto"):
-            state = self._probe(P, form, prev, alpha, method, steps)
-            if state is not None:
-                return state
-        if gap <= self.PROBE_RESOLUTION:
-            # no state found in a gap the probes cannot resolve: a state a
-            # relative step this small beyond collapse would pass the
-            # certificate, so the engine cannot tell a state from a mechanism
-            # there, and the LP's factor differs from alpha by no more than
-            # the rounding that the near-mechanism amplifies in either method
-            return None
-        raise NumericalError(
-            f"load path: stuck at a degenerate event at load factor {alpha:.12g}, "
-            f"below the limit-analysis collapse factor {alpha_lp:.12g}; use "
-            "collapse_factor(method='lp')"
-        )
-
-    def _probe(
+    def _event(
         self,
-        P: np.ndarray,
         form: BoxForm,
-        prev: np.ndarray,
+        seg: _Segment,
+        cand: np.ndarray,
+        to_upper: np.ndarray,
         alpha: float,
-        method: str,
-        steps: tuple[float, ...],
-    ) -> np.ndarray | None:
-        # relative steps well above the tolerances (a state just beyond
-        # collapse would pass a certificate within them), smaller ones for
-        # close events
-        for delta in steps:
-            system = TrussSystem(self, P, alpha * (1.0 + delta), "box")
-            problem = system.to_lcp()
-            sol = engine_solve(problem, method=method, init=_carrier(problem, prev))
-            if not (sol.success and system.interpret(sol).verified):
-                continue
-            state = sol.state.astype(np.int8)
-            if np.array_equal(state, prev):
-                continue
-            try:
-                zb, zq, wb, wq = _affine(form, state)
-            except SingularBlock:
-                continue
-            z, w = zb + alpha * zq, wb + alpha * wq
-            tol = 1e-9 * max(1.0, float(np.abs(z).max()))
-            c = np.arange(form.m)
-            act = c[state[c] == ACTIVE]
-            ok = (
-                np.all(z[act] >= form.lower[act] - tol)
-                and np.all(z[act] <= form.upper[act] + tol)
-                and np.all(w[c[state[c] == LOWER]] >= -tol)
-                and np.all(w[c[state[c] == UPPER]] <= tol)
-            )
-            if ok:
-                return state
-        return None
+    ) -> tuple[_Segment, np.ndarray | None, bool]:
+        """The branch choice leaving the event at ``alpha``, reached from the
+        segment ``seg`` arriving there (``cand``, ``to_upper``: its
+        :func:`_event_factors`).
+
+        The members whose event is at ``alpha`` to ``FACTOR_ROUNDING`` are
+        tied: elastic ones reaching a yield limit, yielding ones whose
+        plastic elongation returns to zero. Which of them change branch is
+        the solution of the LCP of their rates (:func:`_rate_switch`); with
+        a single member it is that member, as long as the members still
+        elastic do not form a mechanism. Where they do (no solution of the
+        rate LCP, or one whose elastic members are a mechanism), a tied
+        member yields and the state moves along the mechanism at ``alpha``
+        (:func:`_along_mechanism`) until a yielding member unloads, so the
+        displacements jump; if none does, this is collapse, which the
+        mechanism's kinematic bound confirms (:meth:`_confirm_collapse`).
+        The new branch choice is resolved in turn until no member is tied.
+
+        Returns
+        -------
+        seg : _Segment
+            The segment leaving ``alpha``, or at collapse the last one whose
+            state holds there.
+        mechanism : ndarray or None
+            At collapse, the branch choice that makes the truss a mechanism
+            (``seg``'s with the member that yields last); else None.
+        moved : bool
+            Whether the state moved along a mechanism at ``alpha`` (so the
+            displacements may jump there).
+
+        Raises
+        ------
+        NumericalError
+            If the branch changes at ``alpha`` do not settle, or the
+            mechanism's kinematic bound does not confirm collapse.
+        """
+        tie = alpha * (1.0 + self.FACTOR_ROUNDING)
+        moved = False
+        for _ in range(2 * form.m + 2):
+            tied = np.flatnonzero(cand <= tie)
+            if tied.size == 0:
+                return seg, None, moved
+            elastic = seg.state[tied] == ACTIVE
+            # the limit each tied member is at: the one an elastic member
+            # reaches, the one a yielding member is about to leave
+            side = np.where(
+                elastic, np.where(to_upper[tied], UPPER, LOWER), seg.state[tied]
+            ).astype(np.int8)
+            switch = _rate_switch(form, seg, tied, side)
+            if switch is not None:
+                state = seg.state.copy()
+                rows = tied[switch]
+                state[rows] = np.where(seg.state[rows] == ACTIVE, side[switch], ACTIVE)
+                try:
+                    seg = _affine(form, state, alpha, seg)
+                except SingularBlock:
+                    pass  # the rate LCP's choice leaves a mechanism: as for no choice
+                else:
+                    cand, to_upper = _event_factors(form, seg)
+                    continue
+            if not elastic.any():
+                # the rate LCP of members that only unload is positive definite
+                raise NumericalError(
+                    f"load path: at load factor {alpha:.12g} the members "
+                    f"{tied.tolist()} return to elastic together, and no choice among them "
+                    "continues the path: the rounding of the data decides; perturb it"
+                )
+            nxt, yielded, mechanism = _yield_one(form, seg, tied[elastic], side[elastic], alpha)
+            if nxt is None:
+                self._confirm_collapse(form, seg, yielded, mechanism, alpha)
+                return seg, yielded, moved
+            seg, moved = nxt, moved or mechanism.size > 0
+            cand, to_upper = _event_factors(form, seg)
+        raise NumericalError(
+            f"load path: at load factor {alpha:.12g} the branch changes of members "
+            f"{np.flatnonzero(cand <= tie).tolist()} (reaching yield or unloading together) "
+            "cycled without settling; the truss may be degenerate (parallel identical "
+            "members): perturb its data, or use collapse_factor(method='lp') for the "
+            "collapse factor"
+        )
+
+    #: relative distance above a load factor within which a mechanism found
+    #: there is collapse: ten times the certificate's default tolerance, below
+    #: which a state just beyond collapse would pass the certificate
+    COLLAPSE_RESOLUTION = 10.0 * DEFAULT_TOL
+
+    def _confirm_collapse(
+        self,
+        form: BoxForm,
+        seg: _Segment,
+        state: np.ndarray,
+        mechanism: np.ndarray,
+        alpha: float,
+    ) -> None:
+        r"""Check that the mechanism found at ``alpha`` is a collapse mechanism.
+
+        ``seg``'s state holds at ``alpha``, a lower bound on the collapse
+        factor (the static theorem). The mechanism (``mechanism``: a
+        direction of ``z`` in the box form's scaled units, in which the
+        member yielding last, in ``state``, elongates plastically) gives
+        the upper bound of the kinematic theorem,
+        ``sum_i c_i |de_i| / P'du`` with ``de = C du`` and ``c_i`` the most
+        force member ``i`` can carry (``r + H |p|``; for a wire shortened in
+        the mechanism, its force in the state). The members still elastic
+        do not deform in an exact mechanism, so the bound is ``alpha``; in
+        floating point it exceeds it by the rounding of the mechanism, or,
+        where the truss is a mechanism only to rounding (a stiffness that
+        double precision does not resolve, so that the block without the
+        member is singular to rounding only), by up to the gap to the true
+        collapse. Where the bound exceeds ``alpha`` by more than
+        ``COLLAPSE_RESOLUTION`` of it, the limit-analysis LP (perfectly
+        plastic members only) must put collapse within that of ``alpha``.
+
+        Raises
+        ------
+        NumericalError
+            If neither confirms collapse at ``alpha``: the path cannot tell
+            whether the truss collapses there, naming both bounds.
+        """
+        m = form.m
+        P = form.q_load[m:] * form.force_scale
+        du = mechanism[m:] * form.length_scale
+        de = self.C @ du
+        Q, p, _ = form.recover(self, seg.z(alpha), seg.w(alpha))
+        limit = self.yield_force + self.hardening_stiffness * np.abs(p)
+        c = np.maximum(np.where(self.two_sided | (de >= 0), limit, 0.0), np.abs(Q))
+        work = float(P @ du)
+        bound = float(c @ np.abs(de)) / work if work > 0 else np.inf
+        reach = alpha * (1.0 + self.COLLAPSE_RESOLUTION)
+        if bound <= reach:
+            return
+        plastic = not np.any(self.hardening > 0)
+        lp = self._limit_lp(P) if plastic else np.nan
+        if lp <= reach:
+            return
+        k = int(np.flatnonzero(state[:m] != seg.state[:m])[0])
+        raise NumericalError(
+            f"load path: at load factor {alpha:.12g} member {k} yields and the members still "
+            "elastic form a mechanism to rounding, but its kinematic bound on the collapse "
+            f"factor is {bound:.12g}"
+            + (f" and the limit-analysis LP's factor {lp:.12g}" if plastic else "")
+            + ": the truss is too close to a mechanism there for the path to be followed in "
+            "double precision (the stiffness left is not resolved), so it gives no state "
+            "above this factor, and its collapse factor lies somewhere up to the bound. Use "
+            "collapse_factor(method='lp') for the collapse factor (perfectly plastic "
+            "members; Truss.solve reports collapse above it), or stiffen the nearly "
+            "unbraced part"
+        )
 
     def collapse_factor(self, loads: Any, method: str = "events") -> float:
         r"""The load factor ``alpha_c`` at which ``alpha * loads`` collapses
@@ -1603,46 +1725,318 @@ def _carrier(problem: LCP, state: np.ndarray) -> Solution:
     )
 
 
-def _affine(form: BoxForm, state):
-    """The iterate of a branch choice of the box MLCP as an affine function of
-    the load factor: ``z = zb + alpha zq``, ``w = wb + alpha wq`` (``q = alpha
-    q1``; the bounds give the constant part). Raises SingularBlock when the
-    active block is singular."""
+@dataclass(frozen=True, eq=False)
+class _Segment:
+    """A branch choice of the box MLCP whose active block is regular, with
+    that block factorised and its iterate affine in the load factor from
+    ``alpha0``: ``z = z0 + (alpha - alpha0) zq``, ``w = w0 + (alpha -
+    alpha0) wq`` (``q = alpha q1``; the bounds give the constant part).
+    ``base`` is None for a block factorised afresh, else the segment whose
+    factor ``fac`` pivots (:class:`_Pivoted`)."""
+
+    state: np.ndarray
+    active: np.ndarray
+    fac: Factor | SparseFactor | _Pivoted
+    alpha0: float
+    z0: np.ndarray
+    zq: np.ndarray
+    w0: np.ndarray
+    wq: np.ndarray
+    base: _Segment | None
+
+    def z(self, alpha: float) -> np.ndarray:
+        return self.z0 + (alpha - self.alpha0) * self.zq
+
+    def w(self, alpha: float) -> np.ndarray:
+        return self.w0 + (alpha - self.alpha0) * self.wq
+
+
+class _Pivoted(Factor):
+    r"""The active block ``M[A', A']`` of a branch choice solved through a
+    factorised block ``M[A, A]`` of a nearby one, ``A' = A - R + D``: its
+    principal pivot transform on the rows ``R`` that left it and ``D`` that
+    joined it.
+
+    Where a member's yielding leaves the elastic members nearly a
+    mechanism, held only by a member that hardly acts on it (its
+    elongation in the mechanism a hundred-thousandth of the others', its
+    plastic elongation just back to zero as the state moved along the
+    mechanism) or by a stiffness as small, ``M[A', A']`` is numerically
+    singular (its condition is about that of the stiffness squared), while
+    ``M[A, A]`` and the small pivot block ``T`` (the mechanism's coupling
+    to those rows) are well conditioned. ``M[A', A'] y = r`` is ``y_A = W(r~ +
+    E_R mu - M[A, D] y_D)`` with ``W = M[A, A]^{-1}``, ``r~`` the ``r`` of the
+    rows kept, ``y_R = 0`` and the rows ``D`` (``mu``: the multipliers of
+    ``y_R = 0``), so ``T [mu; y_D] = [-(W r~)_R; r_D - M[D, A] W r~]`` with
+    ``T = [E_R' X; M[D, A] X + (0, M[D, D])]``, ``X = W (E_R, -M[A, D])``.
+
+    Raises
+    ------
+    SingularBlock
+        If ``T`` has cancelled to rounding beside its terms: ``M[A', A']``
+        is singular.
+    """
+
+    def __init__(self, form: BoxForm, base: _Segment, active: np.ndarray) -> None:
+        A = base.active
+        self._base, self._kept = base.fac, np.isin(A, active)
+        R, D = A[~self._kept], np.setdiff1d(active, A)
+        self._at = np.flatnonzero(~self._kept)
+        self._into = np.searchsorted(active, A[self._kept]), np.searchsorted(active, D)
+        self._MAD = form.operator.columns(D)[A]
+        E = np.zeros((A.size, R.size + D.size))
+        E[self._at, np.arange(R.size)] = 1.0
+        E[:, R.size :] = -self._MAD
+        X = base.fac.solve(E)
+        # one step of refinement against M itself; its correction estimates
+        # the error of X, which is that of T's entries
+        dX = base.fac.solve(E - form.operator.sparse_block(A, A) @ X)
+        self._X = X = X + dX
+        T = np.vstack([X[self._at], self._MAD.T @ X])
+        MDD = form.operator.block(D, D)
+        T[R.size :, R.size :] += MDD
+        error = np.vstack([dX[self._at], self._MAD.T @ dX])
+        terms = max(
+            float(np.abs(X).max(initial=0.0)),
+            float((np.abs(self._MAD).T @ np.abs(X)).max(initial=0.0)),
+            float(np.abs(MDD).max(initial=0.0)),
+        )
+        # singular where rounding of T's terms, or an error of its entries
+        # of the size of the correction, changes T^{-1} by a hundredth
+        scale = max(T.shape[0] * terms, 100.0 * float(np.abs(error).max()) / RCOND_MIN)
+        self._T = factorize(T, anorm=scale)
+        self.k, self.kind, self.rcond = active.size, "pivoted", self._T.rcond
+
+    def solve(self, r: np.ndarray) -> np.ndarray:
+        """``M[A', A']^{-1} r`` for a vector or a matrix of right-hand sides
+        on the rows ``A'`` in increasing order."""
+        kept, (into_kept, into_D) = self._kept, self._into
+        rt = np.zeros((kept.size,) + r.shape[1:])
+        rt[kept] = r[into_kept]
+        y0 = self._base.solve(rt)
+        small = self._T.solve(np.concatenate([-y0[self._at], r[into_D] - self._MAD.T @ y0]))
+        yA = y0 + self._X @ small
+        out = np.empty((self.k,) + r.shape[1:])
+        out[into_kept] = yA[kept]
+        out[into_D] = small[self._at.size :]
+        return out
+
+
+def _affine(
+    form: BoxForm, state: np.ndarray, alpha0: float, near: _Segment | None = None
+) -> _Segment:
+    """The segment of the branch choice ``state`` from ``alpha0``. Its block
+    is factorised afresh or, where that is numerically singular, pivoted
+    from the base of ``near`` (a segment the path was on at ``alpha0``).
+    Raises SingularBlock when it is singular (the elastic members, with
+    the yielding ones at their limits, are a mechanism)."""
     M, q1, lo, up = form.M, form.q_load, form.lower, form.upper
     n = M.shape[0]
     active = state == ACTIVE
     A = np.flatnonzero(active)
-    Ia = np.flatnonzero(~active)
-    b = np.where(state == UPPER, up, np.where(state == LOWER, lo, 0.0))
-    fac: Factor | SparseFactor
-    if form.operator.sparse and A.size > FactorKernel.FRESH_MAX:  # as the engine does
-        fac = SparseFactor(form.operator, True, np.zeros(n, dtype=bool))
-        fac.reset(active)
-    else:
-        fac = factorize(form.operator.block(A, A))
-    zb, zq = np.zeros(n), np.zeros(n)
-    zb[Ia] = b[Ia]
-    zb[A] = fac.solve(-(M @ zb)[A])
-    zq[A] = fac.solve(-q1[A])
-    return zb, zq, M @ zb, M @ zq + q1
+    fac: Factor | SparseFactor | _Pivoted
+    base = None
+    try:
+        if form.operator.sparse and A.size > FactorKernel.FRESH_MAX:  # as the engine does
+            fac = SparseFactor(form.operator, True, np.zeros(n, dtype=bool))
+            fac.reset(active)
+        else:
+            fac = factorize(form.operator.block(A, A))
+    except SingularBlock:
+        if near is None:
+            raise
+        base = near if near.base is None else near.base
+        fac = _Pivoted(form, base, A)
+    z0 = np.where(state == UPPER, up, np.where(state == LOWER, lo, 0.0))
+    zq = np.zeros(n)
+    rhs = np.column_stack([-(M @ z0)[A] - alpha0 * q1[A], -q1[A]])
+    sol = fac.solve(rhs)
+    # refined against M itself: the events come from z0 and zq, and on a
+    # nearly singular block (a near-mechanism) their rounding put a collapse
+    # 1e-12 beyond the LP's, its last state 2e-7 over a yield force; the
+    # pivot transform rounds further (refine uses only the factor's solve,
+    # which a SparseFactor has too)
+    block = form.operator.sparse_block(A, A)
+    sol = refine(lambda x: block @ x, fac, rhs, sol)  # type: ignore[arg-type]
+    z0[A], zq[A] = sol[:, 0], sol[:, 1]
+    return _Segment(state.copy(), A, fac, alpha0, z0, zq, M @ z0 + alpha0 * q1, M @ zq + q1, base)
 
 
-def _jumps(form: BoxForm, before: np.ndarray, after: np.ndarray, alpha: float) -> bool:
-    """Whether the box MLCP's solutions of the branch choices ``before``
-    and ``after`` (both with a regular active block) differ at load factor
-    ``alpha`` by more than ``DOMAIN_TOL`` of the larger, in its scaled
-    units: the state jumps there."""
-    z_before, z_after = (
-        zb + alpha * zq for zb, zq, _, _ in (_affine(form, before), _affine(form, after))
-    )
+def _event_factors(form: BoxForm, seg: _Segment) -> tuple[np.ndarray, np.ndarray]:
+    """Per row, the load factor at which ``seg``'s branch choice stops
+    holding there (``inf``: never; only member rows have one): an elastic
+    member reaches a yield limit (the upper one where ``to_upper``), a
+    yielding member's plastic elongation returns to zero."""
+    n, m = seg.state.size, form.m
+    lo, up = form.lower, form.upper
+    a0, z0, zq, w0, wq = seg.alpha0, seg.z0, seg.zq, seg.w0, seg.wq
+    rows = np.arange(m)
+    el = rows[seg.state[:m] == ACTIVE]
+    yl = rows[seg.state[:m] != ACTIVE]
+    cand = np.full(n, np.inf)
+    to_upper = np.zeros(n, dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_up = np.where(zq[el] > 0, a0 + (up[el] - z0[el]) / zq[el], np.inf)
+        t_lo = np.where((zq[el] < 0) & np.isfinite(lo[el]), a0 + (lo[el] - z0[el]) / zq[el], np.inf)
+        leave = np.where(seg.state[yl] == UPPER, wq[yl] > 0, wq[yl] < 0)
+        cand[yl] = np.where(leave, a0 - w0[yl] / wq[yl], np.inf)
+    cand[el] = np.minimum(t_up, t_lo)
+    to_upper[el] = t_up <= t_lo
+    return cand, to_upper
+
+
+def _rate_switch(
+    form: BoxForm, seg: _Segment, tied: np.ndarray, side: np.ndarray
+) -> np.ndarray | None:
+    r"""Which of the ``tied`` member rows change branch at an event, from the
+    LCP of their rates (True: it changes); None if that LCP has no solution.
+
+    On ``seg``'s branch choice every tied row leaves its limit (``side``:
+    ``+1`` the upper, ``-1`` the lower) as the load factor grows. A tied
+    elastic row ``i`` may instead stay at the limit, with a plastic
+    elongation rate ``x_i = -side_i dw_i >= 0``; a tied yielding row may
+    instead become elastic, its force leaving the limit at the rate
+    ``x_i = -side_i dz_i >= 0``. The other rows keep their branches, so
+    the rates ``y`` of the tied rows' own quantities (``-side dz`` of an
+    elastic row, ``-side dw`` of a yielding one, each ``>= 0`` where it
+    keeps its branch) are affine in ``x`` through the active block's
+    inverse (its principal pivot transform on the tied rows, the ``T`` of
+    :class:`_Pivoted`): ``y = S T S x - S c``, ``S = diag(side)``, ``c`` the
+    rates on ``seg``, with ``x' y = 0``. ``T`` has the inverse's (positive
+    semidefinite) block of the elastic tied rows and the (positive) Schur
+    complement of the yielding ones on its diagonal and off-diagonal
+    blocks of opposite sign, so the LCP is monotone: Lemke's method
+    solves it or proves it has no solution, which means that no change of
+    branches among the tied rows continues the path (the elastic members
+    then become a mechanism). A row changes where the solution's ``x`` is
+    basic, which keeps the new active block regular.
+    """
+    if tied.size == 1:
+        # its rate LCP is 1 x 1 with a positive entry unless the member's
+        # yielding leaves a mechanism, which the new block's factorisation
+        # tells
+        return np.ones(1, dtype=bool)
+    A = seg.active
+    elastic = seg.state[tied] == ACTIVE
+    at = np.searchsorted(A, tied[elastic])
+    entering = form.operator.columns(tied[~elastic])  # M[:, j] of the yielding tied rows
+    E = np.zeros((A.size, tied.size))
+    E[at, np.flatnonzero(elastic)] = 1.0
+    E[:, ~elastic] = -entering[A]
+    X = seg.fac.solve(E)
+    T = np.empty((tied.size, tied.size))
+    T[elastic] = X[at]
+    T[~elastic] = entering[A].T @ X  # M symmetric: M[j, A] = M[A, j]'
+    T[np.ix_(~elastic, ~elastic)] += entering[tied[~elastic]]
+    c = np.where(elastic, seg.zq[tied], seg.wq[tied])
+    s = side.astype(float)
+    sol = engine_solve(LCP(s[:, None] * T * s[None, :], -s * c), method="auto")
+    return (sol.state == ACTIVE) if sol.success else None
+
+
+def _yield_one(
+    form: BoxForm, seg: _Segment, rows: np.ndarray, sides: np.ndarray, alpha: float
+) -> tuple[_Segment | None, np.ndarray, np.ndarray]:
+    """One of the tied elastic member ``rows`` yields at its limit ``sides``
+    at ``alpha``: the first whose yielding makes the others a mechanism, if
+    one does, else the first.
+
+    With the yielded member at its limit the truss stays at the same state
+    at ``alpha``. Where the members still elastic are a mechanism
+    (displacements along it strain no elastic member, and the forces do
+    not change), the state moves along it at ``alpha``
+    (:func:`_along_mechanism`): the yielding member's plastic elongation
+    grows, and so do or shrink the other yielding members'. The first of
+    those that returns to zero becomes elastic again and closes the
+    mechanism; the displacements jump unless it was already at zero. If
+    none does, the mechanism is a collapse mechanism: it dissipates energy
+    at every yielding member, so by the kinematic theorem no load factor
+    above ``alpha`` is carried, while the state at ``alpha`` is.
+
+    Returns
+    -------
+    seg : _Segment or None
+        The new segment at ``alpha``; None at collapse.
+    state : ndarray
+        The branch choice with the member yielding.
+    mechanism : ndarray
+        At collapse, the mechanism (a direction of ``z``); else empty.
+    """
+    first: tuple[_Segment, np.ndarray] | None = None
+    for k, side in zip(rows, sides, strict=True):
+        state = seg.state.copy()
+        state[k] = side
+        try:
+            new = _affine(form, state, alpha, seg)
+        except SingularBlock:
+            closed, mechanism = _along_mechanism(form, seg, int(k), int(side), alpha)
+            return closed, state, mechanism
+        if first is None:
+            first = (new, state)
+    assert first is not None  # rows is not empty
+    return first[0], first[1], np.empty(0)
+
+
+def _along_mechanism(
+    form: BoxForm, seg: _Segment, k: int, side: int, alpha: float
+) -> tuple[_Segment | None, np.ndarray]:
+    """The segment at ``alpha`` after member row ``k`` yields at its limit
+    ``side`` and the mechanism it leaves moves until a yielding member's
+    plastic elongation returns to zero, and the mechanism (a direction of
+    ``z``, along which ``k`` elongates plastically); the segment is None
+    if no member closes the mechanism (see :func:`_yield_one`).
+
+    The mechanism is ``x = M_AA^{-1} e_k`` of ``seg``'s (regular) active
+    block ``A``: the block without ``k`` maps it to zero, so it moves
+    only ``k``'s ``w`` (by one) and the yielding rows' ``w``. The members
+    whose ``w`` moves towards zero are tried in the order in which they
+    reach it (a ratio test, as in a pivot of Lemke's method); one closes
+    the mechanism where the block it leaves is regular (one whose ``w``
+    moves by rounding only does not)."""
+    x = np.zeros(seg.state.size)
+    x[seg.active] = seg.fac.solve((seg.active == k).astype(float))
+    x *= -side  # k's w then grows away from its limit: w_k = -side s, s >= 0
+    dw = form.operator.matvec(x)
+    yielding = np.flatnonzero(seg.state != ACTIVE)
+    # a yielding row's w is <= 0 at the upper limit and >= 0 at the lower:
+    # it returns to zero where it moves towards the other sign
+    closing = yielding[seg.state[yielding] * dw[yielding] > 0]
+    w = seg.w(alpha)
+    for j in closing[np.argsort(np.maximum(-w[closing] / dw[closing], 0.0), kind="stable")]:
+        state = seg.state.copy()
+        state[k], state[j] = side, ACTIVE
+        try:
+            return _affine(form, state, alpha, seg), x
+        except SingularBlock:
+            continue
+    return None, x
+
+
+def _jumps(before: _Segment, after: _Segment, alpha: float) -> bool:
+    """Whether the box MLCP's solutions of the segments ``before`` and
+    ``after`` differ at load factor ``alpha`` by more than ``DOMAIN_TOL`` of
+    the larger, in its scaled units: the state jumps there."""
+    z_before, z_after = before.z(alpha), after.z(alpha)
     scale = max(1.0, float(np.abs(z_before).max()), float(np.abs(z_after).max()))
     return float(np.abs(z_after - z_before).max()) > DOMAIN_TOL * scale
 
 
 @dataclass
 class _Path:
-    factors: list
-    states: list
-    events: list
-    first_yield: float
-    collapse_factor: float
+    """The load path's points (their factors, member states and, where the
+    block is pivoted, segments: the engine, which factorises it afresh,
+    may find it singular), events, first yield and collapse factors."""
+
+    form: BoxForm
+    factors: list[float] = dataclasses.field(default_factory=list)
+    states: list[np.ndarray] = dataclasses.field(default_factory=list)
+    segments: list[_Segment | None] = dataclasses.field(default_factory=list)
+    events: list[PathEvent] = dataclasses.field(default_factory=list)
+    first_yield: float = np.nan
+    collapse_factor: float = np.nan
+
+    def add(self, alpha: float, seg: _Segment) -> None:
+        """A point at ``alpha`` on ``seg``."""
+        self.factors.append(alpha)
+        self.states.append(seg.state[: self.form.m].copy())
+        self.segments.append(None if seg.base is None else seg)
