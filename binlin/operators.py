@@ -313,6 +313,25 @@ class AbstractOperator(ABC):
             )
         return value.copy()
 
+    def unchanged(self) -> None:
+        """Raise :class:`~binlin.ProblemError` if a stored matrix that the
+        operator holds by reference was changed in place since it was built.
+
+        The operator keeps values computed from ``M`` (its diagonal, norm,
+        column maxima, components, ``|M|``), on which the certificate's
+        scales rest: a matrix edited in place under them once gave a
+        certified wrong answer. A stored operator compares its diagonal and
+        a fixed spread of entries with what it saw when built (``O(n)``);
+        an operator whose entries are computed (a lazy one) has nothing to
+        check. :func:`binlin.solve` and the certificate call it.
+
+        Raises
+        ------
+        ProblemError
+            If the matrix changed.
+        """
+        return  # computed entries: nothing held that could change
+
     def to_dense(self) -> np.ndarray:
         """The full ``n x n`` array. Lazy operators build it only when asked."""
         return self._returned(self._to_dense(), (self.n, self.n), "_to_dense")
@@ -618,6 +637,35 @@ _SYMMETRY_SAMPLES = 256
 _SYMMETRY_ROWS = 64
 
 
+def _spread(n: int, count: int = _SYMMETRY_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
+    """A fixed spread of ``count`` positions ``(i, j)`` of an ``n x n``
+    matrix (Knuth's multiplicative hashing of 0, 1, ...): the same matrix
+    size always gets the same positions."""
+    k = np.arange(count if n else 0, dtype=np.uint64) * np.uint64(2654435761)
+    i = (k % np.uint64(max(n, 1))).astype(np.intp)
+    j = ((k >> np.uint64(16)) % np.uint64(max(n, 1))).astype(np.intp)
+    return i, j
+
+
+def _changed_in_place() -> ProblemError:
+    return ProblemError(
+        "M: the matrix was changed in place after the problem was built; binlin keeps "
+        "values computed from it (its diagonal, scales, components), so build a new LCP "
+        "(or operator) from the changed matrix"
+    )
+
+
+def _seen(diagonal: np.ndarray, spread: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """What :meth:`AbstractOperator.unchanged` compares: copies of the
+    diagonal and of a spread of entries of a stored matrix, when built."""
+    return np.array(diagonal), np.array(spread)
+
+
+def _check_seen(seen: tuple[np.ndarray, np.ndarray], diagonal: Any, spread: Any) -> None:
+    if not (np.array_equal(seen[0], diagonal) and np.array_equal(seen[1], spread)):
+        raise _changed_in_place()
+
+
 def _check_declared_symmetry(M: np.ndarray) -> None:
     """Raise ProblemError if ``M``, declared symmetric, is not: exactly for
     a small matrix, on a fixed spread of its entries for a large one (a
@@ -627,11 +675,7 @@ def _check_declared_symmetry(M: np.ndarray) -> None:
     if M.size <= _SYMMETRY_WHOLE:
         bad = not _is_symmetric(M)
     else:
-        # a fixed spread of entries (Knuth's multiplicative hashing of
-        # 0, 1, ...): the same matrix always gets the same verdict
-        k = np.arange(_SYMMETRY_SAMPLES, dtype=np.uint64) * np.uint64(2654435761)
-        i = (k % np.uint64(n)).astype(np.intp)
-        j = ((k >> np.uint64(16)) % np.uint64(n)).astype(np.intp)
+        i, j = _spread(n)  # the same matrix always gets the same verdict
         a, b = M[i, j], M[j, i]
         scale = max(float(np.abs(a).max()), 1e-300)
         with np.errstate(over="ignore"):
@@ -690,6 +734,10 @@ class DenseOperator(AbstractOperator):
         self._unchecked: np.ndarray | None = (
             np.ones(-(-self.n // _SYMMETRY_ROWS), dtype=bool) if sampled else None
         )
+        self._seen = _seen(np.diagonal(self.M), self.M[_spread(self.n)])
+
+    def unchanged(self) -> None:
+        _check_seen(self._seen, np.diagonal(self.M), self.M[_spread(self.n)])
 
     def _rows_as_columns(self, rows: np.ndarray) -> None:
         """Raise ProblemError if a row in ``rows`` that a sampled declaration
@@ -917,6 +965,7 @@ class SparseOperator(AbstractOperator):
         M.data = data
         self.M = M.astype(np.float64, copy=False)
         self.shape = self.M.shape  # type: ignore[assignment]
+        self._seen = _seen(self.M.diagonal(), self._spread_data())
         if symmetric is not None and not symmetric:  # declared not symmetric: nothing to check
             self.symmetric = False
             return
@@ -926,6 +975,14 @@ class SparseOperator(AbstractOperator):
         if symmetric and not found:
             raise _not_symmetric()
         self.symmetric = found
+
+    def _spread_data(self) -> np.ndarray:
+        """A fixed spread of the stored entries (as :func:`_spread` of M's)."""
+        nnz = self.M.data.size
+        return self.M.data[_spread(max(nnz, 1))[0] % nnz] if nnz else self.M.data.copy()
+
+    def unchanged(self) -> None:
+        _check_seen(self._seen, self.M.diagonal(), self._spread_data())
 
     def _block(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         return self._sparse_block(rows, cols).toarray()
@@ -982,7 +1039,7 @@ def _border(x: Any, name: str, rows: int, cols: int | None) -> np.ndarray:
         raise ProblemError(f"{name}: must have shape {want}, got shape {np.shape(x)}")
     if not np.all(np.isfinite(arr)):
         raise ProblemError(f"{name}: contains NaN or infinite entries; every entry must be finite")
-    return arr
+    return np.array(arr)  # owned: a few rows, and the caller's array may change
 
 
 class BorderedOperator(AbstractOperator):
@@ -1050,6 +1107,9 @@ class BorderedOperator(AbstractOperator):
             A.symmetric and np.array_equal(self.C, self.B.T) and np.array_equal(self.D, self.D.T)
         )
         self.sparse = A.sparse  # a few dense border rows keep a sparse block sparse
+
+    def unchanged(self) -> None:
+        self.A.unchanged()  # the border is binlin's own copy
 
     def _sparse_block(self, rows: np.ndarray, cols: np.ndarray) -> Any:
         if not self.sparse:

@@ -165,11 +165,16 @@ class LCP(ReadOnlyArrays):
 
     Notes
     -----
-    A dense ``M`` given as a float ndarray is held by reference, not copied
-    (an ``n x n`` copy would double the memory of a large problem); change
-    it after building the problem and the problem changes with it, its
-    checks (finite entries, symmetry) no longer hold: build a new problem
-    instead. ``q`` and the bounds are copied and read-only.
+    A dense ``M`` given as a float ndarray (or a float64 CSC matrix) is
+    held by reference, not copied (an ``n x n`` copy would double the
+    memory of a large problem). Do not change it after building the
+    problem: its checks (finite entries, symmetry) and the values the
+    operator keeps from it (its diagonal, scales, components, on which the
+    certificate rests) would no longer hold. A change of the diagonal or of
+    a fixed spread of entries is detected by the next solve or certificate
+    (:meth:`~binlin.AbstractOperator.unchanged`), which raise
+    :class:`~binlin.ProblemError`: build a new problem instead. ``q`` and
+    the bounds are copied and read-only.
 
     Examples
     --------

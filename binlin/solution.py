@@ -356,6 +356,7 @@ def certify(
 
 def _certify(problem: Any, z: np.ndarray, w: np.ndarray | None, tol: float) -> Certificate:
     op, q = problem.operator, problem.q
+    op.unchanged()  # the scales below rest on values the operator kept from M
     if w is None:
         w = op.matvec(z) + q
     c = ~problem.free

@@ -649,3 +649,28 @@ def test_asymmetric_entry_finds_the_entry_off_in_a_block_read_in_pieces(sparse):
     assert asymmetric_entry(wrap(M), rows[rows != 577]) is None
     assert asymmetric_entry(wrap(S), rows) is None
     assert asymmetric_entry(wrap(M), []) is None
+
+
+@pytest.mark.parametrize("kind", ["dense", "csc", "bordered"])
+def test_a_matrix_changed_in_place_after_the_problem_was_built_is_refused(kind):
+    # the operator keeps values computed from M (its diagonal, |M|): an
+    # edit in place under them once gave a certified wrong answer
+    M = np.array([[11.0, 4.0], [4.0, 3.0]])
+    A = sp.csc_matrix(M) if kind == "csc" else M
+    op = (
+        binlin.BorderedOperator(binlin.DenseOperator(M), np.ones((2, 1)))
+        if kind == "bordered"
+        else A
+    )
+    q = [-1.5, -3.5, -1.0] if kind == "bordered" else [-1.5, -3.5]
+    p = binlin.LCP(op, q, free=[2] if kind == "bordered" else None)
+    sol = binlin.solve(p)
+    assert sol.success
+    if kind == "csc":
+        A.data *= 1.8e-12  # a change of units
+    else:
+        M[0, 0] = 1.1e10
+    with pytest.raises(binlin.ProblemError, match="^M: the matrix was changed in place"):
+        binlin.solve(p)
+    with pytest.raises(binlin.ProblemError, match="^M: the matrix was changed in place"):
+        binlin.check_lcp(p, None, sol.z)

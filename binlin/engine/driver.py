@@ -742,6 +742,7 @@ def solve(
     """
     t_start = time.perf_counter()
     problem = as_lcp(problem)
+    problem.operator.unchanged()
     if unknown:  # options passed on by solve_lcp and the domain modules arrive here
         raise ParameterError(
             f"{', '.join(sorted(unknown))}: not an option of binlin.solve; its options are "
