@@ -782,3 +782,19 @@ def test_an_element_line_is_kept_as_an_int():
     r = Resistor("R1", "a", "0", 1.0, np.int64(3))
     assert r.line == 3 and type(r.line) is int
     assert Resistor("R1", "a", "0", 1.0).line is None
+
+
+def test_a_solved_circuit_pickles_and_copies():
+    # its leaky check keeps a sparse LU (a SuperLU, which cannot be pickled)
+    # as a cache: dropped from the state, rebuilt when next needed
+    import copy
+    import pickle
+
+    c = Circuit("rect")
+    c.add_voltage_source("V1", "in", "0", 5.0)
+    c.add_diode("D1", "in", "out")
+    c.add_resistor("R1", "out", "0", 1e3)
+    op = c.operating_point()
+    for other in (pickle.loads(pickle.dumps(c)), copy.deepcopy(c)):
+        again = other.operating_point()
+        assert again.success and again.voltages["out"] == op.voltages["out"]

@@ -531,6 +531,13 @@ class Circuit(BinarySystem):
         self._names[fold(name)] = new
         self._invalidate()
 
+    def __getstate__(self) -> dict[str, Any]:
+        # the factor of the leaky check (a SuperLU) cannot be pickled or
+        # copied; it is a cache, rebuilt when next needed
+        state = dict(self.__dict__)
+        state["_leaky"] = None
+        return state
+
     def _invalidate(self) -> None:
         # the formulation, its LCP and the estimate's factorisation follow the elements
         self._mna, self._lcp, self._leaky = None, None, None
