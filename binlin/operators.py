@@ -12,6 +12,7 @@ subclass implements (``_block``, ``_matvec``), in the manner of PyLops.
 
 from __future__ import annotations
 
+import threading
 from abc import ABC, abstractmethod
 from typing import Any
 
@@ -46,6 +47,8 @@ WHOLE_PRODUCT = 4096
 #: itself in fresh pages, which cost several times a read of the same memory,
 #: while pieces of one size are recycled by the allocator
 GATHER_PIECE = 1 << 17
+#: held while an operator fills its component labels (:meth:`AbstractOperator.components`)
+_LABELS_LOCK = threading.RLock()
 #: a dense matrix of at most this many entries is read whole for a product
 #: with a vector supported on 40 % of the zones (larger ones from 50 %); rows
 #: are gathered in pieces of _SLAB entries
@@ -427,11 +430,15 @@ class AbstractOperator(ABC):
         ndarray of int64, shape (len(rows),)
         """
         r = _as_index(rows, self.n, "rows")
-        labels = self.__dict__.get("_components")
-        if labels is None:
-            labels = self.__dict__["_components"] = np.full(self.n, -1, dtype=np.int64)
-        weak_components(self, np.ones(self.n, dtype=bool), r, labels)
-        return labels[r]
+        # labels are filled in place as rows are asked for: one filling at a
+        # time, so that solves of problems sharing this operator in several
+        # threads never read a half-labelled component
+        with _LABELS_LOCK:
+            labels = self.__dict__.get("_components")
+            if labels is None:
+                labels = self.__dict__["_components"] = np.full(self.n, -1, dtype=np.int64)
+            weak_components(self, np.ones(self.n, dtype=bool), r, labels)
+            return labels[r]
 
     def connected(self) -> bool:
         """Whether the graph of ``M`` is known to be connected (one
