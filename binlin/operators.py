@@ -741,10 +741,11 @@ class DenseOperator(AbstractOperator):
         self._unchecked: np.ndarray | None = (
             np.ones(-(-self.n // _SYMMETRY_ROWS), dtype=bool) if sampled else None
         )
-        self._seen = _seen(np.diagonal(self.M), self.M[_spread(self.n)])
+        self._spread_at = _spread(self.n)
+        self._seen = _seen(np.diagonal(self.M), self.M[self._spread_at])
 
     def unchanged(self) -> None:
-        _check_seen(self._seen, np.diagonal(self.M), self.M[_spread(self.n)])
+        _check_seen(self._seen, np.diagonal(self.M), self.M[self._spread_at])
 
     def _rows_as_columns(self, rows: np.ndarray) -> None:
         """Raise ProblemError if a row in ``rows`` that a sampled declaration
@@ -754,8 +755,9 @@ class DenseOperator(AbstractOperator):
         costs a cache miss per entry, which made solves 30-60 % slower)."""
         if self._unchecked is None:
             return
-        blocks = np.unique(rows // _SYMMETRY_ROWS)
-        for b in blocks[self._unchecked[blocks]]:
+        blocks = rows // _SYMMETRY_ROWS
+        todo = blocks[self._unchecked[blocks]]  # no sort once the rows are checked
+        for b in np.unique(todo) if todo.size else todo:
             lo, hi = b * _SYMMETRY_ROWS, min(self.n, (b + 1) * _SYMMETRY_ROWS)
             a, c = self.M[lo:hi], self.M[:, lo:hi].T
             scale = max(float(np.abs(a).max()), float(np.abs(c).max()), 1e-300)
@@ -986,7 +988,9 @@ class SparseOperator(AbstractOperator):
     def _spread_data(self) -> np.ndarray:
         """A fixed spread of the stored entries (as :func:`_spread` of M's)."""
         nnz = self.M.data.size
-        return self.M.data[_spread(max(nnz, 1))[0] % nnz] if nnz else self.M.data.copy()
+        if "_spread_at" not in self.__dict__:
+            self._spread_at = _spread(max(nnz, 1))[0] % max(nnz, 1)
+        return self.M.data[self._spread_at] if nnz else self.M.data.copy()
 
     def unchanged(self) -> None:
         _check_seen(self._seen, self.M.diagonal(), self._spread_data())
