@@ -69,7 +69,10 @@ _MESSAGES = {
     ),
     Status.SINGULAR: (
         "a principal block of M was singular for an active set the pivoting reached: M is "
-        "not a P-matrix, or an equality row is dependent on the others or empty (a solution, "
+        "not a P-matrix, or M is so ill-conditioned that the block is singular to rounding "
+        "(a reciprocal condition below 2e-13, which a positive definite M of condition 1e13 "
+        "or more can reach: rescale the problem's units, or coarsen a fine grid), or an "
+        "equality row is dependent on the others or empty (a solution, "
         "if there is one, is then not unique in those rows: binlin retries without the "
         "equality rows that are combinations of the others, so either that failed too or "
         "their q contradicts the rows they combine); with method='schur', M itself or a "

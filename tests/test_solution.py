@@ -493,3 +493,11 @@ def test_not_verified_names_a_false_symmetry_declaration_not_the_conditioning(me
     assert "M is declared symmetric but M[2, 5] differs from M[5, 2]" in sol.message
     assert "ill-conditioned" not in sol.message
     assert binlin.solve_lcp(_Lazy(M, False), q, method=method).success
+
+
+def test_the_singular_message_names_ill_conditioning_for_every_method():
+    # an SPD beam W of condition 4e13 ended SINGULAR under 'factor' with a
+    # message that blamed only non-P matrices and dependent equality rows
+    msg = binlin.Status.SINGULAR.message
+    assert "so ill-conditioned that the block is singular to rounding" in msg
+    assert "rescale the problem's units" in msg
