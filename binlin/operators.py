@@ -704,9 +704,10 @@ class DenseOperator(AbstractOperator):
         of the largest entry. True is checked: on every entry up to
         ``2**16`` of them, beyond that on a fixed spread of 256 entries
         (reading all of a large ``M`` would cost more than a solve that
-        touches a narrow active set), and then each row in full the first
-        time a product reads it for its column (the products of a symmetric
-        ``M`` read rows, contiguous in memory). False is taken as given.
+        touches a narrow active set), and then each block of 64 rows against
+        its columns the first time a product reads one of its rows for a
+        column (the products of a symmetric ``M`` read rows, contiguous in
+        memory). False is taken as given.
 
     Raises
     ------
@@ -732,11 +733,11 @@ class DenseOperator(AbstractOperator):
         elif symmetric:
             _check_declared_symmetry(self.M)
         self.symmetric = bool(symmetric)
-        # the rows a declaration checked on a spread of entries leaves
+        # the row blocks a declaration checked on a spread of entries leaves
         # unchecked: the products' symmetric routes read rows of M as its
         # columns, so a false declaration would make M @ x, and with it the
-        # certificate, M' @ x (a false success); each row is checked the
-        # first time a route reads it, at most one reading of M in all
+        # certificate, M' @ x (a false success); each block is checked the
+        # first time a route reads one of its rows (_rows_as_columns)
         sampled = declared and self.M.size > _SYMMETRY_WHOLE
         self._unchecked: np.ndarray | None = (
             np.ones(-(-self.n // _SYMMETRY_ROWS), dtype=bool) if sampled else None

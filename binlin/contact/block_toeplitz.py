@@ -190,10 +190,6 @@ class BlockToeplitzOperator(AbstractOperator):
         m = 4.0 * self.kernel.size  # one FFT of the doubled grid
         return m * max(1.0, np.log2(m))
 
-    def _norm_inf(self) -> float:
-        # exact: the row sums of |K| over the columns in `zones`
-        return float(self._abs_matvec(np.ones(self.n)).max(initial=0.0))
-
     def restrict(self, zones: Any) -> BlockToeplitzOperator:
         """The operator on a subset of the grid (flat grid indices), sharing
         the kernel and its transform."""

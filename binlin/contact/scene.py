@@ -61,7 +61,7 @@ import numpy as np
 
 from ..arrays import real_array
 from ..engine.driver import checked_options, solve
-from ..errors import ProblemError
+from ..errors import ProblemError, SolveError
 from ..flags import check_flag
 from ..operators import (
     GATHER_PIECE,
@@ -93,6 +93,7 @@ __all__ = [
     "line_contact",
     "result_verdict",
     "reversal_energy_fell",
+    "unsolved",
 ]
 
 #: relative slack on the exclusion bound, against rounding in W and v
@@ -102,6 +103,24 @@ EDGE_NOTE = (
     "contact reaches the edge of the grid, where the model ends: it may extend beyond it "
     "(the grid may be too small for the load); extend the grid"
 )
+
+
+def unsolved(solution: Solution) -> SolveError:
+    """The error a contact scene's ``throw`` raises for a result that is
+    not verified, carrying the engine's ``solution``.
+
+    Parameters
+    ----------
+    solution : Solution
+
+    Returns
+    -------
+    SolveError
+    """
+    return SolveError(
+        f"contact scene not solved: {solution.status.value}: {solution.message}",
+        solution=solution,
+    )
 
 
 def result_verdict(success: bool, solution: Solution) -> str:
@@ -394,11 +413,6 @@ class _ScaledOperator(AbstractOperator):
         if self.keep is None:
             return self.op._column_abs_max_cost(todo)
         return super()._column_abs_max_cost(todo)
-
-    def _norm_inf(self) -> float:
-        # exact, by one product with |W|: the generic route would build the
-        # n x n matrix
-        return float(self._abs_matvec(np.ones(self.n)).max(initial=0.0))
 
     def norm_inf_cost(self) -> float:
         return self.op.norm_inf_cost()
@@ -914,11 +928,7 @@ def _scene(
         force_balance_error=balance,
     )
     if throw and not success:
-        from ..errors import SolveError
-
-        raise SolveError(
-            f"contact scene not solved: {sol.status.value}: {sol.message}", solution=sol
-        )
+        raise unsolved(sol)
     return result
 
 

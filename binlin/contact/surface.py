@@ -93,7 +93,7 @@ from ..arrays import real_array
 from ..engine.driver import METHODS, checked_options
 from ..engine.policies import AbstractPolicy
 from ..engine.threads import parallel, serial
-from ..errors import ParameterError, ProblemError, SolveError
+from ..errors import ParameterError, ProblemError
 from ..flags import check_flag
 from ..operators import BorderedOperator, DenseOperator
 from ..problem import LCP
@@ -112,7 +112,7 @@ from .checks import (
     zone_mask,
 )
 from .love import love_rectangle
-from .scene import EDGE_NOTE, result_verdict, reversal_energy_fell
+from .scene import EDGE_NOTE, result_verdict, reversal_energy_fell, unsolved
 
 __all__ = ["surface_contact", "SurfaceContact", "love_kernel", "deformation_bound"]
 
@@ -961,9 +961,7 @@ def surface_contact(
             sol, x, y, g, E_star, load, D_pres, L, P, g_min, delta_b, level, C, t_start, tol
         )
     if throw and not result.success:
-        raise SolveError(
-            f"contact scene not solved: {sol.status.value}: {sol.message}", solution=sol
-        )
+        raise unsolved(sol)
     return result
 
 
