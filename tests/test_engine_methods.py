@@ -269,12 +269,12 @@ def test_rank_deficient_blocks_of_spread_scales_are_never_accepted(fresh_max, mo
 @pytest.mark.parametrize("spread", [2.0, 4.0, 6.0])
 def test_rows_in_units_far_apart_give_the_planted_answer(spread):
     # M = D A D with A well conditioned and D spanning 10^(+-spread): the
-    # answer must be the planted one in every zone's own units. A zone's z
-    # is judged against max|z| (normwise), so a kernel that accepted these
-    # blocks as regular once reported a z of -0.2 in its zone's units as
-    # solved (spread 5): the factor kernel refuses them (its block's
-    # condition is unscaled) and auto solves them by Lemke's equilibrated
-    # tableau
+    # answer must be the planted one in every zone's own units. When a
+    # zone's z was judged against max|z| (normwise), a kernel that accepted
+    # these blocks as regular once reported a z of -0.2 in its zone's units
+    # as solved (spread 5); the zone scales are now per zone, and the
+    # factorisations judge such blocks equilibrated, so the factor kernel
+    # solves them itself (tests/test_engine_linalg.py)
     for seed in range(8):
         rng = np.random.default_rng(seed)
         n = int(rng.integers(10, 80))

@@ -59,6 +59,16 @@ def test_mixed_units_raw_si_is_correct():
     assert raw["binlin"]["err_z"] < 1e-8, raw
 
 
+def test_mixed_units_per_zone_is_solved_by_the_default_kernel():
+    rec = hard_cases.mixed_units(n=40)
+    raw = next(
+        r for r in rec["rows"] if r["units"].startswith("per-zone") and r["scaling"] == "none"
+    )
+    assert raw["binlin"]["success"] and raw["binlin"]["err_z"] < 1e-8, raw
+    assert raw["binlin"]["method"] == "factor", raw  # judged in its own units, no Lemke rescue
+    assert "per-zone units (1e-4..1e4), none: binlin solved (factor, " in rec["verdict"]
+
+
 def test_symmetric_scaling_maps_back_exactly():
     pl = testing.bordered_contact_planted(20, np.random.default_rng(3), fraction=0.5)
     scaled, s = hard_cases.symmetric_scaling(pl.problem)

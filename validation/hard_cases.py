@@ -258,16 +258,21 @@ def _certified(k: int, n: int) -> str:
 
 
 def mixed_units(n: int = 150, seed: int = 2) -> dict[str, Any]:
-    """The same contact problem in consistent units and in SI units with
-    pressures in pascals and gaps in metres of micrometre size.
+    """The same contact problem in consistent units, in SI units with
+    pressures in pascals and gaps in metres of micrometre size, and with
+    every zone's force in a unit of its own.
 
     With a force scale of 1e9 Pa and a length scale of 1e-6 m the
     influence matrix is 1e-15 times the dimensionless one while the
     equilibrium border stays 1: the test vector mixes forces and distances
-    (section 8). binlin is run on the raw SI problem and on the problem with
-    rescaled units (:func:`symmetric_scaling`), the peers likewise; errors
-    are relative, in the problem's own units, against the planted solution
-    converted to SI.
+    (section 8). In per-zone units, zone ``i``'s force is measured in
+    ``s_i`` units and its gap row multiplied by ``s_i`` (``s`` log-uniform
+    over 1e-4..1e4): ``M = [[S W S, s], [s', 0]]``, condition about 1e16
+    times the consistent one's, with the same solution in other units.
+    binlin is run on each raw problem and on the problem with rescaled
+    units (:func:`symmetric_scaling`), the peers likewise; errors are
+    relative, in the problem's own units, against the planted solution
+    converted to them.
     """
     rng = np.random.default_rng(seed)
     pl = testing.bordered_contact_planted(n, rng, fraction=0.5, length=0.05)
@@ -278,9 +283,17 @@ def mixed_units(n: int = 150, seed: int = 2) -> dict[str, Any]:
     F = -pl.problem.q[n]
     raw = _contact_lcp(W * L0 / P0, v * L0, F * P0, "contact in SI units")
     z_true = np.concatenate([pl.z[:n] * P0, [pl.z[n] * L0]])
+    unit = 10.0 ** rng.uniform(-4.0, 4.0, n)
+    per_zone = binlin.LCP(
+        np.block([[unit[:, None] * W * unit, unit[:, None]], [unit[None, :], np.zeros((1, 1))]]),
+        np.concatenate([unit * v, [-F]]),
+        free=np.arange(n + 1) == n,
+        name="contact in per-zone units",
+    )
+    z_zone = np.concatenate([pl.z[:n] / unit, pl.z[n:]])
     rows = []
-    for label, problem in (("consistent units", pl.problem), ("SI (Pa, m)", raw)):
-        zt = pl.z if problem is pl.problem else z_true
+    cases = (("consistent units", pl.problem, pl.z), ("SI (Pa, m)", raw, z_true))
+    for label, problem, zt in cases + (("per-zone units (1e-4..1e4)", per_zone, z_zone),):
         b, sol = _binlin(problem, zt)
         rows.append({"units": label, "scaling": "none", "binlin": b, "peers": _peers(problem, zt)})
         scaled, s = symmetric_scaling(problem)
@@ -293,18 +306,20 @@ def mixed_units(n: int = 150, seed: int = 2) -> dict[str, Any]:
             "certificate": cert.max_relative,
             "err_z": rel_err(z_back, zt),
             "iterations": int(sol_s.iterations),
+            "method": sol_s.method,
         }
         peers_s = _peers(scaled, zt / s)
         rows.append({"units": label, "scaling": "rescaled units", "binlin": bs, "peers": peers_s})
     wrong = [r for r in rows if not (r["binlin"]["success"] and r["binlin"]["err_z"] < 1e-8)]
     return {
         "key": "mixed_units",
-        "title": "Badly mixed units (Pa against micrometres)",
+        "title": "Badly mixed units (Pa against micrometres; a unit per zone)",
         "description": mixed_units.__doc__,
         "rows": rows,
         "ok": not wrong,
         "verdict": "; ".join(
-            f"{r['units']}, {r['scaling']}: binlin {r['binlin']['status']}, "
+            f"{r['units']}, {r['scaling']}: binlin {r['binlin']['status']} "
+            f"({r['binlin']['method']}, {r['binlin']['iterations']} iterations), "
             f"error {r['binlin']['err_z']:.1e}, certificate {r['binlin']['certificate']:.1e}"
             for r in rows
         )

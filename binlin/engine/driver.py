@@ -67,6 +67,7 @@ from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
 from .policies import AbstractPolicy, make_policy
 from .reducible import Elimination, components, triangular_components
 from .redundant import without_dependent_rows
+from .release import hidden_releases
 from .resolve import ResolveKernel
 from .schur import SchurKernel
 from .storage import StorageKernel
@@ -553,8 +554,13 @@ def _pivot_solve(
             z, w = solve_active_set(problem, state, refine_steps=1, kernel=kernel, residual=True)
             idx, _ = mis_specified(problem, state, z, w, tol, run.reads)
             if idx.size == 0:
-                return status, z, w, state, run.trace, run.iterations
-            # the kernel's rounding hid a mis-specified zone: resume from here
+                # a zone taken as degenerate whose release would not be
+                hidden, to = hidden_releases(problem, state, z, tol, kernel)
+                if hidden.size == 0:
+                    return status, z, w, state, run.trace, run.iterations
+                state = state.copy()
+                state[hidden] = to
+            # else the kernel's rounding hid a mis-specified zone: resume from here
             kernel = FactorKernel(problem)
             status, z, w = run.run(kernel, state, "polish")
             state = kernel.state

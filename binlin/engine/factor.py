@@ -43,7 +43,14 @@ from .reducible import ordered_components
 from .sparse import SparseFactor
 from .updating import ActiveSetFactor
 
-__all__ = ["FactorKernel", "solve_active_set", "solve_by_blocks", "ITERATE_RTOL", "BLOCKS_MAX"]
+__all__ = [
+    "FactorKernel",
+    "factor_at",
+    "solve_active_set",
+    "solve_by_blocks",
+    "ITERATE_RTOL",
+    "BLOCKS_MAX",
+]
 
 #: residual of the active equations, relative to their scale, above which an
 #: iterate is refined (and, failing that, recomputed from a fresh factor)
@@ -160,20 +167,35 @@ def solve_active_set(
         ``w = M z + q`` computed from the operator for this ``z``.
     """
     state = np.asarray(state)
-    factor, start = None, None
+    factor = factor_at(problem, state, kernel)
+    start = None
+    if isinstance(kernel, FactorKernel) and factor is kernel.factor and kernel.problem is problem:
+        start = kernel.last  # same q: its iterate
+    z, w, _ = _solve_with(problem, factor, state, refine_steps, None, start)
+    return z, (w if residual else _zero_active(state, w))
+
+
+def factor_at(
+    problem, state: np.ndarray, kernel: AbstractKernel | None = None
+) -> ActiveSetFactor | FreshFactor | SparseFactor:
+    """A factorisation of the active block ``M(A, A)`` of ``state``: the
+    factor kernel's own when it is at ``state`` on this operator, else a
+    fresh one (sparse for a sparse ``M``).
+
+    Raises
+    ------
+    SingularBlock
+        If the block is (numerically) singular."""
     if (
         isinstance(kernel, FactorKernel)
         and kernel.problem.operator is problem.operator
         and np.array_equal(kernel.state, state)
     ):
-        factor = kernel.factor
-        start = kernel.last if kernel.problem is problem else None  # same q: its iterate
-    if factor is None:
-        cls = SparseFactor if problem.operator.sparse else ActiveSetFactor
-        factor = cls(problem.operator, problem.symmetric, problem.free)
-        factor.reset(state == ACTIVE)
-    z, w, _ = _solve_with(problem, factor, state, refine_steps, None, start)
-    return z, (w if residual else _zero_active(state, w))
+        return kernel.factor
+    cls = SparseFactor if problem.operator.sparse else ActiveSetFactor
+    factor = cls(problem.operator, problem.symmetric, problem.free)
+    factor.reset(state == ACTIVE)
+    return factor
 
 
 #: :func:`solve_by_blocks` reads the active block whole, and loops over its

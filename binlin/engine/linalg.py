@@ -14,26 +14,40 @@ from scipy.linalg import lapack
 from .kernel import SingularBlock
 from .threads import parallel
 
-__all__ = ["Factor", "cancels", "factorize", "refine", "RCOND_MIN"]
+__all__ = ["Factor", "cancels", "equilibration", "factorize", "refine", "RCOND_MIN"]
 
 #: below this reciprocal condition number a block is treated as singular
 RCOND_MIN = 1e3 * np.finfo(float).eps
 
 
 class Factor:
-    """A factorised square matrix ``B``: Cholesky when ``B`` is symmetric
+    r"""A factorised square matrix ``B``: Cholesky when ``B`` is symmetric
     positive definite, LU with partial pivoting otherwise.
 
     ``anorm``, if given, is the 1-norm the condition is judged against
     instead of ``B``'s own (at least it): for a Schur complement
     ``B = P - Q``, the norm of ``|P| + |Q|``, the size of what cancelled,
     since ``B``'s rounding errors are on that scale. The reciprocal
-    condition is then ``1 / (anorm ||B^{-1}||_1)``."""
+    condition is then ``1 / (anorm ||B^{-1}||_1)``.
+
+    Without ``anorm``, a block that fails the test is factorised again
+    equilibrated, ``B_s = R B C`` with ``R``, ``C`` diagonal powers of two
+    (exact: :func:`equilibration`), and judged on ``B_s``: rows in mixed
+    units (pascals beside micrometres, milliohms beside teraohms) are not a
+    singularity. The accuracy of the solve is governed by the scaled
+    condition, not the raw one: a Cholesky solve's error by that of the
+    block scaled to a unit diagonal (van der Sluis; Demmel 1989), an LU
+    solve with partial pivoting (refined, as every kernel refines) by
+    Skeel's condition, which no row scaling changes, and column scaling is
+    a change of units of ``x``. ``rcond`` is then the equilibrated block's
+    and ``solve`` undoes the scaling."""
 
     def __init__(self, B: np.ndarray, symmetric: bool = False, anorm: float | None = None) -> None:
         B = np.asarray(B, dtype=np.float64)
         self.k = B.shape[0]
         self.kind = "empty" if self.k == 0 else "lu"
+        #: the equilibration ``(R, C)`` the factor is of (None: of ``B``)
+        self.scaling: tuple[np.ndarray, np.ndarray] | None = None
         if self.k == 0:
             self.rcond = 1.0
             return
@@ -44,15 +58,34 @@ class Factor:
             raise SingularBlock("block is zero")
         if anorm is not None and not np.isfinite(anorm):
             raise SingularBlock("the terms of the block are not finite")
-        anorm = own if anorm is None else max(own, float(anorm))
+        self._factorize(B, symmetric, own if anorm is None else max(own, float(anorm)))
+        if anorm is None and not self.rcond >= RCOND_MIN:
+            scaling = equilibration(B, symmetric)
+            if scaling is not None:
+                r, c = scaling
+                Bs = r[:, None] * B * c
+                scaled = Factor.__new__(Factor)
+                scaled.k, scaled.scaling = self.k, scaling
+                try:
+                    scaled._factorize(Bs, symmetric, float(np.abs(Bs).sum(axis=0).max()))
+                except SingularBlock:
+                    scaled.rcond = 0.0
+                if scaled.rcond > self.rcond:
+                    self.__dict__.update(scaled.__dict__)
+        self._check()
+
+    def _factorize(self, B: np.ndarray, symmetric: bool, anorm: float) -> None:
+        """Factorise ``B`` (Cholesky first if ``symmetric``) and estimate its
+        reciprocal condition against ``anorm``; raise SingularBlock only for
+        an exactly singular LU."""
         if self.k == 1:  # what LAPACK would compute, without its calls (a single equality row)
             b = float(B[0, 0])
             if symmetric and b > 0.0:
                 self.kind, self.c = "cholesky", np.array([[np.sqrt(b)]], order="F")
             else:
+                self.kind = "lu"
                 self.lu, self.piv = np.array([[b]], order="F"), np.zeros(1, dtype=np.intc)
             self.rcond = abs(b) / anorm  # exact: ||B^{-1}||_1 = 1 / |b|
-            self._check()
             return
         if symmetric:
             with parallel(float(self.k) ** 3 / 3.0):
@@ -60,7 +93,6 @@ class Factor:
             if info == 0:
                 rcond, _ = lapack.dpocon(c, anorm)
                 self.kind, self.c, self.rcond = "cholesky", c, float(rcond)
-                self._check()
                 return
         with parallel(2.0 * float(self.k) ** 3 / 3.0):
             lu, piv, info = lapack.dgetrf(B)
@@ -70,8 +102,7 @@ class Factor:
                 position=info - 1,
             )
         rcond, _ = lapack.dgecon(lu, anorm)
-        self.lu, self.piv, self.rcond = lu, piv, float(rcond)
-        self._check()
+        self.kind, self.lu, self.piv, self.rcond = "lu", lu, piv, float(rcond)
 
     def _check(self) -> None:
         if not (self.rcond >= RCOND_MIN):
@@ -83,19 +114,61 @@ class Factor:
         """``B^{-1} b`` for a vector or a matrix of right-hand sides."""
         if self.k == 0:
             return np.zeros_like(b, dtype=np.float64)
+        if self.scaling is not None:
+            r, c = (v if np.ndim(b) == 1 else v[:, None] for v in self.scaling)
+            b = r * b
         if self.kind == "cholesky":
             x, _ = lapack.dpotrs(self.c, b, lower=False)
         else:
             x, _ = lapack.dgetrs(self.lu, self.piv, b)
-        return x
+        return x if self.scaling is None else c * x
 
     def inverse(self) -> np.ndarray:
         """``B^{-1}`` (for the paper's kernels, which store inverses)."""
         with parallel(float(self.k) ** 3):
-            if self.kind == "cholesky":
+            if self.kind == "cholesky" and self.scaling is None:
                 inv, _ = lapack.dpotri(self.c, lower=False)
                 return np.triu(inv) + np.triu(inv, 1).T
             return self.solve(np.eye(self.k))
+
+
+def equilibration(B: np.ndarray, symmetric: bool) -> tuple[np.ndarray, np.ndarray] | None:
+    r"""Diagonal scalings ``(r, c)``, powers of two, with ``diag(r) B diag(c)``
+    equilibrated: for a symmetric ``B`` with a positive diagonal,
+    ``r = c = diag(B)^{-1/2}`` (a unit diagonal, within a factor of ``k``
+    of the best diagonal scaling for a positive definite block, van der
+    Sluis); otherwise ``r`` the reciprocal row maxima of ``|B|`` and ``c``
+    the reciprocal column maxima of ``diag(r) |B|`` (LAPACK's ``dgeequb``),
+    symmetric ``B`` by ``r = c = (\max_j |B_{ij}|)^{-1/2}``. Powers of two
+    make the scaled block exact. None for a block with a zero row or
+    column (singular whatever the scaling) or whose scalings do not change
+    it."""
+    aB = np.abs(B)
+    if symmetric:
+        d = np.diagonal(B)
+        s = d if np.all(d > 0.0) else aB.max(axis=1)
+        if not np.all(s > 0.0):
+            return None
+        r = c = _power_of_two(1.0 / np.sqrt(s))
+    else:
+        rmax = aB.max(axis=1)
+        if not np.all(rmax > 0.0):
+            return None
+        r = _power_of_two(1.0 / rmax)
+        cmax = (r[:, None] * aB).max(axis=0)
+        if not np.all(cmax > 0.0):
+            return None
+        c = _power_of_two(1.0 / cmax)
+    if np.all(r == r[0]) and np.all(c == c[0]):
+        return None  # a uniform scaling changes no relative condition
+    return r, c
+
+
+def _power_of_two(x: np.ndarray) -> np.ndarray:
+    """The powers of two nearest ``x`` (finite, positive) on a log scale,
+    inside the normal range."""
+    e = np.clip(np.round(np.log2(x)), -1000, 1000)
+    return np.ldexp(1.0, e.astype(np.int64))
 
 
 def cancels(pivots: np.ndarray, terms: np.ndarray) -> bool:

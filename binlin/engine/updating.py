@@ -173,6 +173,8 @@ class ActiveSetFactor:
             self._lu = lu
             self._U = np.zeros((0, 0), order="F")  # give the buffer back
             d = np.abs(np.diag(lu.lu)) if lu.kind == "lu" else np.empty(0)
+            if d.size and lu.scaling is not None:
+                d = d / lu.scaling[1]  # an equilibrated LU's pivots, in the columns' units
         self._alpha = float(d.mean()) if d.size else 1.0
         #: the base block's reciprocal condition, estimated: exact for an LU
         #: base and for a Cholesky base factorised at once or judged whole
@@ -288,12 +290,17 @@ class ActiveSetFactor:
         # factor: only when the cheap bound cannot decide, as on the fine
         # grids of large contact problems)
         rcond = _cholesky_in_place(C, max(blas.lansy(C), terms), self.diagonal[E])
+        if 0.0 < rcond < RCOND_MIN:
+            rcond = max(rcond, self._scaled_piece_rcond(C, E, X if k0 else None))
         if not rcond >= RCOND_MIN:
             return False
         if rcond * self._rcond >= RCOND_MIN:
             self._rcond = min(self._rcond, rcond)
         else:
-            whole = self._rcond_bound(U[:k, :k], np.concatenate([B, E]))
+            zones = np.concatenate([B, E])
+            whole = self._rcond_bound(U[:k, :k], zones)
+            if not whole >= RCOND_MIN:
+                whole = self._rcond_bound(U[:k, :k], zones, scaled=True)
             if not whole >= RCOND_MIN:
                 return False
             self._rcond = whole
@@ -314,18 +321,43 @@ class ActiveSetFactor:
         self.appends += 1
         return True
 
-    def _rcond_bound(self, U: np.ndarray, zones: np.ndarray) -> float:
+    def _scaled_piece_rcond(self, U22: np.ndarray, E: np.ndarray, X: np.ndarray | None) -> float:
+        r"""The reciprocal condition of an appended piece judged, as
+        :class:`~binlin.engine.linalg.Factor` judges a block that fails
+        unscaled, in the units of a unit diagonal: with
+        ``D = diag(M_EE)^{-1/2}``, the Schur complement ``D S D`` has the
+        factor ``U_22 D`` and is the difference of
+        ``D (|M_EE| + |X|' |X|) D`` (``X = U^{-T} M_BE``). Only for a piece
+        that fails unscaled (its block of ``M`` is gathered again)."""
+        s = 1.0 / np.sqrt(self.diagonal[E])
+        terms = s @ np.abs(self._sym_block(E, E))
+        if X is not None:
+            aX = np.abs(X)
+            terms = terms + (aX @ s) @ aX
+        anorm = float((terms * s).max(initial=0.0))
+        if not (np.isfinite(anorm) and anorm > 0.0):
+            return 0.0
+        return blas.pocon(np.asfortranarray(U22 * s), anorm)
+
+    def _rcond_bound(self, U: np.ndarray, zones: np.ndarray, scaled: bool = False) -> float:
         r"""A lower bound on the reciprocal condition ``1 / (||M_ZZ||_1
         ||M_ZZ^{-1}||_1)`` of the whole block ``M(Z, Z) = U'U`` of the
         base ``Z``, exact where it decides (0 below ``RCOND_MIN``): the
-        plain kernel's test.
+        plain kernel's test; with ``scaled``, of ``D M_ZZ D`` (factor
+        ``U D``), ``D = diag(M_ZZ)^{-1/2}``, as
+        :class:`~binlin.engine.linalg.Factor` judges a block that fails
+        unscaled.
 
         ``||M_ZZ^{-1}||_1`` is estimated from ``U`` (O(k^2)); ``||M_ZZ||_1``
         lies between ``max_j M_jj`` and ``max_j \sqrt{M_jj} \sum_i
-        \sqrt{M_ii}`` (the block is positive definite), and is computed
-        (a gather of the block) only when the test falls between the two."""
-        ainv = blas.pocon(U, 1.0)  # 1 / ||M_ZZ^{-1}||_1
+        \sqrt{M_ii}`` (the block is positive definite; 1 and ``k`` scaled),
+        and is computed (a gather of the block) only when the test falls
+        between the two."""
         d = self.diagonal[zones]
+        s = 1.0 / np.sqrt(d) if scaled else None
+        ainv = blas.pocon(U if s is None else np.asfortranarray(U * s), 1.0)  # 1 / ||M_ZZ^{-1}||_1
+        if s is not None:
+            d = np.ones(zones.size)
         if not ainv >= RCOND_MIN * float(d.max()):
             return 0.0
         r = np.sqrt(d)
@@ -335,8 +367,10 @@ class ActiveSetFactor:
         anorm = 0.0
         step = max(1, GATHER_PIECE // max(zones.size, 1))
         for i in range(0, zones.size, step):
-            piece = self.op.block(zones[i : i + step], zones)
-            anorm = max(anorm, float(np.abs(piece).sum(axis=1).max()))
+            piece = np.abs(self.op.block(zones[i : i + step], zones))
+            if s is not None:
+                piece *= s[i : i + step, None] * s
+            anorm = max(anorm, float(piece.sum(axis=1).max()))
         return ainv / anorm if ainv >= RCOND_MIN * anorm else 0.0
 
     def _truncate(self, p: int) -> None:
