@@ -14,7 +14,7 @@ from scipy.linalg import lapack
 
 import binlin
 from binlin.engine.kernel import SingularBlock
-from binlin.engine.linalg import RCOND_MIN, equilibration, factorize
+from binlin.engine.linalg import RCOND_MIN, equilibration, factorize, max_scaling
 
 
 def _spd(k: int, rng: np.random.Generator) -> np.ndarray:
@@ -168,3 +168,15 @@ def test_a_planted_answer_in_mixed_units_is_found_in_every_zones_units(method, s
         assert sol.success, (seed, sol.message)
         np.testing.assert_array_equal(sol.active, active)
         assert np.abs((sol.z - z0) * c).max() <= 1e-9, seed
+
+
+def test_max_scaling_puts_every_row_then_column_maximum_in_a_binade():
+    rng = np.random.default_rng(5)
+    aB = np.abs(rng.standard_normal((30, 30))) * _units(30, rng)[:, None] * _units(30, rng)
+    r, c = max_scaling(aB, symmetric=False)
+    rows = (aB * r[:, None]).max(axis=1)
+    cols = (aB * r[:, None] * c).max(axis=0)
+    assert np.all((rows >= 0.5) & (rows < 1.0)) and np.all((cols >= 0.5) & (cols < 1.0))
+    S = aB + aB.T
+    r, c = max_scaling(S, symmetric=True)
+    assert np.array_equal(r, c) and (S * r[:, None] * r).max() <= 2.0

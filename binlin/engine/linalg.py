@@ -14,7 +14,15 @@ from scipy.linalg import lapack
 from .kernel import SingularBlock
 from .threads import parallel
 
-__all__ = ["Factor", "cancels", "equilibration", "factorize", "refine", "RCOND_MIN"]
+__all__ = [
+    "Factor",
+    "cancels",
+    "equilibration",
+    "factorize",
+    "max_scaling",
+    "refine",
+    "RCOND_MIN",
+]
 
 #: below this reciprocal condition number a block is treated as singular
 RCOND_MIN = 1e3 * np.finfo(float).eps
@@ -135,40 +143,50 @@ class Factor:
 def equilibration(B: np.ndarray, symmetric: bool) -> tuple[np.ndarray, np.ndarray] | None:
     r"""Diagonal scalings ``(r, c)``, powers of two, with ``diag(r) B diag(c)``
     equilibrated: for a symmetric ``B`` with a positive diagonal,
-    ``r = c = diag(B)^{-1/2}`` (a unit diagonal, within a factor of ``k``
-    of the best diagonal scaling for a positive definite block, van der
-    Sluis); otherwise ``r`` the reciprocal row maxima of ``|B|`` and ``c``
-    the reciprocal column maxima of ``diag(r) |B|`` (LAPACK's ``dgeequb``),
-    symmetric ``B`` by ``r = c = (\max_j |B_{ij}|)^{-1/2}``. Powers of two
-    make the scaled block exact. None for a block with a zero row or
-    column (singular whatever the scaling) or whose scalings do not change
-    it."""
+    ``r = c \approx diag(B)^{-1/2}`` (a unit diagonal to within a factor 2,
+    within a factor of ``k`` of the best diagonal scaling for a positive
+    definite block, van der Sluis), otherwise :func:`max_scaling`. Powers
+    of two make the scaled block exact. None for a block with a zero row
+    or column (singular whatever the scaling) or whose scalings do not
+    change it."""
     aB = np.abs(B)
-    if symmetric:
-        d = np.diagonal(B)
-        s = d if np.all(d > 0.0) else aB.max(axis=1)
-        if not np.all(s > 0.0):
-            return None
-        r = c = _power_of_two(1.0 / np.sqrt(s))
+    if not (np.all(aB.max(axis=1) > 0.0) and np.all(aB.max(axis=0) > 0.0)):
+        return None
+    d = np.diagonal(B)
+    if symmetric and np.all(d > 0.0):
+        r = c = _power_of_two_root(d)
     else:
-        rmax = aB.max(axis=1)
-        if not np.all(rmax > 0.0):
-            return None
-        r = _power_of_two(1.0 / rmax)
-        cmax = (r[:, None] * aB).max(axis=0)
-        if not np.all(cmax > 0.0):
-            return None
-        c = _power_of_two(1.0 / cmax)
+        r, c = max_scaling(aB, symmetric)
     if np.all(r == r[0]) and np.all(c == c[0]):
         return None  # a uniform scaling changes no relative condition
     return r, c
 
 
-def _power_of_two(x: np.ndarray) -> np.ndarray:
-    """The powers of two nearest ``x`` (finite, positive) on a log scale,
-    inside the normal range."""
-    e = np.clip(np.round(np.log2(x)), -1000, 1000)
-    return np.ldexp(1.0, e.astype(np.int64))
+def max_scaling(aB: np.ndarray, symmetric: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Powers of two ``(r, c)`` scaling the rows and then the columns of
+    ``|B|`` (``aB``) to largest entries in ``[0.5, 1)`` (LAPACK's
+    ``dgeequb``); for a symmetric ``B``, ``r = c`` with
+    ``|B_ij| r_i r_j <= 2`` for every entry. A zero row or column is left
+    unscaled."""
+    if symmetric:
+        r = _power_of_two_root(aB.max(axis=1))
+        return r, r
+    r = _power_of_two_below(aB.max(axis=1))
+    return r, _power_of_two_below((aB * r[:, None]).max(axis=0))
+
+
+def _power_of_two_below(x: np.ndarray) -> np.ndarray:
+    """``2^-e`` with ``x 2^-e`` in ``[0.5, 1)`` (1 where ``x`` is 0): a
+    scaling that rounds nothing."""
+    _, e = np.frexp(x)
+    return np.ldexp(1.0, -e)
+
+
+def _power_of_two_root(x: np.ndarray) -> np.ndarray:
+    """``2^-(e // 2)`` with ``x = m 2^e``, ``m`` in ``[0.5, 1)``: a power of
+    two ``p`` with ``x p^2`` in ``[0.5, 2)`` (1 where ``x`` is 0)."""
+    _, e = np.frexp(x)
+    return np.ldexp(1.0, -(e // 2))
 
 
 def cancels(pivots: np.ndarray, terms: np.ndarray) -> bool:

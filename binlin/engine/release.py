@@ -105,10 +105,8 @@ def hidden_releases(
         return none
     A = np.flatnonzero(state == ACTIVE)
     pos = np.searchsorted(A, cand)
-    E = np.zeros((A.size, cand.size))
-    E[pos, np.arange(cand.size)] = 1.0
     try:
-        G = factor_at(problem, state, kernel).solve(E)
+        G = factor_at(problem, state, kernel).solve(_unit_columns(A.size, pos))
     except SingularBlock:
         return none
     g = G[pos, np.arange(cand.size)]
@@ -139,9 +137,14 @@ def _inverse_rows(problem: LCP, A: np.ndarray, pos: np.ndarray) -> np.ndarray | 
     singular block)."""
     if A.size > TRANSPOSED_MAX:
         return None
-    E = np.zeros((A.size, pos.size))
-    E[pos, np.arange(pos.size)] = 1.0
     try:
-        return factorize(problem.operator.block(A, A).T).solve(E)
+        return factorize(problem.operator.block(A, A).T).solve(_unit_columns(A.size, pos))
     except SingularBlock:
         return None
+
+
+def _unit_columns(k: int, pos: np.ndarray) -> np.ndarray:
+    """The columns ``pos`` of the ``k x k`` identity."""
+    E = np.zeros((k, pos.size))
+    E[pos, np.arange(pos.size)] = 1.0
+    return E

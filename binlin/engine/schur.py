@@ -47,7 +47,7 @@ import numpy as np
 
 from ..scale import ZERO_IN_NAME
 from .kernel import ACTIVE, AbstractKernel, nonbasic_values
-from .linalg import factorize
+from .linalg import factorize, max_scaling
 
 __all__ = ["SchurKernel"]
 
@@ -101,22 +101,10 @@ class SchurKernel(AbstractKernel):
         return z, w
 
 
-def _power_of_two_below(x: np.ndarray) -> np.ndarray:
-    """``2^-e`` with ``x 2^-e`` in ``[0.5, 1)`` (1 where ``x`` is 0): a
-    scaling that rounds nothing."""
-    _, e = np.frexp(x)
-    return np.ldexp(1.0, -e)
-
-
 def _equilibrated_solve(B: np.ndarray, rhs: np.ndarray, symmetric: bool) -> np.ndarray:
     """``B^-1 rhs`` from a factorisation of ``R B C``, the rows and columns
     of ``B`` scaled to unit largest entry (``R = C`` for a symmetric ``B``,
     so that a Cholesky factor still applies); its singularity test then
     judges the conditioning of ``B``, not its scaling."""
-    if symmetric:
-        _, e = np.frexp(np.abs(B).max(axis=1))
-        r = c = np.ldexp(1.0, -(e // 2))  # |B_ij| r_i r_j <= 2 for every entry
-    else:
-        r = _power_of_two_below(np.abs(B).max(axis=1))
-        c = _power_of_two_below(np.abs(B * r[:, None]).max(axis=0))
+    r, c = max_scaling(np.abs(B), symmetric)
     return c * factorize(B * r[:, None] * c, symmetric=symmetric).solve(r * rhs)
