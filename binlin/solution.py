@@ -140,8 +140,10 @@ class IterationRecord(ReadOnlyArrays):
         Zones (and equality rows) in the active branch at this iterate.
     rule : str
         ``"init"``, ``"block"`` (reverse all mis-specified zones, the paper's
-        rule), ``"single"`` (the safeguard's least-index pivot, or a retreat
-        from a singular block), ``"polish"`` (resumed after the final
+        rule), ``"halved"`` (a block step that met a singular block, taken
+        with the most violated half, quarter, ... of its entering zones),
+        ``"single"`` (the safeguard's least-index pivot, or a retreat from a
+        singular block), ``"polish"`` (resumed after the final
         re-solve found a zone the kernel's rounding hid), ``"lemke-start"``
         (a starting point of Lemke's method) or ``"lemke"`` (one of its
         pivots).

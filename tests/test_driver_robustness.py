@@ -35,14 +35,15 @@ def test_auto_on_a_large_sparse_problem_needs_no_lemke():
 
 
 @pytest.mark.parametrize(
-    "method, rule", [("resolve", "single"), ("storage", "single"), ("factor", "block")]
+    "method, rule", [("resolve", "halved"), ("storage", "halved"), ("factor", "block")]
 )
 def test_block_step_into_a_singular_block_retreats_to_a_regular_step(method, rule):
     # M is positive semidefinite and singular: reversing both zones at once
     # reaches the singular block M itself; one zone at a time solves it. The
-    # paper's kernels retreat to a single pivot; the factor kernel names the
-    # zone its LU found dependent (the zero pivot), and the block step is
-    # taken without it
+    # paper's kernels take the step with the more violated half of its
+    # entering zones (a tie: the first); the factor kernel names the zone
+    # its LU found dependent (the zero pivot), and the block step is taken
+    # without it
     p = binlin.LCP([[1.0, 1.0], [1.0, 1.0]], [-1.0, -1.0])
     sol = binlin.solve(p, method=method, init=np.array([False, False]))
     assert sol.success, sol.summary()
@@ -346,3 +347,40 @@ def test_components_that_failed_first_are_not_solved_again(monkeypatch):
     sol = binlin.solve(p, max_iter=0)  # too few iterations for some component
     assert not sol.success and sol.status is binlin.Status.MAX_ITERATIONS
     assert calls.count(p.n) == 1
+
+
+@pytest.mark.parametrize("n, F", [(1000, 1e4), (2000, 1e4), (3000, 1e4), (2000, 1e5)])
+@pytest.mark.parametrize("method", ["auto", "factor"])
+def test_an_ill_conditioned_beam_gets_its_symmetric_answer(n, F, method):
+    """A cylinder (R = 0.5 m) pressed onto a simply supported beam (L = 1 m,
+    EI = 1e3 N m^2), symmetric about mid-span: ``W`` is positive definite,
+    does not decay from its diagonal, and has a condition of 4.9e11 at
+    n = 1000 and 4.0e13 at n = 3000; the exact answer is symmetric, two
+    pairs of zones near the two edges of the wrap.
+
+    The paper's rule marks most zones (the beam deflects most at mid-span
+    under an evenly spread load), a block singular to rounding from
+    n = 2000: the factor kernel ended ``SINGULAR`` after 0 iterations and
+    ``auto`` needed Lemke's method (804 pivots at n = 2000, 1204 at 3000).
+    Pivoting from the zone of least separation, with block steps halved
+    where they meet a singular block, then certified an asymmetric answer
+    (scaled forces 226 and 687 on zones 798 and 800 for 456 and 457 on 799
+    and 800): a gap of ``-1e-9`` of its row's terms on a zone whose entering
+    takes half its neighbour's load; the entering test of
+    :func:`binlin.engine.release.hidden_entries` closes that. So the
+    answer's symmetry is checked, not only its certificate."""
+    from binlin.contact import influence_contact
+    from binlin.contact.influence import simply_supported_beam
+
+    L, EI, R = 1.0, 1e3, 0.5
+    x = (np.arange(n) + 0.5) * L / n
+    W = simply_supported_beam(x[:, None], x[None, :], L, EI)
+    W = 0.5 * (W + W.T)
+    res = influence_contact(W, (x - L / 2) ** 2 / (2 * R), load=F, x=x, dx=L / n, method=method)
+    assert res.success, res.summary()
+    assert res.solution.method == "factor"
+    f = np.asarray(res.force)
+    assert f.shape == (n,)
+    np.testing.assert_allclose(f, f[::-1], rtol=0, atol=1e-6 * f.max())
+    assert np.count_nonzero(f > 1e-6 * f.max()) == 4
+    assert f.sum() == pytest.approx(F, rel=1e-9)

@@ -64,6 +64,29 @@ def test_paper_rule_matches_its_formula():
     assert state[n] == ACTIVE
 
 
+def test_single_start_is_the_zone_of_least_separation():
+    n = 40
+    pl = T.bordered_contact_planted(n, np.random.default_rng(8), fraction=0.4)
+    state = default_state(pl.problem, single=True)
+    np.testing.assert_array_equal(np.flatnonzero(state == ACTIVE), [np.argmin(pl.problem.q[:n]), n])
+
+
+def test_single_start_with_a_regular_equality_block_solves_it_first():
+    rng = np.random.default_rng(2)
+    n, k = 12, 4
+    M = T.spd_matrix(n, rng, 10.0)
+    pl = T.planted(M, rng, free=list(range(n - k, n)))
+    F, C = np.arange(n - k, n), np.arange(n - k)
+    zF = np.linalg.solve(M[np.ix_(F, F)], -pl.problem.q[F])
+    w = pl.problem.q + M[:, F] @ zF
+    state = default_state(pl.problem, single=True)
+    wrong = C[w[C] < 0]
+    assert wrong.size > 1
+    v = -w[wrong] / np.sqrt(np.diag(M)[wrong])
+    np.testing.assert_array_equal(np.flatnonzero(state[C] == ACTIVE), [wrong[np.argmax(v)]])
+    assert np.all(state[F] == ACTIVE)
+
+
 @pytest.mark.parametrize("F", [1e-12, 1e-3, 1.0, 1e6])
 @pytest.mark.parametrize("offset", [0.0, 5.0, -5.0])
 def test_default_start_is_never_the_singular_empty_contact(F, offset):
@@ -100,19 +123,21 @@ def test_plain_lcp_default_is_the_negative_q_zones():
 
 def test_plain_lcp_default_takes_the_most_violated_128_when_more_are_negative():
     # a diagonal scaling D M D must not change the choice: it is made on
-    # |q_i| / sqrt(M_ii)
+    # |q_i| / sqrt(M_ii); the single start keeps the most violated one
     rng = np.random.default_rng(3)
     n = 400
     M = T.spd_matrix(n, rng)
     q = rng.uniform(-2.0, 0.5, n)
     d = rng.uniform(0.1, 10.0, n)
+    v = -q / np.sqrt(np.diag(M))
     for Mx, qx in ((M, q), (d[:, None] * M * d[None, :], d * q)):
         state = default_state(binlin.LCP(Mx, qx))
         assert (state == ACTIVE).sum() == ENTER_MIN
-        v = -q / np.sqrt(np.diag(M))
         np.testing.assert_array_equal(
             np.flatnonzero(state == ACTIVE), np.sort(np.argsort(-v)[:ENTER_MIN])
         )
+        single = default_state(binlin.LCP(Mx, qx), single=True)
+        np.testing.assert_array_equal(np.flatnonzero(single == ACTIVE), [np.argmax(v)])
 
 
 def test_equality_rows_with_a_regular_block_use_the_equality_solve():

@@ -1,7 +1,8 @@
-"""Zones taken as degenerate whose release would not be
-(:mod:`binlin.engine.release`): flagged when the ``w`` of their release is
-beyond the tolerance and their sign beyond rounding, and a diode ladder of
-resistors over 21 decades is never certified with such a zone."""
+"""Zones taken as degenerate whose release, or entering, would not be
+(:mod:`binlin.engine.release`): flagged when the ``w`` of their release (the
+``z`` of their entering) is beyond the tolerance and their sign beyond
+rounding, and a diode ladder of resistors over 21 decades is never
+certified with such a zone."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pytest
 
 import binlin
 from binlin.engine.kernel import ACTIVE, LOWER
-from binlin.engine.release import hidden_releases
+from binlin.engine.release import hidden_entries, hidden_releases
 
 
 def _all_active(z0: float, seed: int = 0) -> tuple[binlin.LCP, np.ndarray, np.ndarray]:
@@ -82,3 +83,49 @@ def test_an_ill_conditioned_ladder_is_not_certified_on_a_wrong_diode(seed):
         released = -sol.z[i] / G[k, k]
         terms = np.abs(M[i]) @ np.abs(sol.z) + abs(problem.q[i])
         assert not (G[k, k] > 0 and released > 1e-6 * terms), (i, sol.z[i], released)
+
+
+def _near_twins(eps_w: float, delta: float = 1e-7) -> tuple[binlin.LCP, np.ndarray, np.ndarray]:
+    """Two zones with nearly equal columns (``M_01 = 1 - delta``): zone 0
+    active with ``z_0 = 1``, zone 1 at its bound with ``w_1 = -eps_w``. Its
+    entering moves ``z_1`` by ``eps_w / S_11``, ``S_11 = 1 - (1 - delta)^2``."""
+    M = np.array([[1.0, 1.0 - delta], [1.0 - delta, 1.0]])
+    q = np.array([-1.0, -(1.0 - delta) - eps_w])
+    z = np.array([1.0, 0.0])
+    return binlin.LCP(M, q), np.array([ACTIVE, LOWER], dtype=np.int8), z
+
+
+def test_a_zone_whose_entering_moves_z_is_flagged():
+    problem, state, z = _near_twins(1e-10)  # within tol 1e-9 of its row (2), beyond rounding
+    w = problem.operator.matvec(z) + problem.q
+    assert -2e-9 < w[1] < 0
+    assert hidden_entries(problem, state, z, w, tol=1e-9).tolist() == [1]
+
+
+@pytest.mark.parametrize("eps_w", [0.0, -1e-10, 1e-20])
+def test_zones_with_the_right_sign_or_wrong_only_by_rounding_are_not(eps_w):
+    problem, state, z = _near_twins(eps_w)
+    w = problem.operator.matvec(z) + problem.q
+    assert hidden_entries(problem, state, z, w, tol=1e-9).size == 0
+
+
+def test_an_entering_whose_z_is_within_the_tolerance_is_not_flagged():
+    # S_11 = 1 (independent columns): entering moves z_1 by 1e-10 only
+    M = np.eye(2)
+    problem = binlin.LCP(M, np.array([-1.0, -1e-10]))
+    state = np.array([ACTIVE, LOWER], dtype=np.int8)
+    z = np.array([1.0, 0.0])
+    w = problem.operator.matvec(z) + problem.q
+    assert hidden_entries(problem, state, z, w, tol=1e-9).size == 0
+
+
+@pytest.mark.parametrize("method", ["auto", "factor", "resolve", "storage", "schur"])
+def test_the_solve_enters_a_zone_the_tolerance_would_hide(method):
+    # from zone 0 alone, zone 1's gap is -1e-10: within the tolerance, while
+    # the exact answer gives it z_1 = 5e-4 (and z_0 = 1 - 5e-4)
+    problem, _, _ = _near_twins(1e-10)
+    exact = np.linalg.solve(problem.operator.to_dense(), -problem.q)
+    assert exact.min() > 4e-4
+    sol = binlin.solve(problem, method=method, init=[0])
+    assert sol.success, sol.summary()
+    np.testing.assert_allclose(sol.z, exact, rtol=1e-6)

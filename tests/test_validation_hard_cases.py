@@ -8,6 +8,7 @@ import pytest
 
 import binlin
 from binlin import testing
+from binlin.engine.kernel import ACTIVE, LOWER
 
 pytest.importorskip("binlin.qp")
 
@@ -202,13 +203,19 @@ def test_degenerate_zone_reversals_are_counted_from_the_trace(monkeypatch):
 def test_ill_conditioned_says_how_many_zones_took_the_other_branch(monkeypatch):
     import dataclasses
 
-    rec = hard_cases.ill_conditioned(n=30)
-    worst = max(rec["rows"], key=lambda r: r["binlin"]["err_z"])
-    assert worst["other_branch"] > 0
-    assert (
-        f"({worst['other_branch']} zone(s) of that instance on the other branch" in rec["verdict"]
-    )
     original = hard_cases.reference
+
+    def one_zone_off(problem):  # a reference whose branch differs from binlin's in one zone
+        ref = original(problem)
+        state = binlin.solve(problem).state.copy()
+        k = int(np.flatnonzero(~problem.free)[0])
+        state[k] = LOWER if state[k] == ACTIVE else ACTIVE
+        return dataclasses.replace(ref, state=state)
+
+    monkeypatch.setattr(hard_cases, "reference", one_zone_off)
+    rec = hard_cases.ill_conditioned(n=30)
+    assert all(r["other_branch"] == 1 for r in rec["rows"])
+    assert "(1 zone(s) of that instance on the other branch" in rec["verdict"]
 
     def on_binlins_branches(problem):  # the refined answer of binlin's own branch choice
         ref = original(problem)

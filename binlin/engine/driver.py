@@ -67,7 +67,7 @@ from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
 from .policies import AbstractPolicy, make_policy
 from .reducible import Elimination, components, triangular_components
 from .redundant import without_dependent_rows
-from .release import hidden_releases
+from .release import hidden_entries, hidden_releases
 from .resolve import ResolveKernel
 from .schur import SchurKernel
 from .storage import StorageKernel
@@ -405,15 +405,19 @@ class _PivotRun:
                 if chosen.size == 1:
                     raise
                 # a block step reached a singular block (M is not P there: a
-                # mechanism, dependent equality rows): the same step without
-                # the zones the factor names as dependent, else retreat and
-                # reverse one mis-specified zone at a time, the first whose
-                # block is regular
+                # mechanism, dependent equality rows; or M is ill-conditioned
+                # and the block too large): the same step without the zones
+                # the factor names as dependent, else with fewer of its
+                # entering zones, else retreat and reverse one mis-specified
+                # zone at a time, the first whose block is regular
                 step = self._without_dependent(kernel, previous, chosen, new, exc)
+                if step is None:
+                    step = self._halved(kernel, previous, chosen, new, idx, violation)
+                    rule = "halved"
+                    self.retreats += 1
                 if step is None:
                     chosen, new, z, w = self._retreat(kernel, previous, idx, target)
                     rule = "single"
-                    self.retreats += 1
                 else:
                     chosen, new, z, w = step
             self.iterations += 1
@@ -468,6 +472,42 @@ class _PivotRun:
             return chosen, new, z, w
         return None
 
+    def _halved(
+        self,
+        kernel: AbstractKernel,
+        previous: np.ndarray,
+        chosen: np.ndarray,
+        new: np.ndarray,
+        idx: np.ndarray,
+        violation: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """The block step ``chosen`` from ``previous`` with the most violated
+        half of its entering zones (and every zone it releases), then a
+        quarter, down to one; None if every such step meets a singular block
+        too, or the step admits fewer than two zones. Growing the active set
+        by fewer zones keeps its block regular where a large block of an
+        ill-conditioned ``M`` is singular to rounding: a beam's compliance
+        on a fine grid, where single pivots from that set, by least index,
+        took hundreds of steps."""
+        if not np.isin(chosen, idx).all():
+            return None  # the step is not made of this iterate's mis-specified zones
+        pos = np.searchsorted(idx, chosen)
+        entering = np.flatnonzero(previous[chosen] != ACTIVE)
+        entering = entering[np.argsort(-violation[pos[entering]], kind="stable")]
+        leaving = np.flatnonzero(previous[chosen] == ACTIVE)
+        k = entering.size // 2
+        while k >= 1:
+            keep = np.sort(np.concatenate([leaving, entering[:k]]))
+            kernel.start(previous)
+            try:
+                kernel.flip(chosen[keep], new[keep])
+                z, w = kernel.evaluate()
+            except SingularBlock:
+                k //= 2
+                continue
+            return chosen[keep], new[keep], z, w
+        return None
+
     def _retreat(
         self, kernel: AbstractKernel, previous: np.ndarray, idx: np.ndarray, target: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -494,6 +534,7 @@ def _starts(problem: LCP, state: np.ndarray):
     yield state
     first = default_state(problem)
     yield first
+    yield default_state(problem, single=True)
     if problem.operator.sparse:
         yield np.full(problem.n, ACTIVE, dtype=np.int8)
     yield regular_state(problem, first)
@@ -554,12 +595,15 @@ def _pivot_solve(
             z, w = solve_active_set(problem, state, refine_steps=1, kernel=kernel, residual=True)
             idx, _ = mis_specified(problem, state, z, w, tol, run.reads)
             if idx.size == 0:
-                # a zone taken as degenerate whose release would not be
+                # a zone taken as degenerate whose release, or entering,
+                # would not be
                 hidden, to = hidden_releases(problem, state, z, tol, kernel)
-                if hidden.size == 0:
+                entering = hidden_entries(problem, state, z, w, tol, kernel)
+                if hidden.size == 0 and entering.size == 0:
                     return status, z, w, state, run.trace, run.iterations
                 state = state.copy()
                 state[hidden] = to
+                state[entering] = ACTIVE
             # else the kernel's rounding hid a mis-specified zone: resume from here
             kernel = FactorKernel(problem)
             status, z, w = run.run(kernel, state, "polish")

@@ -53,18 +53,31 @@ def _wrong_sign(state: np.ndarray, w: np.ndarray) -> np.ndarray:
     return ((state == LOWER) & (w < 0)) | ((state == UPPER) & (w > 0))
 
 
-def _most_violated_wrong_sign(problem: LCP, state: np.ndarray, w: np.ndarray, rows) -> None:
+def _most_violated_wrong_sign(
+    problem: LCP, state: np.ndarray, w: np.ndarray, rows, single: bool
+) -> None:
     """Make active the most violated of ``rows`` whose ``w`` has the wrong
-    sign for their bound (in place)."""
+    sign for their bound (in place; only the most violated one if
+    ``single``)."""
     wrong = rows[_wrong_sign(state[rows], w[rows])]
     if wrong.size:
         z = nonbasic_values(problem, state)
         v = violation_size(problem, wrong, z, w, problem.operator.diagonal())
-        state[wrong[most_violated(v, int((state == ACTIVE).sum()), share=0.0)]] = ACTIVE
+        if single:
+            state[wrong[np.argmax(v)]] = ACTIVE
+        else:
+            state[wrong[most_violated(v, int((state == ACTIVE).sum()), share=0.0)]] = ACTIVE
 
 
-def default_state(problem: LCP) -> np.ndarray:
-    """The default first estimate (see the module docstring)."""
+def default_state(problem: LCP, single: bool = False) -> np.ndarray:
+    """The default first estimate (see the module docstring).
+
+    With ``single``, the same rule keeps only its most violated zone (for
+    the contact form, the zone of least separation): the start that the
+    driver falls back to when the first estimate's block is numerically
+    singular, as a large block of an ill-conditioned ``M`` can be (a beam's
+    compliance on a fine grid: the paper's rule marks 2738 of 3000 zones,
+    the answer has 4, and ``W`` a condition of 4e13)."""
     op, q = problem.operator, problem.q
     state = bound_state(problem)
     b = nonbasic_values(problem, state)
@@ -72,7 +85,7 @@ def default_state(problem: LCP) -> np.ndarray:
     C = np.flatnonzero(~problem.free)
     base = q + op.matvec(b) if b.any() else q
     if F.size == 0:
-        _most_violated_wrong_sign(problem, state, base, C)
+        _most_violated_wrong_sign(problem, state, base, C, single)
         return state
     if C.size == 0:
         return state
@@ -84,25 +97,28 @@ def default_state(problem: LCP) -> np.ndarray:
         else:
             zF = factorize(op.block(F, F)).solve(-base[F])
     except SingularBlock:
-        return _paper_rule(problem, state, F, C)
+        return _paper_rule(problem, state, F, C, single)
     x = np.zeros(problem.n)
     x[F] = zF
-    _most_violated_wrong_sign(problem, state, base + op.matvec(x), C)
+    _most_violated_wrong_sign(problem, state, base + op.matvec(x), C, single)
     return state
 
 
-def _paper_rule(problem: LCP, state: np.ndarray, F: np.ndarray, C: np.ndarray) -> np.ndarray:
+def _paper_rule(
+    problem: LCP, state: np.ndarray, F: np.ndarray, C: np.ndarray, single: bool
+) -> np.ndarray:
     op, q = problem.operator, problem.q
+    qC = q[C]
+    state[C[np.argmin(qC)]] = ACTIVE
+    if single:
+        return state
     s = op.block(F, C).sum(axis=1)  # equality rows under a unit load in every zone
     ss = float(s @ s)
-    qC = q[C]
-    first = C[np.argmin(qC)]
     if ss > 0:
         t = -float(s @ q[F]) / ss
         u = t * op.column_sum(C)[C]  # a threshold only: the cheapest product, kept
         if t > 0:
             state[C[(qC - qC.min()) < (u - u.min())]] = ACTIVE
-    state[first] = ACTIVE
     return state
 
 

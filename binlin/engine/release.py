@@ -50,12 +50,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..problem import LCP
-from ..scale import row_scales
+from ..scale import row_scales, zone_scale
 from .factor import factor_at
 from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
 from .linalg import factorize
 
-__all__ = ["hidden_releases", "ROUNDING_MARGIN", "TRANSPOSED_MAX"]
+__all__ = ["hidden_entries", "hidden_releases", "ROUNDING_MARGIN", "TRANSPOSED_MAX"]
 
 #: a zone's distance beyond its bound must exceed this many times its
 #: first-order rounding for its release to be judged (a sign below that is
@@ -129,6 +129,69 @@ def hidden_releases(
             wrong[k] = np.abs(bound[k] - z[cand[k]]) > rounding
     rows = cand[wrong]
     return rows, np.where(below[rows], LOWER, UPPER).astype(np.int8)
+
+
+def hidden_entries(
+    problem: LCP,
+    state: np.ndarray,
+    z: np.ndarray,
+    w: np.ndarray,
+    tol: float,
+    kernel: AbstractKernel | None = None,
+) -> np.ndarray:
+    r"""Zones at a bound whose ``w_i`` has the wrong sign (within the
+    tolerance, beyond its rounding) and whose entering would not be
+    degenerate: the counterpart of :func:`hidden_releases`.
+
+    Making zone ``i`` active moves ``z_i`` off its bound by
+    ``|w_i| / S_ii``, with the Schur complement
+
+    .. math::
+
+        S_{ii} = M_{ii} - M(i, A)\, M(A, A)^{-1} M(A, i),
+
+    the pivot on ``i``. Where ``M`` is ill-conditioned, ``S_ii`` can be
+    tiny: a cylinder on a finely gridded beam (``cond(W)`` near 1e13) was
+    certified with a gap of ``-1e-9`` of its row's terms on a zone whose
+    entering carries half the load of its neighbour. A zone is returned
+    where ``S_ii`` exceeds ``ROUNDING_MARGIN`` times its rounding,
+    ``eps (|M_ii| + |M(i, A)| |y|)`` with ``y = M(A, A)^{-1} M(A, i)``, and
+    ``|w_i| / S_ii`` exceeds ``tol`` times the zones' scale
+    (:func:`~binlin.scale.zone_scale`), as an active zone's ``z`` is judged
+    by :func:`~binlin.engine.driver.mis_specified`. Zones whose ``w_i`` has
+    the right sign, or the wrong one by at most ``ROUNDING_MARGIN`` times
+    ``eps`` times its row's scale, cost nothing; the others one block
+    ``M(A, cand)`` and one solve with the active block's factor.
+
+    Returns
+    -------
+    ndarray
+        The zones, in increasing order (empty when there are none, or when
+        the active block is singular)."""
+    wrong_sign = ((state == LOWER) & (w < 0)) | ((state == UPPER) & (w > 0))
+    cand = np.flatnonzero(wrong_sign & ~problem.free)
+    none = np.empty(0, np.int64)
+    if cand.size == 0:
+        return none
+    s = row_scales(problem, z, cand, rounding=0.0)
+    cand = cand[np.abs(w[cand]) > ROUNDING_MARGIN * _EPS * s]
+    A = np.flatnonzero(state == ACTIVE)
+    if cand.size == 0 or A.size == 0:
+        return none
+    op = problem.operator
+    MAc = op.block(A, cand)
+    McA = MAc.T if problem.symmetric else op.block(cand, A)
+    try:
+        y = factor_at(problem, state, kernel).solve(MAc)
+    except SingularBlock:
+        return none
+    d = op.diagonal()[cand]
+    S = d - np.einsum("ij,ji->i", McA, y)
+    rounding = ROUNDING_MARGIN * _EPS * (np.abs(d) + np.einsum("ij,ji->i", np.abs(McA), np.abs(y)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        moved = np.abs(w[cand]) / S
+    enters = (S > rounding) & (moved > tol * zone_scale(problem, z))
+    return cand[enters]
 
 
 def _inverse_rows(problem: LCP, A: np.ndarray, pos: np.ndarray) -> np.ndarray | None:
