@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import binlin
-from binlin.engine.kernel import ACTIVE, LOWER
+from binlin.engine.kernel import ACTIVE, LOWER, UPPER, wrong_sign
 from binlin.engine.release import hidden_entries, hidden_releases
 
 
@@ -129,3 +129,11 @@ def test_the_solve_enters_a_zone_the_tolerance_would_hide(method):
     sol = binlin.solve(problem, method=method, init=[0])
     assert sol.success, sol.summary()
     np.testing.assert_allclose(sol.z, exact, rtol=1e-6)
+
+
+def test_wrong_sign_marks_rows_at_a_bound_pushed_out_of_it():
+    state = np.array([LOWER, LOWER, LOWER, UPPER, UPPER, UPPER, ACTIVE, ACTIVE], dtype=np.int8)
+    w = np.array([-1e-300, 0.0, 1.0, 1e-300, 0.0, -1.0, -1.0, 1.0])
+    np.testing.assert_array_equal(
+        wrong_sign(state, w), [True, False, False, True, False, False, False, False]
+    )

@@ -63,7 +63,7 @@ from ..solution import IterationRecord, Solution, Status, checked_tol
 from .exhaustive import MAX_CHOICES, Tally, choices, consistent_choices, positive_semidefinite
 from .factor import FactorKernel, solve_active_set, solve_by_blocks
 from .initial import bound_state, default_state, regular_state, state_from_init
-from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
+from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock, wrong_sign
 from .policies import AbstractPolicy, make_policy
 from .reducible import Elimination, components, triangular_components
 from .redundant import without_dependent_rows
@@ -227,7 +227,7 @@ def mis_specified(
         tz = tol * zone_scales(problem, beyond, own, cap, rescue, tol)
         below[beyond] = z[beyond] < problem.lower[beyond] - tz
         above[beyond] = z[beyond] > problem.upper[beyond] + tz
-    cand = np.flatnonzero(((state == LOWER) & (w < 0)) | ((state == UPPER) & (w > 0)))
+    cand = np.flatnonzero(wrong_sign(state, w))
     leave = np.zeros(problem.n, dtype=bool)
     if cand.size:
         n, op = problem.n, problem.operator
@@ -441,6 +441,20 @@ class _PivotRun:
     #: zones named dependent that a block step is tried without
     RETREAT_TRIES = 8
 
+    @staticmethod
+    def _step_from(
+        kernel: AbstractKernel, previous: np.ndarray, chosen: np.ndarray, new: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | SingularBlock:
+        """``(z, w)`` after reversing ``chosen`` to ``new`` from ``previous``,
+        or the :class:`SingularBlock` the step met (as a value: each retreat
+        decides what to try next from it)."""
+        kernel.start(previous)
+        try:
+            kernel.flip(chosen, new)
+            return kernel.evaluate()
+        except SingularBlock as exc:
+            return exc
+
     def _without_dependent(
         self,
         kernel: AbstractKernel,
@@ -462,14 +476,11 @@ class _PivotRun:
             if exc.zone is None or keep.all() or not keep.any():
                 return None
             chosen, new = chosen[keep], new[keep]
-            kernel.start(previous)
-            try:
-                kernel.flip(chosen, new)
-                z, w = kernel.evaluate()
-            except SingularBlock as again:
-                exc = again
+            out = self._step_from(kernel, previous, chosen, new)
+            if isinstance(out, SingularBlock):
+                exc = out
                 continue
-            return chosen, new, z, w
+            return chosen, new, *out
         return None
 
     def _halved(
@@ -498,27 +509,19 @@ class _PivotRun:
         k = entering.size // 2
         while k >= 1:
             keep = np.sort(np.concatenate([leaving, entering[:k]]))
-            kernel.start(previous)
-            try:
-                kernel.flip(chosen[keep], new[keep])
-                z, w = kernel.evaluate()
-            except SingularBlock:
-                k //= 2
-                continue
-            return chosen[keep], new[keep], z, w
+            out = self._step_from(kernel, previous, chosen[keep], new[keep])
+            if not isinstance(out, SingularBlock):
+                return chosen[keep], new[keep], *out
+            k //= 2
         return None
 
     def _retreat(
         self, kernel: AbstractKernel, previous: np.ndarray, idx: np.ndarray, target: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         for k in range(min(idx.size, self.RETREAT_TRIES)):
-            kernel.start(previous)
-            try:
-                kernel.flip(idx[k : k + 1], target[k : k + 1])
-                z, w = kernel.evaluate()
-            except SingularBlock:
-                continue
-            return idx[k : k + 1], target[k : k + 1], z, w
+            out = self._step_from(kernel, previous, idx[k : k + 1], target[k : k + 1])
+            if not isinstance(out, SingularBlock):
+                return idx[k : k + 1], target[k : k + 1], *out
         raise SingularBlock("every single pivot tried from this active set meets a singular block")
 
 

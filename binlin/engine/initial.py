@@ -34,7 +34,7 @@ from scipy.linalg import qr
 
 from ..problem import LCP
 from ..scale import violation_size
-from .kernel import ACTIVE, LOWER, UPPER, SingularBlock, nonbasic_values
+from .kernel import ACTIVE, LOWER, UPPER, SingularBlock, nonbasic_values, wrong_sign
 from .linalg import factorize
 from .policies import most_violated
 from .sparse import SparseFactor
@@ -49,17 +49,13 @@ def bound_state(problem: LCP) -> np.ndarray:
     return state
 
 
-def _wrong_sign(state: np.ndarray, w: np.ndarray) -> np.ndarray:
-    return ((state == LOWER) & (w < 0)) | ((state == UPPER) & (w > 0))
-
-
 def _most_violated_wrong_sign(
     problem: LCP, state: np.ndarray, w: np.ndarray, rows, single: bool
 ) -> None:
     """Make active the most violated of ``rows`` whose ``w`` has the wrong
     sign for their bound (in place; only the most violated one if
     ``single``)."""
-    wrong = rows[_wrong_sign(state[rows], w[rows])]
+    wrong = rows[wrong_sign(state[rows], w[rows])]
     if wrong.size:
         z = nonbasic_values(problem, state)
         v = violation_size(problem, wrong, z, w, problem.operator.diagonal())

@@ -31,6 +31,7 @@ __all__ = [
     "UPPER",
     "DENSE_KERNEL_MAX_N",
     "nonbasic_values",
+    "wrong_sign",
 ]
 
 ACTIVE, LOWER, UPPER = 0, -1, 1
@@ -81,6 +82,25 @@ def nonbasic_values(problem: LCP, state: np.ndarray) -> np.ndarray:
     b[lo] = problem.lower[lo]
     b[up] = problem.upper[up]
     return b
+
+
+def wrong_sign(state: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Rows at a bound whose ``w`` has the wrong sign for it.
+
+    Parameters
+    ----------
+    state : ndarray of int8
+        Branch of every row (``ACTIVE``, ``LOWER``, ``UPPER``).
+    w : ndarray
+        ``w = M z + q`` on the same rows.
+
+    Returns
+    -------
+    ndarray of bool
+        ``w < 0`` at a lower bound, ``w > 0`` at an upper one; False on the
+        active rows.
+    """
+    return ((state == LOWER) & (w < 0)) | ((state == UPPER) & (w > 0))
 
 
 class AbstractKernel(ABC):

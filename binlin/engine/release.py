@@ -52,7 +52,7 @@ import numpy as np
 from ..problem import LCP
 from ..scale import row_scales, zone_scale
 from .factor import factor_at
-from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock
+from .kernel import ACTIVE, LOWER, UPPER, AbstractKernel, SingularBlock, wrong_sign
 from .linalg import factorize
 
 __all__ = ["hidden_entries", "hidden_releases", "ROUNDING_MARGIN", "TRANSPOSED_MAX"]
@@ -163,13 +163,25 @@ def hidden_entries(
     ``eps`` times its row's scale, cost nothing; the others one block
     ``M(A, cand)`` and one solve with the active block's factor.
 
+    Parameters
+    ----------
+    problem : LCP
+    state : ndarray of int8
+        The branch choice, ``z`` its solution and ``w = M z + q`` (read on
+        the rows at a bound only).
+    z, w : ndarray
+    tol : float
+        The driver's tolerance.
+    kernel : AbstractKernel, optional
+        A factor kernel at ``state``, whose factorisation is used; else the
+        active block is factorised (only when some zone is a candidate).
+
     Returns
     -------
     ndarray
         The zones, in increasing order (empty when there are none, or when
         the active block is singular)."""
-    wrong_sign = ((state == LOWER) & (w < 0)) | ((state == UPPER) & (w > 0))
-    cand = np.flatnonzero(wrong_sign & ~problem.free)
+    cand = np.flatnonzero(wrong_sign(state, w) & ~problem.free)
     none = np.empty(0, np.int64)
     if cand.size == 0:
         return none
