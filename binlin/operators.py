@@ -368,12 +368,17 @@ class AbstractOperator(ABC):
         """
         c = np.unique(_as_index(cols, self.n, "cols"))
         key = c.tobytes()
-        kept = self.__dict__.get("_column_sum")
+        kept = self.__dict__.get("_column_sum_kept")
         if kept is None or kept[0] != key:
-            ones = np.zeros(self.n)
-            ones[c] = 1.0
-            kept = self.__dict__["_column_sum"] = (key, self.fast_matvec(ones))
+            kept = self.__dict__["_column_sum_kept"] = (key, self._column_sum(c))
         return kept[1].copy()
+
+    def _column_sum(self, cols: np.ndarray) -> np.ndarray:
+        """``M 1_cols`` for sorted, distinct ``cols``; by default one
+        :meth:`fast_matvec`."""
+        ones = np.zeros(self.n)
+        ones[cols] = 1.0
+        return self.fast_matvec(ones)
 
     def known_norm_inf(self) -> float | None:
         """:meth:`norm_inf` if it was computed already, else None (no work)."""
@@ -724,7 +729,15 @@ class DenseOperator(AbstractOperator):
         arr = real_array(M, "M", "a matrix of floats", copy=False)
         _check_square(arr.shape)  # before ascontiguousarray, which makes a number 1-d
         self.M = np.ascontiguousarray(arr)
-        if not np.all(np.isfinite(self.M)):
+        # the finiteness check is a pass over every entry; summing the rows
+        # in that pass costs no more (a NaN or an infinity makes its row's
+        # sum non-finite) and gives M 1, the paper's first estimate, which
+        # would otherwise read all of M again inside the solve
+        with np.errstate(over="ignore", invalid="ignore"):
+            sums = self.M.sum(axis=1)
+        if np.all(np.isfinite(sums)):
+            self.__dict__["_column_sum_kept"] = (np.arange(self.M.shape[0]).tobytes(), sums)
+        elif not np.all(np.isfinite(self.M)):  # else finite entries whose sum overflows
             raise ProblemError("M: contains NaN or infinite entries; every entry must be finite")
         self.shape = self.M.shape  # type: ignore[assignment]
         declared = symmetric is True
@@ -1194,6 +1207,15 @@ class BorderedOperator(AbstractOperator):
 
     def _diagonal(self) -> np.ndarray:
         return np.concatenate([self.A.diagonal(), np.diag(self.D)])
+
+    def _column_sum(self, cols: np.ndarray) -> np.ndarray:
+        # through A's own (kept) column sum, which a stored A has from its construction
+        m = self.m
+        ca, cb = cols[cols < m], cols[cols >= m] - m
+        top = self.B[:, cb].sum(axis=1)
+        if ca.size:
+            top = top + self.A.column_sum(ca)
+        return np.concatenate([top, self.C[:, ca].sum(axis=1) + self.D[:, cb].sum(axis=1)])
 
     def _column_abs_max(self, cols: np.ndarray) -> np.ndarray:
         m = self.m

@@ -286,8 +286,8 @@ def test_column_sum_is_the_sum_of_the_columns_and_kept_for_the_last_set(kind):
     }[kind]
     M = op.to_dense()
     calls = []
-    fast = op.fast_matvec
-    op.fast_matvec = lambda x: (calls.append(1), fast(x))[1]
+    summed = op._column_sum
+    op._column_sum = lambda c: (calls.append(1), summed(c))[1]
     C = np.array([0, 3, 4, 9])
     u = op.column_sum(C)
     np.testing.assert_allclose(u, M[:, C].sum(axis=1), rtol=1e-12, atol=1e-12)
@@ -298,6 +298,35 @@ def test_column_sum_is_the_sum_of_the_columns_and_kept_for_the_last_set(kind):
     assert len(calls) == 2
     with pytest.raises(binlin.ProblemError, match="cols"):
         op.column_sum([op.n])
+
+
+@pytest.mark.parametrize("bordered", [False, True])
+def test_a_stored_matrix_gives_its_row_sums_from_its_construction(bordered):
+    # the finiteness check reads every entry; the paper's first estimate
+    # needs W 1, which that pass gives without a product inside the solve
+    rng = np.random.default_rng(5)
+    n = 30
+    W = T.spd_matrix(n, rng)
+    inner = DenseOperator(W)
+    op = BorderedOperator(inner, np.ones((n, 1))) if bordered else inner
+    M = op.to_dense()
+    inner.fast_matvec = inner.matvec = None  # any product would fail
+    inner._column_sum = None
+    np.testing.assert_allclose(op.column_sum(np.arange(n)), M[:, :n].sum(axis=1), rtol=1e-13)
+    if bordered:  # the border's column as well, from the border alone
+        np.testing.assert_allclose(op.column_sum(np.arange(n + 1)), M.sum(axis=1), rtol=1e-13)
+
+
+def test_finite_entries_whose_row_sum_overflows_are_accepted():
+    M = np.array([[1e308, 1e308], [1.0, 2.0]])
+    op = DenseOperator(M)  # finite entries: not an error
+    with np.errstate(over="ignore"):
+        np.testing.assert_array_equal(op.column_sum([0, 1]), [np.inf, 3.0])
+    for bad in (np.nan, np.inf, -np.inf):
+        with pytest.raises(binlin.ProblemError, match="M: contains NaN or infinite"):
+            DenseOperator(np.array([[1.0, bad], [0.0, 1.0]]))
+    with pytest.raises(binlin.ProblemError, match="M: contains NaN or infinite"):
+        DenseOperator(np.array([[np.inf, -np.inf], [0.0, 1.0]]))  # a row sum of NaN
 
 
 def _lazy_operators(rng):
