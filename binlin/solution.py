@@ -143,7 +143,9 @@ class IterationRecord(ReadOnlyArrays):
         rule), ``"halved"`` (a block step that met a singular block, taken
         with the most violated half, quarter, ... of its entering zones),
         ``"single"`` (the safeguard's least-index pivot, or a retreat from a
-        singular block), ``"polish"`` (resumed after the final
+        singular block), ``"descent"`` (a step of the primal active-set
+        method that a stalled run of a symmetric ``M`` goes on with,
+        :mod:`binlin.engine.descent`), ``"polish"`` (resumed after the final
         re-solve found a zone the kernel's rounding hid), ``"lemke-start"``
         (a starting point of Lemke's method) or ``"lemke"`` (one of its
         pivots).

@@ -67,6 +67,23 @@ def test_infeasible_never_succeeds(M, q, method):
     assert not sol.residuals().ok
 
 
+@pytest.mark.parametrize("method", ["auto", "lemke", "factor"])
+def test_a_ray_end_whose_point_passes_only_by_cancellation_is_no_solution(method):
+    # a rank-deficient PSD M without a solution: Lemke's method ends on a
+    # ray at z of 8e11, whose w has entries of -24 on data of order one and
+    # still passes the certificate (its rows' scales |M||z| are ~1e12); the
+    # ray (or the LP) proves that no solution exists, and that proof wins
+    rng = np.random.default_rng([262, 8])
+    A = rng.standard_normal((8, 4))
+    M, q = A @ A.T, rng.standard_normal(8)
+    status, z, *_ = lemke(binlin.LCP(M, q), tol=1e-9)
+    assert status is binlin.Status.INFEASIBLE
+    assert binlin.check_lcp(M, q, z).ok and (M @ z + q).min() < -1.0
+    sol = binlin.solve_lcp(M, q, method=method)
+    assert sol.status is binlin.Status.INFEASIBLE and not sol.success
+    assert sol.infeasibility is not None and sol.infeasibility.ok
+
+
 @pytest.mark.parametrize(
     "M, q, z_expected",
     [

@@ -60,6 +60,7 @@ from ..scale import (
     zone_scales,
 )
 from ..solution import IterationRecord, Solution, Status, checked_tol
+from .descent import descend
 from .exhaustive import MAX_CHOICES, Tally, choices, consistent_choices, positive_semidefinite
 from .factor import FactorKernel, solve_active_set, solve_by_blocks
 from .initial import bound_state, default_state, regular_state, state_from_init
@@ -343,6 +344,7 @@ class _PivotRun:
         self.retreats = 0
         self.reads = ScaleReads()
         self._lowest, self._lowest_at = np.inf, 0
+        self._descended = False
 
     def _hand_over(self, count: int, kernel: AbstractKernel) -> bool:
         """Record ``count`` mis-specified zones at this iteration; whether
@@ -387,6 +389,16 @@ class _PivotRun:
         while idx.size:
             if self.iterations >= self.max_iter or self._hand_over(idx.size, kernel):
                 return Status.MAX_ITERATIONS, z, w
+            if self._descent_due(kernel):
+                self._descended = True
+                out = self._descend(kernel, z, w)
+                if out is not None:
+                    return Status.SOLVED, out[0], out[1]
+                if self.iterations >= self.max_iter:
+                    return Status.MAX_ITERATIONS, z, w
+                z, w = kernel.evaluate()
+                idx, target = mis_specified(p, kernel.state, z, w, self.tol, self.reads)
+                continue
             t0 = time.perf_counter()
             violation = violation_size(p, idx, z, w, p.operator.diagonal())
             chosen, rule = self.policy.choose(idx, kernel.state, violation)
@@ -440,6 +452,47 @@ class _PivotRun:
     #: single pivots tried after a singular block step before giving up, and
     #: zones named dependent that a block step is tried without
     RETREAT_TRIES = 8
+
+    def _descent_due(self, kernel: AbstractKernel) -> bool:
+        """Whether the run should go on by descent steps
+        (:mod:`binlin.engine.descent`): a policy that allows it, a
+        symmetric ``M`` whose blocks were all positive definite so far, no
+        hand-over to Lemke's method (that
+        is ``auto``'s, for ``n <= AUTO_HANDOVER_MAX_N``), and a count of
+        mis-specified zones that has not reached a new lowest for
+        ``max(AUTO_STALL_MIN, n)`` iterations; once per run."""
+        p = self.problem
+        return (
+            not self._descended
+            and self.policy.descent
+            and self.handover is None
+            and bool(p.symmetric)
+            and not kernel.indefinite_seen
+            and self.iterations - self._lowest_at >= max(AUTO_STALL_MIN, p.n)
+        )
+
+    def _descend(
+        self, kernel: AbstractKernel, z: np.ndarray, w: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Descent steps from the kernel's iterate, each an iteration of the
+        run (trace rule ``"descent"``), within the rest of its budget."""
+        p = self.problem
+        t0 = [time.perf_counter()]
+
+        def judge(state: np.ndarray, z: np.ndarray, w: np.ndarray):
+            return mis_specified(p, state, z, w, self.tol, self.reads)
+
+        def record(toggled: np.ndarray, count: int, z: np.ndarray, w: np.ndarray) -> None:
+            self.iterations += 1
+            now = time.perf_counter()
+            self.trace.append(
+                _record(
+                    p, self.iterations, toggled, count, kernel.state, z, w, "descent", now - t0[0]
+                )  # fmt: skip
+            )
+            t0[0] = now
+
+        return descend(p, kernel, z, w, judge, record, self.max_iter - self.iterations)
 
     @staticmethod
     def _step_from(
@@ -668,12 +721,12 @@ def _lemke(
     rays: list[np.ndarray] = []
     status, z, state, trace, its = lemke(problem, tol=tol, max_iter=max_iter, rays=rays)
     sol = Solution.certified(problem, status, z, state, trace, its, "lemke", tol, t_start)
-    if sol.status is Status.INFEASIBLE and sol.certificate.ok:
-        # every run ended on a ray, yet the point it returns passes the
-        # certificate (the equality rows' solution at a start of an MLCP
-        # can): a solution, verified, is what it is
-        return replace(sol, status=Status.SOLVED, success=True)
     if sol.status is Status.INFEASIBLE:
+        # a proof of no solution first: the point a run returns can pass the
+        # certificate only through the cancellation in its row scales (a
+        # rank-deficient PSD M, n = 229: z of 1.7e10, w_i = -3.3 on data of
+        # order one, within 1e-9 of rows scaled 3.7e12), where a nearby
+        # problem has a solution and this one has none
         for y in rays:
             if np.all(np.isfinite(y)) and np.any(y):
                 cert = check_infeasibility(problem, y, tol)
@@ -682,6 +735,11 @@ def _lemke(
         proved = _proved_infeasible(problem, sol, opts, searched)
         if proved.infeasibility is not None:
             return proved
+        if sol.certificate.ok:
+            # every run ended on a ray, no proof of no solution, and the
+            # point it returns passes the certificate (the equality rows'
+            # solution at a start of an MLCP can): a solution, verified
+            return replace(sol, status=Status.SOLVED, success=True)
         return replace(sol, status=Status.RAY_TERMINATION)
     return sol
 

@@ -125,6 +125,10 @@ class AbstractPolicy(ABC):
     #: whether a block step that only releases zones is extended by the
     #: kernel's removal chain (:meth:`~binlin.engine.kernel.AbstractKernel.removal_chain`)
     chain_removals: bool = False
+    #: whether a run of a symmetric ``M`` that stalls may go on by descent
+    #: steps (:mod:`binlin.engine.descent`): the safeguarded policies' last
+    #: resort; the paper's bare rule and Murty's rule are taken as asked
+    descent: bool = False
 
     def reset(self) -> None:  # noqa: B027 - a no-op by default: stateless policies keep it
         """Forget the history (called once at the start of a solve)."""
@@ -207,6 +211,7 @@ class SafeguardedBlockPolicy(AbstractPolicy):
     """
 
     name = "safeguarded"
+    descent = True
 
     def __init__(self, max_stall: int = 3) -> None:
         self.max_stall = checked_count(max_stall, 0, "max_stall")
