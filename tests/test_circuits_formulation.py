@@ -165,6 +165,20 @@ def test_bridge_closed_form(vin: float, vf: float, ron: float) -> None:
     assert_matches_reference(lib.bridge_rectifier(vin=vin, vf=vf, ron=ron), op)
 
 
+@pytest.mark.parametrize("vin", [1e300, 1e308, -1e308])
+def test_bridge_states_near_the_top_of_the_float_range(vin: float) -> None:
+    # the bound on the current that rounding can put through a diode is
+    # computed in units of a power of two: at 1e308 V, |M||z| overflowed,
+    # and the conducting diodes (1e305 A each) were reported off
+    c = lib.bridge_rectifier(vin=vin)
+    op = c.operating_point()
+    on = {k for k, s in op.diode_states.items() if s == "on"}
+    assert on == ({"D1", "D4"} if vin > 0 else {"D2", "D3"})
+    assert all(op.currents[k] > 0 for k in on)
+    sweep = c.dc_sweep("V1", [vin])
+    assert {k for k in on if sweep.diode_states[k][0] == "on"} == on
+
+
 @pytest.mark.parametrize("vin", [0.0, 0.5, -1.0])
 def test_bridge_dead_zone(vin: float) -> None:
     # |vin| < 2 VF: no current anywhere; the floating load nodes p, n are not

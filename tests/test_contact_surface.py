@@ -66,6 +66,24 @@ def test_love_scales_with_pressure_and_modulus_and_has_boussinesq_far_field():
     assert far == pytest.approx(float(boussinesq_point(r, E, p * 4 * a * b)), rel=1e-5)
 
 
+@pytest.mark.parametrize("rho", [60.0, 99.0, 101.0, 300.0])
+def test_love_beyond_the_near_field_matches_integrated_boussinesq(rho):
+    # on either side of the switch to the multipole expansion (FAR_FIELD = 100)
+    a, b = 1.0, 0.6
+    x, y = 0.8 * rho, 0.6 * rho
+    assert love_rectangle(x, y, a, b) == pytest.approx(_boussinesq_integral(x, y, a, b), rel=1e-9)
+
+
+@pytest.mark.parametrize("r", [1e6, 1e8, 1e10, 1e150])
+def test_love_far_away_is_the_point_load_of_the_whole_rectangle(r):
+    # the corner terms of the closed form cancel to eps (r/a)^2 of their
+    # value: at 1e10 half-widths it gave a negative displacement 1e4 times
+    # the true one
+    for x, y in [(r, r), (r, 0.0), (-r, -0.3 * r)]:
+        u = love_rectangle(x, y, 1.0, 0.5)
+        assert u == pytest.approx(float(boussinesq_point(np.hypot(x, y), P=2.0)), rel=1e-10)
+
+
 def test_love_is_even_and_largest_at_the_centre():
     g = np.linspace(-3, 3, 25)
     U = love_rectangle(g[:, None], g[None, :], 0.7, 0.4)

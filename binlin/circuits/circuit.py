@@ -683,6 +683,12 @@ class Circuit(BinarySystem):
         rows = mna.M[:N]
         k = np.diff(rows.indptr) + (q[:N] != 0)
         gamma = k * _EPS / (1.0 - k * _EPS)
+        # in units of a power of two near the largest value (exact): near the
+        # top of the float range |M||z| overflowed, and every diode's current
+        # was within an infinite rounding, hence reported off (a bridge
+        # rectifier at 1e308 V, its conducting diodes carrying 1e305 A)
+        unit = np.ldexp(1.0, int(np.frexp(max(np.abs(z).max(initial=0.0), 1e-300))[1]) - 1)
+        z, q = z / unit, q / unit
         rho = np.abs(rows @ z + q[:N]) + gamma * (abs(rows) @ np.abs(z) + np.abs(q[:N]))
         hidden = dict.fromkeys(diodes, float(rho.sum()))
         check = [d for d in diodes if z[F + d] <= hidden[d]]
@@ -698,7 +704,8 @@ class Circuit(BinarySystem):
             # the node rows are equality rows, basic in every solution
             T = lu.solve(rhs)[[at[n] for n in range(N)]]
             hidden.update(zip(check, (np.abs(T).T @ rho).tolist(), strict=True))
-        return hidden
+        with np.errstate(over="ignore"):  # beyond the float range: infinite, as it is
+            return {d: h * unit for d, h in hidden.items()}
 
     # ------------------------------------------------------------------ analyses
     def initial_estimate(self, q: np.ndarray | None = None) -> np.ndarray:

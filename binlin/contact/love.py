@@ -123,7 +123,45 @@ def love_rectangle(
     x, y = _points(x, y)
     G = _primitive
     total = G(x + a, y + b) - G(x - a, y + b) - G(x + a, y - b) + G(x - a, y - b)
+    far = np.hypot(x, y) > FAR_FIELD * max(a, b)
+    if np.any(far):
+        xf, yf = (np.broadcast_to(v, far.shape)[far] for v in (x, y))
+        total = np.array(total, dtype=float)
+        total[far] = _far_field(xf, yf, a, b)
     return p / (np.pi * E_star) * total
+
+
+#: distance, in the rectangle's larger half-width, beyond which
+#: :func:`love_rectangle` sums the multipole expansion instead of the closed
+#: form: the four corner terms cancel to ``eps (r/a)^2`` of their value
+#: (relative error 1.6e-4 at 1e6 half-widths, a negative displacement at
+#: 1e10), the expansion's first omitted term is ``(a/r)^6`` of it; both are
+#: about 1e-12 here
+FAR_FIELD = 100.0
+
+
+def _far_field(x: np.ndarray, y: np.ndarray, a: float, b: float) -> np.ndarray:
+    r"""``\iint dA' / |x - x'|`` over the rectangle by the multipole
+    (Legendre) expansion ``1/|x - x'| = sum_l |x'|^l P_l(cos g) / r^(l+1)``,
+    to ``l = 4`` (the odd moments of the centred rectangle vanish):
+    ``A/r + (3 T_2 - S_2) / (2 r^3) + (35 T_4 - 30 T_{22} + 3 S_4) / (8 r^5)``
+    with ``T_k = \iint (e . x')^k``, ``S_k = \iint |x'|^k``,
+    ``T_{22} = \iint |x'|^2 (e . x')^2`` and ``e`` the unit vector to ``x``."""
+    r = np.hypot(x, y)
+    c, s = x / r, y / r
+    area = 4.0 * a * b
+    xx, yy = area * a**2 / 3.0, area * b**2 / 3.0  # second moments
+    x4, y4, x2y2 = area * a**4 / 5.0, area * b**4 / 5.0, area * a**2 * b**2 / 9.0
+    t2 = c**2 * xx + s**2 * yy
+    t4 = c**4 * x4 + 6.0 * c**2 * s**2 * x2y2 + s**4 * y4
+    t22 = c**2 * (x4 + x2y2) + s**2 * (x2y2 + y4)
+    s4 = x4 + 2.0 * x2y2 + y4
+    inv = 1.0 / r  # powers of 1/r underflow quietly where those of r would overflow
+    return (
+        area * inv
+        + (3.0 * t2 - (xx + yy)) / 2.0 * inv**3
+        + (35.0 * t4 - 30.0 * t22 + 3.0 * s4) / 8.0 * inv**5
+    )
 
 
 def boussinesq_point(r: Any, E_star: float = 1.0, P: float = 1.0) -> np.ndarray:
