@@ -354,7 +354,8 @@ class AbstractOperator(ABC):
         under a unit load on each of them: the paper's first estimate), by
         :meth:`fast_matvec`. The last one asked for is kept (operators are
         not modified after construction), so repeated solves with one
-        operator and new ``q`` pay for it once.
+        operator and new ``q`` pay for it once; a stored matrix has the sum
+        of all its columns from its construction (:class:`DenseOperator`).
 
         Parameters
         ----------
@@ -366,7 +367,9 @@ class AbstractOperator(ABC):
         ndarray, shape (n,)
             A copy: changing it does not change the kept sum.
         """
-        c = np.unique(_as_index(cols, self.n, "cols"))
+        c = _as_index(cols, self.n, "cols")
+        if c.size > 1 and not np.all(c[1:] > c[:-1]):  # np.unique costs 0.3 ms at n = 2000
+            c = np.unique(c)
         key = c.tobytes()
         kept = self.__dict__.get("_column_sum_kept")
         if kept is None or kept[0] != key:
