@@ -135,3 +135,22 @@ def test_the_bordered_contact_form_descends_too():
     assert out is not None
     ref = binlin.solve(problem, method="factor")
     np.testing.assert_allclose(out[0], ref.z, atol=1e-8 * np.abs(ref.z).max())
+
+
+def test_a_descent_that_meets_a_singular_block_leaves_the_kernel_factorised():
+    # found by fuzzing: a Sweep over a box LCP with a singular PSD M (rank 4
+    # of 7) descended into a singular block, and the run's next evaluation
+    # met a kernel without a factor (an AssertionError escaped Sweep.solve)
+    rng = np.random.default_rng(129)
+    n, r = 7, 4
+    A = rng.standard_normal((n, r))
+    M = A @ A.T
+    lo, up = -rng.uniform(0, 1, n), rng.uniform(0.1, 1, n)
+    base = binlin.LCP(M, rng.standard_normal(n), lower=lo, upper=up)
+    sweep = binlin.Sweep(base)
+    for _ in range(4):
+        q = rng.standard_normal(n) * 10.0 ** rng.uniform(-2, 2)
+        cold = binlin.solve(base.with_q(q))
+        step = sweep.solve(q=q)
+        assert cold.success and step.success
+        assert certify(base.with_q(q), step.z).ok

@@ -88,7 +88,7 @@ def descend(
     (z, w) or None
         The iterate of a branch choice without mis-specified rows, or None
         if the budget ran out or a block was singular (the kernel is then at
-        the branch choice of its last iterate, whatever it was).
+        the branch choice of its last iterate, factorised).
     """
     lo, up = problem.lower, problem.upper
     diag = problem.operator.diagonal()
@@ -115,10 +115,14 @@ def descend(
             hit = reach <= alpha
             chosen, new = cand[hit], to[hit]
             x[chosen] = bound[hit]
+        before = kernel.state.copy()
         try:
             kernel.flip(chosen, new)
             z, w = kernel.evaluate()
         except SingularBlock:
+            # a failed factorisation leaves the kernel without one: back to
+            # the choice of the last iterate, which was regular
+            kernel.start(before)
             return None
         record(chosen, idx.size, z, w)
     return None
