@@ -147,6 +147,10 @@ class AbstractOperator(ABC):
     #: blocks as sparse matrices (:mod:`binlin.engine.sparse`) and computes
     #: row scales by one sparse product instead of dense blocks
     sparse: bool = False
+    #: whether every entry of ``M`` was checked finite when the operator was
+    #: built (a stored matrix, a Toeplitz kernel): entries a lazy operator
+    #: computes are checked as its blocks, columns and diagonal come back
+    entries_checked: bool = False
 
     @property
     def n(self) -> int:
@@ -154,11 +158,18 @@ class AbstractOperator(ABC):
         return self.shape[0]
 
     # -- public, validating -------------------------------------------------
-    def _returned(self, out: Any, shape: tuple[int, ...], method: str) -> np.ndarray:
+    def _returned(
+        self, out: Any, shape: tuple[int, ...], method: str, entries: bool = False
+    ) -> np.ndarray:
         """``out``, what ``method`` of a subclass returned, as float64 if it
         is a real array of ``shape``: a lazy operator's wrong block (the
         transpose, a column short, complex values) is named here instead of
-        failing far away, or being reshaped into scrambled entries."""
+        failing far away, or being reshaped into scrambled entries. With
+        ``entries`` (a block, columns, the diagonal: entries of ``M``
+        itself, not products), they must be finite too unless the operator
+        checked them all when built (:attr:`entries_checked`): a NaN that
+        only ever meets a zero of ``z`` would otherwise pass the
+        certificate, whose products skip the zeros."""
         arr = np.asarray(out)
         if arr.dtype.kind not in "fiub" or arr.shape != shape:
             got = f"shape {arr.shape}, dtype {arr.dtype}" if arr.ndim else repr(out)
@@ -166,7 +177,13 @@ class AbstractOperator(ABC):
                 f"{type(self).__name__}.{method}: returned {got}, expected a real array "
                 f"of shape {shape}"
             )
-        return arr.astype(np.float64, copy=False)
+        arr = arr.astype(np.float64, copy=False)
+        if entries and not self.entries_checked and not np.all(np.isfinite(arr)):
+            raise ProblemError(
+                f"{type(self).__name__}.{method}: returned NaN or infinite entries; every "
+                "entry of M must be finite"
+            )
+        return arr
 
     def block(self, rows: Any, cols: Any) -> np.ndarray:
         """Dense ``M[rows][:, cols]`` as a float64 array.
@@ -190,7 +207,7 @@ class AbstractOperator(ABC):
         """
         r = _as_index(rows, self.n, "rows")
         c = _as_index(cols, self.n, "cols")
-        return self._returned(self._block(r, c), (r.size, c.size), "_block")
+        return self._returned(self._block(r, c), (r.size, c.size), "_block", entries=True)
 
     def sparse_block(self, rows: Any, cols: Any) -> sp.csc_matrix:
         """``M[rows][:, cols]`` as a scipy CSC matrix (for an operator that
@@ -217,11 +234,16 @@ class AbstractOperator(ABC):
         c = _as_index(cols, self.n, "cols")
         raw = self._sparse_block(r, c)
         if not sp.issparse(raw):
-            raw = self._returned(raw, (r.size, c.size), "_sparse_block")
+            raw = self._returned(raw, (r.size, c.size), "_sparse_block", entries=True)
         elif raw.shape != (r.size, c.size) or raw.dtype.kind not in "fiub":
             raise ProblemError(
                 f"{type(self).__name__}._sparse_block: returned shape {raw.shape}, dtype "
                 f"{raw.dtype}, expected a real matrix of shape {(r.size, c.size)}"
+            )
+        elif not self.entries_checked and not np.all(np.isfinite(raw.data)):
+            raise ProblemError(
+                f"{type(self).__name__}._sparse_block: returned NaN or infinite entries; "
+                "every entry of M must be finite"
             )
         return sp.csc_matrix(raw, dtype=np.float64)
 
@@ -238,7 +260,7 @@ class AbstractOperator(ABC):
         ndarray, shape (n, len(cols))
         """
         c = _as_index(cols, self.n, "cols")
-        return self._returned(self._columns(c), (self.n, c.size), "_columns")
+        return self._returned(self._columns(c), (self.n, c.size), "_columns", entries=True)
 
     def matvec(self, x: Any) -> np.ndarray:
         """``M @ x`` for a vector of length ``n``.
@@ -312,7 +334,7 @@ class AbstractOperator(ABC):
         value = self.__dict__.get("_diagonal_value")
         if value is None:
             value = self.__dict__["_diagonal_value"] = self._returned(
-                self._diagonal(), (self.n,), "_diagonal"
+                self._diagonal(), (self.n,), "_diagonal", entries=True
             )
         return value.copy()
 
@@ -337,7 +359,7 @@ class AbstractOperator(ABC):
 
     def to_dense(self) -> np.ndarray:
         """The full ``n x n`` array. Lazy operators build it only when asked."""
-        return self._returned(self._to_dense(), (self.n, self.n), "_to_dense")
+        return self._returned(self._to_dense(), (self.n, self.n), "_to_dense", entries=True)
 
     def norm_inf(self) -> float:
         """An estimate (exact for stored matrices) of ``max_i sum_j |M_ij|``;
@@ -727,6 +749,8 @@ class DenseOperator(AbstractOperator):
         a product with ``M'``.
     """
 
+    entries_checked = True  # finite, checked when built
+
     def __init__(self, M: np.ndarray, symmetric: bool | None = None) -> None:
         symmetric = check_flag(symmetric, "symmetric", "detect", ProblemError)
         arr = real_array(M, "M", "a matrix of floats", copy=False)
@@ -969,6 +993,8 @@ class SparseOperator(AbstractOperator):
 
     sparse = True
 
+    entries_checked = True  # finite, checked when built
+
     def __init__(self, M: Any, symmetric: bool | None = None) -> None:
         symmetric = check_flag(symmetric, "symmetric", "detect", ProblemError)
         if not sp.issparse(M):
@@ -1135,6 +1161,11 @@ class BorderedOperator(AbstractOperator):
             A.symmetric and np.array_equal(self.C, self.B.T) and np.array_equal(self.D, self.D.T)
         )
         self.sparse = A.sparse  # a few dense border rows keep a sparse block sparse
+
+    @property
+    def entries_checked(self) -> bool:  # type: ignore[override]
+        # the border is checked when built; A's blocks are read through its _block
+        return self.A.entries_checked
 
     def unchanged(self) -> None:
         self.A.unchanged()  # the border is binlin's own copy

@@ -62,6 +62,28 @@ def test_a_wrong_block_is_named(wrong):
         binlin.solve(binlin.LCP(op, -np.ones(6)))
 
 
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+@pytest.mark.parametrize("where", ["all", "diagonal"])
+def test_non_finite_entries_of_a_lazy_operator_are_named(bad, where):
+    # found by fuzzing: NaN entries reached an eigenvalue routine, whose
+    # LinAlgError escaped; the entries a lazy operator computes are checked
+    # as they come back (blocks, columns, the diagonal)
+    M = _spd(6, 4)
+    if where == "all":
+        M[:] = bad
+    else:
+        M[3, 3] = bad
+    op = Lazy(M)
+    with pytest.raises(binlin.ProblemError, match=r"Lazy\._(block|diagonal): returned NaN or inf"):
+        binlin.solve(binlin.LCP(op, -np.ones(6)))
+    with pytest.raises(binlin.ProblemError, match="NaN or infinite"):
+        op.columns([3])
+    # a stored matrix was checked when built, and its blocks are not checked again
+    assert binlin.DenseOperator(_spd(6, 4)).entries_checked
+    assert not op.entries_checked
+    assert binlin.BorderedOperator(op, np.ones((6, 1))).entries_checked is False
+
+
 def test_a_product_of_the_wrong_length_is_named():
     op = Lazy(_spd(5, 3), "long product")
     with pytest.raises(binlin.ProblemError, match=r"Lazy\._matvec: returned shape \(6,\)"):

@@ -63,6 +63,8 @@ class BlockToeplitzOperator(AbstractOperator):
     ((12, 12), True, True)
     """
 
+    entries_checked = True  # the kernel is checked finite when built
+
     def __init__(
         self, kernel: Any, zones: Any = None, symmetric: bool | None = None, _kernel_hat: Any = None
     ) -> None:

@@ -357,6 +357,8 @@ class _ScaledOperator(AbstractOperator):
         ``K``, increasing zone indices.
     """
 
+    entries_checked = True  # read through the operator's own checked methods
+
     def __init__(self, op: AbstractOperator, factor: float, keep: np.ndarray | None = None):
         self.op, self.factor, self.keep = op, factor, keep
         m = op.n if keep is None else keep.size

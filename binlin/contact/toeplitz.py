@@ -157,6 +157,8 @@ class ToeplitzOperator(AbstractOperator):
     [3.5, 4.0, 3.5]
     """
 
+    entries_checked = True  # the kernel is checked finite when built
+
     def __init__(self, kernel: Any) -> None:
         self.kernel = _kernel(kernel)
         self.shape = (self.kernel.size, self.kernel.size)
@@ -299,6 +301,8 @@ class RestrictedToeplitzOperator(AbstractOperator):
     ProblemError
         Naming ``kernel`` or ``keep`` (as :meth:`ToeplitzOperator.restrict`).
     """
+
+    entries_checked = True  # the kernel is checked finite when built
 
     def __init__(self, kernel: Any, keep: Any) -> None:
         self.kernel = _kernel(kernel)

@@ -48,6 +48,8 @@ MAX_WORK = 2e9
 class _Restricted(AbstractOperator):
     """``M(rows, cols)`` of an operator, as an operator (no copy of ``M``)."""
 
+    entries_checked = True  # read through the operator's own checked blocks
+
     def __init__(self, op: AbstractOperator, rows: np.ndarray, cols: np.ndarray) -> None:
         self.op, self.rows, self.cols = op, rows, cols
         self.shape = (rows.size, cols.size)
