@@ -104,7 +104,13 @@ def positive_semidefinite(problem: LCP) -> bool:
     eigenvalue, to rounding of its largest): then ``M`` is copositive-plus
     and a ray of Lemke's method proves that there is no solution."""
     M = problem.operator.to_dense()
-    ev = np.linalg.eigvalsh((M + M.T) / 2.0)
+    top = float(np.abs(M).max(initial=0.0))
+    if top > 0.0:  # in units of its largest entry: M + M' of entries near 1e308 overflowed
+        M = M / top
+    try:
+        ev = np.linalg.eigvalsh((M + M.T) / 2.0)
+    except np.linalg.LinAlgError:  # not decided: taken as not semidefinite (a ray proves nothing)
+        return False
     return bool(ev[0] >= -problem.n * np.finfo(float).eps * max(abs(ev[0]), abs(ev[-1])))
 
 

@@ -134,7 +134,12 @@ def regular_state(problem: LCP, state: np.ndarray) -> np.ndarray:
     if F.size == 0 or C.size == 0:
         return state
     op = problem.operator
-    U, sv, Vt = np.linalg.svd(op.block(F, F))
+    MFF = op.block(F, F)
+    top = float(np.abs(MFF).max(initial=0.0))
+    try:  # in units of its largest entry (entries near the float maximum)
+        U, sv, Vt = np.linalg.svd(MFF / top if top > 0.0 else MFF)
+    except np.linalg.LinAlgError:  # not decided: the pivot steps start from the state as it is
+        return state
     rank = int((sv > sv.max(initial=0.0) * F.size * np.finfo(float).eps).sum()) if sv.size else 0
     k = F.size - rank
     if k == 0:
