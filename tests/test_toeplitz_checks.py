@@ -177,3 +177,27 @@ def test_restricted_operator_of_a_mask_is_the_dense_block():
     mask = np.array([True, False, True, True, False])
     sub = RestrictedToeplitzOperator(c, mask)
     assert np.array_equal(sub.to_dense(), scipy.linalg.toeplitz(c)[np.ix_(mask, mask)])
+
+
+def test_fft_products_are_exact_row_by_row_far_from_the_support():
+    # found by fuzzing: the FFT is accurate normwise (2e-15 where the true
+    # value is 1e-35, 200 zones from the support of a kernel exp(-k/5)), so
+    # the sign of w on far rows with gaps of zero or 1e-25 was noise and the
+    # lazy operator took the whole budget where its dense matrix took 2
+    n, k = 1000, 200
+    T = ToeplitzOperator(np.exp(-np.arange(n) / 5.0))
+    D = T.to_dense()
+    x = np.zeros(n)
+    x[:k] = 1.0
+    exact = D @ x
+    np.testing.assert_allclose(T.matvec(x), exact, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(T.restrict(np.arange(100, n)).matvec(x[100:]),
+                               D[100:, 100:] @ x[100:], rtol=1e-12, atol=0)  # fmt: skip
+    rng = np.random.default_rng(0)
+    for gap in (0.0, 1e-25):
+        q = np.full(n, gap)
+        q[:k] = -rng.uniform(0.5, 1.0, k)
+        lazy = binlin.solve(binlin.LCP(T, q), max_iter=60)
+        dense = binlin.solve(binlin.LCP(D, q))
+        assert lazy.success and dense.success and lazy.iterations <= 4
+        np.testing.assert_allclose(lazy.z, dense.z, rtol=1e-10, atol=1e-14)

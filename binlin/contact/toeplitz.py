@@ -28,6 +28,37 @@ __all__ = ["ToeplitzOperator", "RestrictedToeplitzOperator"]
 
 #: below this many multiply-adds a matvec is done directly, not by FFT
 _DIRECT_WORK = 1 << 16
+#: rows of an FFT product smaller than this share of its largest are
+#: recomputed directly (within a budget, :func:`_exact_small_rows`)
+_FFT_TRUST = 1e-4
+
+
+def _exact_small_rows(
+    y: np.ndarray, kernel: np.ndarray, pos: np.ndarray, x: np.ndarray, nz: np.ndarray
+) -> np.ndarray:
+    """``y``, an FFT product ``W x`` on the grid positions ``pos``, with its
+    rows below ``_FFT_TRUST`` of its largest recomputed as exact sums over
+    the support ``nz`` of ``x`` (when that costs at most ``64 n log2 n +
+    _DIRECT_WORK`` multiply-adds, a few dozen times the FFT's own work).
+
+    The FFT is accurate normwise, about ``eps log n |c| |x|`` on every row,
+    not row by row: far from the support, with a kernel that decays fast,
+    the true value (``1e-35`` for ``c_k = exp(-k/5)`` 200 zones away) was
+    computed as ``2e-15``, and the sign of ``w`` there, which the
+    certificate judges on the row's own scale, was noise (a scene with gaps
+    of zero or ``1e-25`` there took the whole iteration budget, where its
+    dense matrix solved in 2 iterations). Rows of slowly decaying kernels
+    (Johnson's strip, Boussinesq's ``1/r``) are rarely below the share."""
+    top = float(np.abs(y).max(initial=0.0))
+    small = np.flatnonzero(np.abs(y) < _FFT_TRUST * top)
+    n = y.size
+    if small.size == 0 or small.size * nz.size > 64 * n * np.log2(max(n, 2)) + _DIRECT_WORK:
+        return y
+    y = y.copy()
+    for i in range(0, small.size, max(1, GATHER_PIECE // max(nz.size, 1))):
+        rows = small[i : i + max(1, GATHER_PIECE // max(nz.size, 1))]
+        y[rows] = kernel[np.abs(pos[rows][:, None] - pos[nz][None, :])] @ x[nz]
+    return y
 
 
 class _Convolver:
@@ -180,7 +211,7 @@ class ToeplitzOperator(AbstractOperator):
             return np.zeros(self.n)
         if nz.size * self.n <= _DIRECT_WORK:
             return self.kernel[np.abs(np.arange(self.n)[:, None] - nz[None, :])] @ x[nz]
-        return self._convolver()(x)
+        return _exact_small_rows(self._convolver()(x), self.kernel, np.arange(self.n), x, nz)
 
     def _abs_matvec(self, x: np.ndarray) -> np.ndarray:
         # |W| x (x >= 0, the engine's row scales) by FFT with the kernel |c|,
@@ -189,7 +220,9 @@ class ToeplitzOperator(AbstractOperator):
             return np.maximum(self._matvec(x), 0.0)
         if self._abs_conv is None:
             self._abs_conv = _Convolver(np.abs(self.kernel))
-        return np.maximum(self._abs_conv(x), 0.0)
+        nz = np.flatnonzero(x)
+        y = _exact_small_rows(self._abs_conv(x), np.abs(self.kernel), np.arange(self.n), x, nz)
+        return np.maximum(y, 0.0)
 
     def _diagonal(self) -> np.ndarray:
         return np.full(self.n, self.kernel[0])
@@ -327,7 +360,7 @@ class RestrictedToeplitzOperator(AbstractOperator):
             self._conv = _Convolver(self.kernel[: self.span])
         full = np.zeros(self.span)
         full[self.local] = x
-        return self._conv(full)[self.local]
+        return _exact_small_rows(self._conv(full)[self.local], self.kernel, self.local, x, nz)
 
     def _diagonal(self) -> np.ndarray:
         return np.full(self.n, self.kernel[0])
