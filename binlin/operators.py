@@ -178,12 +178,18 @@ class AbstractOperator(ABC):
                 f"of shape {shape}"
             )
         arr = arr.astype(np.float64, copy=False)
-        if entries and not self.entries_checked and not np.all(np.isfinite(arr)):
+        if entries:
+            self._finite_entries(arr, method)
+        return arr
+
+    def _finite_entries(self, values: np.ndarray, method: str) -> None:
+        """Raise ProblemError naming ``method`` if ``values``, entries of
+        ``M`` it returned, are not all finite (unless :attr:`entries_checked`)."""
+        if not self.entries_checked and not np.all(np.isfinite(values)):
             raise ProblemError(
                 f"{type(self).__name__}.{method}: returned NaN or infinite entries; every "
                 "entry of M must be finite"
             )
-        return arr
 
     def block(self, rows: Any, cols: Any) -> np.ndarray:
         """Dense ``M[rows][:, cols]`` as a float64 array.
@@ -203,7 +209,8 @@ class AbstractOperator(ABC):
         ------
         ProblemError
             For bad indices, or if the subclass's ``_block`` returns anything
-            but a real array of shape ``(len(rows), len(cols))``.
+            but a real array of shape ``(len(rows), len(cols))``, or
+            non-finite entries (unless :attr:`entries_checked`).
         """
         r = _as_index(rows, self.n, "rows")
         c = _as_index(cols, self.n, "cols")
@@ -228,7 +235,8 @@ class AbstractOperator(ABC):
         ------
         ProblemError
             For bad indices, or if the subclass's ``_sparse_block`` returns
-            anything but a real matrix of that shape.
+            anything but a real matrix of that shape, or non-finite entries
+            (unless :attr:`entries_checked`).
         """
         r = _as_index(rows, self.n, "rows")
         c = _as_index(cols, self.n, "cols")
@@ -240,11 +248,8 @@ class AbstractOperator(ABC):
                 f"{type(self).__name__}._sparse_block: returned shape {raw.shape}, dtype "
                 f"{raw.dtype}, expected a real matrix of shape {(r.size, c.size)}"
             )
-        elif not self.entries_checked and not np.all(np.isfinite(raw.data)):
-            raise ProblemError(
-                f"{type(self).__name__}._sparse_block: returned NaN or infinite entries; "
-                "every entry of M must be finite"
-            )
+        else:
+            self._finite_entries(raw.data, "_sparse_block")
         return sp.csc_matrix(raw, dtype=np.float64)
 
     def columns(self, cols: Any) -> np.ndarray:

@@ -154,3 +154,18 @@ def test_a_descent_that_meets_a_singular_block_leaves_the_kernel_factorised():
         step = sweep.solve(q=q)
         assert cold.success and step.success
         assert certify(base.with_q(q), step.z).ok
+
+
+@pytest.mark.parametrize("max_iter", [60, 70])
+def test_a_descent_cut_short_reports_the_iterate_of_its_own_choice(max_iter):
+    # the run ended MAX_ITERATIONS with the iterate from before the descent
+    # steps beside the branch choice they reached
+    rng = np.random.default_rng(2)
+    M = clustered_spd(50, rng, 1e-4)
+    q = rng.standard_normal(50)
+    sol = binlin.solve_lcp(M, q, method="factor", max_iter=max_iter)
+    assert sol.status is binlin.Status.MAX_ITERATIONS and sol.iterations == max_iter
+    assert "descent" in {r.rule for r in sol.trace}
+    active = sol.state == ACTIVE
+    assert np.abs((M @ sol.z + q)[active]).max() < 1e-10
+    assert np.all(sol.z[~active] == 0.0)

@@ -55,8 +55,9 @@ def _exact_small_rows(
     if small.size == 0 or small.size * nz.size > 64 * n * np.log2(max(n, 2)) + _DIRECT_WORK:
         return y
     y = y.copy()
-    for i in range(0, small.size, max(1, GATHER_PIECE // max(nz.size, 1))):
-        rows = small[i : i + max(1, GATHER_PIECE // max(nz.size, 1))]
+    step = max(1, GATHER_PIECE // max(nz.size, 1))  # rows per gathered block of the kernel
+    for i in range(0, small.size, step):
+        rows = small[i : i + step]
         y[rows] = kernel[np.abs(pos[rows][:, None] - pos[nz][None, :])] @ x[nz]
     return y
 

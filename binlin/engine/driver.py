@@ -394,8 +394,9 @@ class _PivotRun:
                 out = self._descend(kernel, z, w)
                 if out is not None:
                     return Status.SOLVED, out[0], out[1]
-                if self.iterations >= self.max_iter:
-                    return Status.MAX_ITERATIONS, z, w
+                # the budget ran out, or a singular block: the kernel is at a
+                # regular choice, whose iterate the loop judges (and ends on
+                # if the budget is spent)
                 z, w = kernel.evaluate()
                 idx, target = mis_specified(p, kernel.state, z, w, self.tol, self.reads)
                 continue
@@ -477,20 +478,19 @@ class _PivotRun:
         """Descent steps from the kernel's iterate, each an iteration of the
         run (trace rule ``"descent"``), within the rest of its budget."""
         p = self.problem
-        t0 = [time.perf_counter()]
+        t0 = time.perf_counter()
 
         def judge(state: np.ndarray, z: np.ndarray, w: np.ndarray):
             return mis_specified(p, state, z, w, self.tol, self.reads)
 
         def record(toggled: np.ndarray, count: int, z: np.ndarray, w: np.ndarray) -> None:
+            nonlocal t0
             self.iterations += 1
             now = time.perf_counter()
             self.trace.append(
-                _record(
-                    p, self.iterations, toggled, count, kernel.state, z, w, "descent", now - t0[0]
-                )  # fmt: skip
+                _record(p, self.iterations, toggled, count, kernel.state, z, w, "descent", now - t0)
             )
-            t0[0] = now
+            t0 = now
 
         return descend(p, kernel, z, w, judge, record, self.max_iter - self.iterations)
 
